@@ -1,0 +1,85 @@
+"""Command line: parse, validate, call the library, write results (a thin layer)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from .errors import VsoptError
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="vsopt", description="Design tool for vibration separators (CasADi).")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    run = sub.add_parser("run", help="analyse the separator of a config file", description="Run the analyses of CONFIG.")
+    run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
+    run.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>)")
+    run.add_argument("--quiet", action="store_true", help="no progress output")
+    return ap
+
+
+class _Progress:
+    """A tqdm bar over the pipeline's stages (on stderr)."""
+
+    def __init__(self, total: int, quiet: bool):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, disable=quiet, unit="step", file=sys.stderr, leave=False, bar_format="{l_bar}{bar}| {n}/{total} [{elapsed}]")
+        self.started = False
+
+    def __call__(self, message: str) -> None:
+        if self.started:
+            self.bar.update(1)
+        self.started = True
+        self.bar.set_description(message)
+
+    def close(self) -> None:
+        self.bar.update(self.bar.total - self.bar.n)
+        self.bar.close()
+
+
+def _run(args) -> int:
+    from .analysis.pipeline import run_analysis
+    from .config import load_config
+    from .report import write_analysis
+
+    loaded = load_config(args.config)
+    out = Path(args.out) if args.out else Path("results") / loaded.name
+    cfg = loaded.config
+    stages = 3 + (cfg.free is not None) + (cfg.forced is not None) + 1
+    progress = _Progress(stages, args.quiet)
+    try:
+        result = run_analysis(loaded, progress)
+        progress("writing results")
+        write_analysis(result, out)
+    finally:
+        progress.close()
+    if not args.quiet:
+        fn = ", ".join(f"{f:.3f}" for f in result.modal.natural_frequencies_hz)
+        print(f"natural frequencies [Hz]: {fn}")
+        if result.steady_amplitude is not None:
+            a = result.steady_amplitude
+            print(f"steady amplitude: y = {a['y'] * 1e3:.4f} mm, psi = {a['psi'] * 1e3:.4f} mrad")
+        print(f"results written to {out}/")
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point; returns the exit code (0 ok, 1 failed computation, 2 bad input)."""
+    parser = _parser()
+    args = parser.parse_args(argv)
+    try:
+        if args.command == "run":
+            return _run(args)
+    except VsoptError as exc:
+        print(f"vsopt: error: {exc}", file=sys.stderr)
+        return exc.exit_code
+    except KeyboardInterrupt:
+        print("vsopt: interrupted", file=sys.stderr)
+        return 130
+    return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
