@@ -46,3 +46,23 @@ EQ16 = {
         "ky5*phi*x5**2",
     ],
 }
+
+
+class Misprint:
+    """A printed term of eq. (16) and what Lagrange's equations give instead."""
+
+    def __init__(self, equation: str, printed: str, corrected: str, kind: str):
+        self.equation, self.printed, self.corrected, self.kind = equation, printed, corrected, kind
+
+    def __repr__(self):
+        return f"{self.equation}: {self.printed} -> {self.corrected} ({self.kind})"
+
+
+#: Every term of eq. (16) that differs from the derivation (README, "eq. (16) audit").
+MISPRINTS = [
+    Misprint("psi", "(Jx - Jy + Jz)*dth*phi", "(Jx - Jy + Jz)*dth*dphi", "coordinate phi printed for its velocity"),
+    Misprint("theta", "(Jx - Jy - Jz)*dpsi*phi", "(Jx - Jy - Jz)*dpsi*dphi", "coordinate phi printed for its velocity"),
+    Misprint("theta", "Jx*ddphi*th**2", "Jx*ddth*phi**2", "phi and theta swapped in the inertia term"),
+    Misprint("phi", "Jz*dpsi*th", "Jz*ddpsi*th", "velocity printed for an acceleration"),
+    Misprint("phi", "by5*dy*x5**2", "by5*dy*x5", "squared length printed for a plain one"),
+]

@@ -27,7 +27,9 @@ from .harmonic import HarmonicResponse
 from .simulate import TimeSeries
 from .spectrum import harmonic_fit
 
-_TINY = 1e-30
+#: Relative regularization of the square roots, so that the metrics stay smooth
+#: (differentiable) on an exactly straight path: a bias of 1e-12 relative.
+_EPS = 1e-24
 
 
 def surface_points(params: Parameters, grid: tuple[int, int] | None = (5, 5), points=None) -> np.ndarray:
@@ -73,18 +75,19 @@ def point_metrics(a, b, e):
     n = a.shape[1]
     E = ca.repmat(e, 1, n)
     ea, eb = _dot(E, a), _dot(E, b)
-    along = ca.sqrt(ea**2 + eb**2 + _TINY)
+    eps = _EPS * (_dot(a, a) + _dot(b, b)) + 1e-300
+    along = ca.sqrt(ea**2 + eb**2 + eps)
     a_t, b_t = a - E * ca.repmat(ea, 3, 1), b - E * ca.repmat(eb, 3, 1)
-    transverse = ca.sqrt(_major_sq(a_t, b_t) + _TINY)
-    major2 = _major_sq(a, b) + _TINY
-    ellipticity = ca.sqrt(_cross_norm2(a, b)) / major2
+    transverse = ca.sqrt(_major_sq(a_t, b_t) + eps)
+    major2 = _major_sq(a, b) + eps
+    ellipticity = ca.sqrt(_cross_norm2(a, b) + eps**2) / major2
     g11, g22, g12 = _dot(a, a), _dot(b, b), _dot(a, b)
     v1 = ca.if_else(g11 >= g22, major2 - g22, g12)
     v2 = ca.if_else(g11 >= g22, g12, major2 - g11)
     u = a * ca.repmat(v1, 3, 1) + b * ca.repmat(v2, 3, 1)
     eu = _dot(E, u)
     u_t = u - E * ca.repmat(eu, 3, 1)
-    direction_error = ca.atan2(ca.sqrt(_dot(u_t, u_t) + _TINY), ca.fabs(eu))
+    direction_error = ca.atan2(ca.sqrt(_dot(u_t, u_t) + _EPS * _dot(u, u) + 1e-300), ca.fabs(eu))
     return {"along": along, "transverse_ratio": transverse / along, "ellipticity": ellipticity, "direction_error": direction_error}
 
 

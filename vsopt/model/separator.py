@@ -45,8 +45,8 @@ class SeparatorModel:
         Lagrange residual, zero on the motion.
     ``ode(x, t, p) -> dx``
         First-order form with x = [q; dq].
-    ``energy(x, p) -> (T, Pi)``
-        Kinetic and potential energy.
+    ``energy(x, p) -> (T, Pi, Phi)``
+        Kinetic and potential energy and the Rayleigh dissipation function.
     ``linear(p) -> (M, C, K, f)``
         Linearization at the static equilibrium x = 0; the force at equilibrium
         is f sin(omega t).
@@ -83,7 +83,7 @@ class SeparatorModel:
         residual = ca.Function("residual", [q, dq, ddq, t, p], [eom.residual], ["q", "dq", "ddq", "t", "p"], ["E"])
         x = ca.vertcat(q, dq)
         ode = ca.Function("ode", [x, t, p], [ca.vertcat(dq, eom.ddq)], ["x", "t", "p"], ["dx"])
-        energy = ca.Function("energy", [x, p], [en.T, en.Pi], ["x", "p"], ["T", "Pi"])
+        energy = ca.Function("energy", [x, p], [en.T, en.Pi, en.Phi], ["x", "p"], ["T", "Pi", "Phi"])
 
         # M, C, K from the unforced residual; the force's dependence on q (R(q) P(t),
         # eq. 15) is parametric excitation, not stiffness, and stays out of K.
