@@ -44,6 +44,7 @@ forced:                       # section 6.2: from rest under the drive
 
 simulation:
   integrator: cvodes          # idas, rk, collocation also available
+  multistep: adams            # cvodes: adams (non-stiff, default) or bdf
   abstol: 1.0e-10
   reltol: 1.0e-8
   output_step: 1 ms

@@ -100,7 +100,8 @@ def build_model(loaded: LoadedConfig) -> SeparatorModel:
 def integrator_settings(loaded: LoadedConfig) -> IntegratorSettings:
     s = loaded.config.simulation
     return IntegratorSettings(
-        plugin=s.integrator, abstol=s.abstol, reltol=s.reltol, max_num_steps=s.max_num_steps, max_angle=s.max_angle
+        plugin=s.integrator, abstol=s.abstol, reltol=s.reltol, max_num_steps=s.max_num_steps, max_angle=s.max_angle,
+        multistep=s.multistep,
     )
 
 

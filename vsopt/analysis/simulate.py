@@ -25,12 +25,16 @@ class IntegratorSettings:
     max_num_steps: int = 100000
     steps_per_sample: int = 4  # fixed-step plugins (rk, collocation) only
     max_angle: float = 0.5  # rad; beyond this the orbit is reported as diverged
+    multistep: str = "adams"  # cvodes: Adams suits this lightly damped, non-stiff oscillator; "bdf" for stiff cases
 
     def options(self) -> dict:
         if self.plugin not in PLUGINS:
             raise ValueError(f"unknown integrator {self.plugin!r}; expected one of {PLUGINS}")
         if self.plugin in ("cvodes", "idas"):
-            return {"abstol": self.abstol, "reltol": self.reltol, "max_num_steps": self.max_num_steps}
+            opts = {"abstol": self.abstol, "reltol": self.reltol, "max_num_steps": self.max_num_steps}
+            if self.plugin == "cvodes":
+                opts["linear_multistep_method"] = self.multistep
+            return opts
         opts = {"number_of_finite_elements": self.steps_per_sample}
         if self.plugin == "collocation":
             opts.update({"interpolation_order": 3, "collocation_scheme": "radau"})
@@ -76,12 +80,13 @@ class Simulator:
         self.model = model
         self.settings = settings or IntegratorSettings()
         self._build = lru_cache(maxsize=8)(self._make_integrator)
+        self._rhs = lru_cache(maxsize=8)(self.model.ode.map)
 
     def _make_integrator(self, duration: float, step: float) -> ca.Function:
         x = ca.SX.sym("x", NX)
         t = ca.SX.sym("t")
         p = ca.SX.sym("p", self.model.ode.size1_in(2))
-        dae = {"x": x, "t": t, "p": p, "ode": self.model.ode(x, t, p)}
+        dae = {"x": x, "t": t, "p": p, "ode": ca.cse(self.model.ode(x, t, p))}
         grid = _time_grid(duration, step)
         name = f"sim_{self.settings.plugin}"
         return ca.integrator(name, self.settings.plugin, dae, 0.0, list(grid[1:]), self.settings.options())
@@ -90,8 +95,12 @@ class Simulator:
         """The (cached) integrator for this grid: F(x0, p) -> xf (12 x n)."""
         return self._build(float(duration), float(step))
 
-    def run(self, params: Parameters, duration: float, step: float, x0=None) -> TimeSeries:
-        """Simulate from ``x0`` (12,; default rest) for ``duration`` s, sampled every ``step`` s."""
+    def run(self, params: Parameters, duration: float, step: float, x0=None, accelerations: bool = True) -> TimeSeries:
+        """Simulate from ``x0`` (12,; default rest) for ``duration`` s, sampled every ``step`` s.
+
+        Accelerations are the model's right-hand side at the samples (exact, not
+        differenced); ``accelerations=False`` skips them (ddq is then NaN).
+        """
         x0 = np.zeros(NX) if x0 is None else np.asarray(x0, dtype=float).ravel()
         F = self.integrator(duration, step)
         try:
@@ -102,9 +111,11 @@ class Simulator:
         X = np.column_stack([x0, xf]).T
         t = _time_grid(duration, step)
         self._check(t, X)
-        rhs = self.model.ode.map(X.shape[0])
-        dX = np.array(rhs(X.T, t[None, :], params.vector())).T
-        return TimeSeries(t=t, q=X[:, :NQ], dq=X[:, NQ:], ddq=dX[:, NQ:])
+        if accelerations:
+            ddq = np.array(self._rhs(X.shape[0])(X.T, t[None, :], params.vector())).T[:, NQ:]
+        else:
+            ddq = np.full((len(t), NQ), np.nan)
+        return TimeSeries(t=t, q=X[:, :NQ], dq=X[:, NQ:], ddq=ddq)
 
     def _check(self, t: np.ndarray, X: np.ndarray) -> None:
         bad = ~np.isfinite(X).all(axis=1)

@@ -46,21 +46,32 @@ def read_yaml(text: str, source: str) -> Any:
         raise ConfigError(source, [f"YAML syntax error{where}: {problem}"]) from None
 
 
-def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
-    """Field names of the sub-model at ``loc`` (for 'did you mean')."""
+def _submodel(model: type[BaseModel], loc: tuple):
+    """The pydantic model that holds the last key of ``loc`` (or None)."""
     current: Any = model
     for part in loc[:-1]:
         if isinstance(part, int):
             continue
         fields = getattr(current, "model_fields", {})
         if part not in fields:
-            return []
+            return None
         ann = fields[part].annotation
         args = getattr(ann, "__args__", ())
         current = next((a for a in (ann, *args) if isinstance(a, type) and issubclass(a, BaseModel)), None)
         if current is None:
-            return []
-    return list(getattr(current, "model_fields", {}))
+            return None
+    return current
+
+
+def _allowed_keys(model: type[BaseModel], loc: tuple) -> list[str]:
+    """Field names of the sub-model at ``loc`` (for 'did you mean')."""
+    return list(getattr(_submodel(model, loc), "model_fields", {}))
+
+
+def _description(model: type[BaseModel], loc: tuple) -> str:
+    fields = getattr(_submodel(model, loc), "model_fields", {})
+    info = fields.get(loc[-1]) if loc else None
+    return f" (expected: {info.description})" if info is not None and info.description else ""
 
 
 def format_validation_error(exc: ValidationError, model: type[BaseModel]) -> list[str]:
@@ -80,8 +91,7 @@ def format_validation_error(exc: ValidationError, model: type[BaseModel]) -> lis
                 msg += f"; expected one of: {', '.join(allowed)}"
             lines.append(msg)
         elif kind == "missing":
-            field_desc = ""
-            lines.append(f"{key}: missing value{field_desc}")
+            lines.append(f"{key}: missing value{_description(model, loc)}")
         else:
             text = err["msg"].removeprefix("Value error, ")
             given = err.get("input")

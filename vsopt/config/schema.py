@@ -152,6 +152,7 @@ class ForcedVibration(Strict):
 
 class Simulation(Strict):
     integrator: Literal["cvodes", "idas", "rk", "collocation"] = "cvodes"
+    multistep: Literal["adams", "bdf"] = Field("adams", description="cvodes linear multistep method")
     abstol: PositiveNumber = 1e-10
     reltol: PositiveNumber = 1e-8
     output_step: Duration = Field(1e-3, description="output sample step, s")

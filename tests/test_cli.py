@@ -1,0 +1,106 @@
+"""The CLI, in-process: outputs, replacement of a previous run, clean errors and exit codes."""
+
+import json
+import re
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from vsopt.cli import main
+
+from conftest import BASELINE, ROOT
+
+SUMMARY_KEYS = {
+    "parameters", "natural_frequencies_hz", "damped_frequencies_hz", "damping_ratios", "modes",
+    "spectrum_peaks_hz", "steady_amplitude", "sieve", "meta",
+}
+SIEVE_KEYS = {"along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg"}
+FIGURES = ["free_time.png", "free_spectrum.png", "forced_time.png", "forced_spectrum.png", "sieve_trajectories.png",
+           "mode_shapes.png", "frequency_response.png"]
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("run") / "baseline"
+    out.mkdir()
+    (out / "stale.txt").write_text("from an earlier run")
+    assert main(["run", str(BASELINE), "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_run_writes_summary(run_dir):
+    s = json.loads((run_dir / "summary.json").read_text())
+    assert SUMMARY_KEYS <= set(s)
+    assert len(s["natural_frequencies_hz"]) == 6 and s["natural_frequencies_hz"] == sorted(s["natural_frequencies_hz"])
+    assert set(s["steady_amplitude"]) == {"x", "y", "z", "psi", "theta", "phi"}
+    assert SIEVE_KEYS <= set(s["sieve"])
+    assert {"vsopt", "casadi", "numpy", "config_hash"} <= set(s["meta"])
+    assert abs(s["steady_amplitude"]["y"] - 1.30e-3) < 0.005e-3
+    assert all(len(m["dominant"]) >= 1 for m in s["modes"])
+
+
+def test_run_writes_figures_timeseries_and_report(run_dir):
+    for name in FIGURES:
+        data = (run_dir / name).read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n" and len(data) > 10000, name
+    with np.load(run_dir / "timeseries.npz", allow_pickle=False) as z:
+        assert z["forced_q"].shape == (10001, 6) and z["free_ddq"].shape == (10001, 6)
+    report = (run_dir / "report.md").read_text()
+    for name in FIGURES:
+        assert f"]({name})" in report
+    assert "only by GC y" in report
+
+
+def test_second_run_replaces_the_folder(run_dir):
+    assert not (run_dir / "stale.txt").exists()
+    assert not any(p.name.startswith(".") for p in run_dir.parent.iterdir())
+
+
+def test_bad_config_exits_2_without_traceback_or_output(tmp_path, capsys):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(BASELINE.read_text().replace("  kz: 189460.3 N/m", "  kz: -1 N/m"))
+    out = tmp_path / "out"
+    assert main(["run", str(bad), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "parameters.kz" in err and "must be >= 0" in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_failed_simulation_exits_1_and_keeps_previous_results(tmp_path, capsys):
+    cfg = tmp_path / "diverge.yaml"
+    cfg.write_text(BASELINE.read_text().replace("  max_num_steps: 100000", "  max_num_steps: 100000\n  max_angle: 1.0e-6"))
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "keep.txt").write_text("previous")
+    assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "diverged" in err and "max_angle" in err and "Traceback" not in err
+    assert [p.name for p in tmp_path.joinpath("out").iterdir()] == ["keep.txt"]
+    assert not any(p.name.startswith(".out") for p in tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("argv", [[], ["fly"], ["run"], ["run", "a.yaml", "--bogus"]], ids=["none", "unknown-command", "no-config", "unknown-flag"])
+def test_bad_arguments_exit_2(argv, capsys):
+    with pytest.raises(SystemExit) as info:
+        main(argv)
+    assert info.value.code == 2
+    assert "usage" in capsys.readouterr().err
+
+
+def test_module_entry_point_reports_missing_file():
+    proc = subprocess.run([sys.executable, "-m", "vsopt", "run", "missing.yaml"], capture_output=True, text=True, cwd=ROOT)
+    assert proc.returncode == 2
+    assert "file not found" in proc.stderr and "Traceback" not in proc.stderr
+
+
+def test_readme_starts_with_the_two_commands():
+    text = (ROOT / "README.md").read_text()
+    block = re.search(r"```(?:bash|sh)?\n(.*?)```", text, re.S).group(1)
+    commands = [c for c in block.strip().splitlines() if c.strip() and not c.startswith("#")]
+    assert len(commands) == 2
+    assert "vsopt run configs/baseline.yaml" in commands[0] and "pip install" in commands[0]
+    assert "pytest" in commands[1] and "pip install" in commands[1]
+    ci = (ROOT / ".ci" / "run").read_text()
+    assert "pytest" in ci
