@@ -50,7 +50,7 @@ def test_run_writes_figures_timeseries_and_report(run_dir):
     report = (run_dir / "report.md").read_text()
     for name in FIGURES:
         assert f"]({name})" in report
-    assert "only by GC y" in report
+    assert "only by GC y" in report and "the largest motion is y" in report
 
 
 def test_second_run_replaces_the_folder(run_dir):
@@ -79,6 +79,15 @@ def test_failed_simulation_exits_1_and_keeps_previous_results(tmp_path, capsys):
     assert "diverged" in err and "max_angle" in err and "Traceback" not in err
     assert [p.name for p in tmp_path.joinpath("out").iterdir()] == ["keep.txt"]
     assert not any(p.name.startswith(".out") for p in tmp_path.iterdir())
+
+
+def test_integrator_failure_names_the_setting(tmp_path, capsys):
+    cfg = tmp_path / "steps.yaml"
+    cfg.write_text(BASELINE.read_text().replace("  max_num_steps: 100000", "  max_num_steps: 5"))
+    assert main(["run", str(cfg), "--out", str(tmp_path / "out"), "--quiet"]) == 1
+    err = capsys.readouterr().err
+    assert "integration failed" in err and "max_num_steps" in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
 
 
 @pytest.mark.parametrize("argv", [[], ["fly"], ["run"], ["run", "a.yaml", "--bogus"]], ids=["none", "unknown-command", "no-config", "unknown-flag"])

@@ -107,7 +107,10 @@ class Simulator:
             xf = np.array(F(x0=x0, p=params.vector())["xf"])
         except RuntimeError as exc:
             last = str(exc).strip().splitlines()[-1] if str(exc).strip() else "unknown error"
-            raise SimulationError(f"the {self.settings.plugin} integration failed: {last}") from None
+            hint = ""
+            if "TOO_MUCH_WORK" in last:
+                hint = f" (max_num_steps = {self.settings.max_num_steps} was reached: raise simulation.max_num_steps)"
+            raise SimulationError(f"the {self.settings.plugin} integration failed: {last}{hint}") from None
         X = np.column_stack([x0, xf]).T
         t = _time_grid(duration, step)
         self._check(t, X)

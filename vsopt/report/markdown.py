@@ -88,12 +88,15 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         unit, k = _UNIT[c]
         ref = f"{REFERENCE_STEADY[c] * k:.3g} {unit}" if (c in REFERENCE_STEADY and beta0) else "-"
         lines.append(f"| {c} | {_fmt(amp[c] * k)} {unit} | {_fmt(harm[c] * k)} {unit} | {ref} |")
-    y_share = amp["y"] / max(amp["x"], amp["y"], amp["z"])
+    # rotations as the displacement they cause at the spring attachment (z1 away from O1)
+    as_length = {c: amp[c] * (1.0 if c in ("x", "y", "z") else p["z1"]) for c in COORDINATES}
+    top = max(as_length, key=as_length.get)
+    second = max((c for c in COORDINATES if c != top), key=as_length.get)
     lines += [
         "",
-        f"Paper: *considerable forced oscillations are available only by GC y*. Here y carries "
-        f"{100 * y_share:.1f} % of the largest translation; the next coordinate is "
-        f"{max((c for c in COORDINATES if c != 'y'), key=lambda c: amp[c] * (1 if c in 'xyz' else p['z1']))}.",
+        f"Paper: *considerable forced oscillations are available only by GC y*. Here the largest motion is "
+        f"{top}; next is {second}, whose motion at the spring attachments (rotations times z1) is "
+        f"{as_length[second] / as_length[top]:.3g} of it.",
         "",
         "## Sifting surface",
         "",
