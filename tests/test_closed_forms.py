@@ -49,7 +49,8 @@ def test_decoupled_free_decay_matches_damped_oscillator(model, params):
     wd = w * np.sqrt(1 - zeta**2)
     y = y0 * np.exp(-zeta * w * ts.t) * (np.cos(wd * ts.t) + zeta / np.sqrt(1 - zeta**2) * np.sin(wd * ts.t))
     np.testing.assert_allclose(ts.q[:, 1], y, atol=1e-8 * y0, err_msg="damped free decay of y")
-    np.testing.assert_allclose(modal_analysis(model, p).damping_ratios.max(), zeta, rtol=1e-10)
+    y_mode = next(m for m in modal_analysis(model, p).modes if m.dominant == ("y",))
+    np.testing.assert_allclose(y_mode.damping_ratio, zeta, rtol=1e-10)
 
 
 def test_decoupled_harmonic_amplitude(harmonic_fn, params):

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import difflib
+from dataclasses import dataclass, field
 import hashlib
 import json
 from pathlib import Path
@@ -132,19 +133,14 @@ def load_config(path: str | Path) -> "LoadedConfig":
     return LoadedConfig(config=config, name=name, source=str(path), text=text)
 
 
+@dataclass(frozen=True)
 class LoadedConfig:
-    """A validated config with its name, source file and hash."""
+    """A validated config with its name, source file and text."""
 
-    __slots__ = ("config", "name", "source", "text")
-
-    def __init__(self, config: Config, name: str, source: str, text: str):
-        object.__setattr__(self, "config", config)
-        object.__setattr__(self, "name", name)
-        object.__setattr__(self, "source", source)
-        object.__setattr__(self, "text", text)
-
-    def __setattr__(self, key, value):
-        raise AttributeError("LoadedConfig is immutable")
+    config: Config
+    name: str
+    source: str
+    text: str = field(repr=False)
 
     @property
     def hash(self) -> str:

@@ -8,7 +8,7 @@ SX is chosen here, once, for the whole model.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import casadi as ca
 import numpy as np
@@ -16,7 +16,7 @@ import numpy as np
 from .energies import SPRING_FRAMES, build_energies, point_displacement
 from .kinematics import get_kinematics
 from .lagrange import derive
-from .parameters import N_PARAMETERS, Parameters
+from .parameters import N_PARAMETERS, PARAMETER_INDEX, Parameters
 
 NQ = 6
 NX = 2 * NQ
@@ -66,7 +66,6 @@ class SeparatorModel:
     energy: ca.Function
     linear: ca.Function
     displacement_point: ca.Function
-    _symbols: dict = field(repr=False, default_factory=dict)
 
     @classmethod
     def build(cls, variant: ModelVariant | None = None) -> "SeparatorModel":
@@ -90,14 +89,14 @@ class SeparatorModel:
         free = eom.residual + eom.force
         zeros = ca.SX.zeros(3 * NQ)
         at_rest = lambda e: ca.substitute(e, ca.vertcat(q, dq, ddq), zeros)  # noqa: E731
-        omega = p[N_PARAMETERS - 1]
+        omega = p[PARAMETER_INDEX["omega"]]
         f_expr = ca.substitute(eom.force, t, (np.pi / 2) / omega)  # Q = f sin(omega t) at rest
         lin_exprs = [at_rest(ca.jacobian(free, v)) for v in (ddq, dq, q)] + [at_rest(f_expr)]
         linear = ca.Function("linear", [p], lin_exprs, ["p"], ["M", "C", "K", "f"])
 
         r = ca.SX.sym("r", 3)
         disp = ca.Function("displacement", [q, p, r], [point_displacement(q, p, r, kin)], ["q", "p", "r"], ["d"])
-        return cls(variant, residual, ode, energy, linear, disp, {"q": q, "dq": dq, "ddq": ddq, "t": t, "p": p})
+        return cls(variant, residual, ode, energy, linear, disp)
 
     # numeric conveniences -------------------------------------------------
     def linearize(self, params: Parameters) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

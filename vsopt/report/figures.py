@@ -25,34 +25,35 @@ def _save(fig, path: Path) -> str:
     return path.name
 
 
-def time_histories(ts: TimeSeries, title: str, path: Path) -> str:
+def _six_panels(title: str, xlabel: str, draw, path: Path) -> str:
+    """One panel a coordinate (translations left, rotations right); ``draw(ax, i, c)`` fills each."""
     fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
     for i, (ax, c) in enumerate(zip(axes.T.ravel(), COORDINATES)):
-        ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7)
+        draw(ax, i, c)
         ax.set_ylabel(LABELS[c])
         ax.grid(alpha=0.3)
     for ax in axes[-1]:
-        ax.set_xlabel("t [s]")
+        ax.set_xlabel(xlabel)
     fig.suptitle(title)
     return _save(fig, path)
 
 
+def time_histories(ts: TimeSeries, title: str, path: Path) -> str:
+    return _six_panels(title, "t [s]", lambda ax, i, c: ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7), path)
+
+
 def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 80.0) -> str:
-    fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
     keep = spec.frequency_hz <= f_max
-    for i, (ax, c) in enumerate(zip(axes.T.ravel(), COORDINATES)):
+
+    def draw(ax, i, c):
         ax.plot(spec.frequency_hz[keep], spec.amplitude[keep, i] * SCALE, lw=0.8)
         for fn in natural_hz:
             ax.axvline(fn, color="0.6", ls="--", lw=0.6)
         for f, a in spec.peaks[c]:
             if f <= f_max:
                 ax.annotate(f"{f:.2f}", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points")
-        ax.set_ylabel(LABELS[c])
-        ax.grid(alpha=0.3)
-    for ax in axes[-1]:
-        ax.set_xlabel("f [Hz]  (dashed: undamped natural frequencies)")
-    fig.suptitle(title)
-    return _save(fig, path)
+
+    return _six_panels(title, "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path) -> str:
