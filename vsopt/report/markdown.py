@@ -114,9 +114,9 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         f"| largest direction error | {g['direction_error_max_deg']:.3f} deg |",
         "",
         "Paper: *the trajectory of the sifting surface is steady and rectilinear*. The ellipticity stays "
-        f"{'below 0.1, so the paths are nearly straight lines' if g['ellipticity_max'] < 0.1 else 'above 0.1: the paths are visibly elliptic'}; "
-        f"but the rocking psi makes the along amplitude vary by {100 * g['along_spread']:.0f} % across the surface and "
-        f"tilts the paths by up to {g['direction_error_max_deg']:.1f} deg, which is what the optimizer addresses.",
+        f"{'below 0.1, so the paths are nearly straight lines' if g['ellipticity_max'] < 0.1 else 'above 0.1: the paths are visibly elliptic'}, and "
+        f"the rotations of the frame make the along amplitude vary by {100 * g['along_spread']:.0f} % across the "
+        f"surface and tilt the paths by up to {g['direction_error_max_deg']:.1f} deg, which is what the optimizer addresses.",
         "",
         "## Frequency response",
         "",
