@@ -13,8 +13,9 @@ from polynomial import monomial_coefficients
 
 from vsopt.analysis.modal import modal_analysis
 from vsopt.model import PARAMETER_NAMES
+from vsopt.reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
 
-REFERENCE_HZ = [("3.307", 0), ("17.51", 1), ("19.48", 2), ("36.55", 3), ("41.33", 4), ("65.30", 5)]
+REFERENCE_HZ = [(text, i) for i, text in enumerate(NATURAL_FREQUENCIES_HZ)]
 
 
 def half_unit(text: str) -> float:
@@ -29,7 +30,10 @@ def test_natural_frequencies_of_the_paper(model, params, text, index):
     assert abs(f - float(text)) <= half_unit(text), f"natural frequency {index + 1}: {f:.5f} Hz vs {text} Hz (paper parameters)"
 
 
-@pytest.mark.parametrize("coord,text,scale", [("y", "1.30", 1e-3), ("psi", "0.53", 1e-3)], ids=["y", "psi"])
+STEADY = [(c, text, 1e-3) for c, (text, _unit) in STEADY_AMPLITUDE.items()]  # mm and mrad
+
+
+@pytest.mark.parametrize("coord,text,scale", STEADY, ids=[c for c, _, _ in STEADY])
 def test_steady_amplitudes_of_the_paper_drive(baseline_result, coord, text, scale):
     amp = baseline_result.steady_amplitude[coord]
     assert abs(amp / scale - float(text)) <= half_unit(text), f"steady amplitude of {coord}: {amp:.4g} vs {text}e-3 (section 6.2)"

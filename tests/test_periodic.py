@@ -6,7 +6,6 @@ import pytest
 from vsopt.analysis.harmonic import harmonic_response
 from vsopt.analysis.simulate import Simulator
 from vsopt.periodic import Collocation, MultipleShooting
-from vsopt.periodic.base import harmonic_states
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +37,7 @@ def test_collocation_agrees_with_shooting(model, case, scheme):
 
 def test_periodic_orbit_is_the_harmonic_solution_up_to_nonlinear_terms(case):
     p, h, orbit = case
-    lin = harmonic_states(h, orbit.tau)
+    lin = h.states(orbit.t)
     scale = np.array([1, 1, 1, p.z1, p.z1, p.z1])
     err = np.abs((orbit.x[:, :6] - lin[:, :6]) * scale).max() / np.abs(h.X[1])
     bound = np.abs(h.X[3:]).max()  # nonlinear terms are products with the angles

@@ -40,15 +40,13 @@ class _Progress:
 
 
 def _run(args) -> int:
-    from .analysis.pipeline import run_analysis
+    from .analysis.pipeline import run_analysis, stage_count
     from .config import load_config
     from .report import write_analysis
 
     loaded = load_config(args.config)
     out = Path(args.out) if args.out else Path("results") / loaded.name
-    cfg = loaded.config
-    stages = 3 + (cfg.free is not None) + (cfg.forced is not None) + 1
-    progress = _Progress(stages, args.quiet)
+    progress = _Progress(stage_count(loaded.config) + 1, args.quiet)  # + writing results
     try:
         result = run_analysis(loaded, progress)
         progress("writing results")

@@ -53,9 +53,10 @@ class HarmonicResponse:
     def amplitude_dict(self) -> dict[str, float]:
         return dict(zip(COORDINATES, map(float, self.amplitude)))
 
-    def at(self, t: np.ndarray) -> np.ndarray:
-        """q(t) (n, 6) of the steady response."""
-        return np.real(np.exp(1j * self.omega * np.asarray(t))[:, None] * self.X[None, :])
+    def states(self, t: np.ndarray) -> np.ndarray:
+        """x = [q; dq] (n, 12) of the steady response at times t."""
+        e = np.exp(1j * self.omega * np.asarray(t))[:, None] * self.X[None, :]
+        return np.hstack([np.real(e), np.real(1j * self.omega * e)])
 
 
 def harmonic_response(harmonic: ca.Function, params: Parameters) -> HarmonicResponse:

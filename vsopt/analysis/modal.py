@@ -37,6 +37,14 @@ class Mode:
 @dataclass(frozen=True)
 class ModalResult:
     modes: tuple[Mode, ...]
+    mass: np.ndarray  # M at equilibrium (6, 6)
+    vectors: np.ndarray  # mass-normalized undamped shapes, one a column (6, 6)
+
+    def modal_displacements(self, x0: np.ndarray) -> np.ndarray:
+        """|eta_j(0)| + |deta_j(0)| of each mode for a start x0 = [q; dq] (12,)."""
+        n = self.mass.shape[0]
+        Vm = self.vectors.T @ self.mass
+        return np.abs(Vm @ x0[:n]) + np.abs(Vm @ x0[n:])
 
     @property
     def natural_frequencies_hz(self) -> np.ndarray:
@@ -111,4 +119,4 @@ def modal_analysis(model: SeparatorModel, params: Parameters) -> ModalResult:
                 dominant=dominant,
             )
         )
-    return ModalResult(tuple(modes))
+    return ModalResult(tuple(modes), mass=M, vectors=V)

@@ -11,7 +11,7 @@ from ..config.loader import LoadedConfig
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, ModelVariant, SeparatorModel
 from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_function, frequency_response, harmonic_response
-from .modal import ModalResult, modal_analysis, undamped_modes
+from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
 from .simulate import IntegratorSettings, Simulator, TimeSeries
 from .spectrum import amplitude_spectrum, find_peaks, harmonic_fit
@@ -52,11 +52,9 @@ def spectrum_of(ts: TimeSeries, length: float, rel_height: float = 0.01) -> Spec
     return Spectrum(frequency_hz=f, amplitude=P, peaks=peaks)
 
 
-def excited_modes(model: SeparatorModel, params: Parameters, x0: np.ndarray) -> np.ndarray:
+def excited_modes(modal: ModalResult, x0: np.ndarray) -> np.ndarray:
     """Which undamped modes a free-vibration start excites (bool, ascending frequency)."""
-    M, _, K, _ = model.linearize(params)
-    _, V = undamped_modes(M, K)
-    eta = np.abs(V.T @ M @ x0[:NQ]) + np.abs(V.T @ M @ x0[NQ:])
+    eta = modal.modal_displacements(x0)
     return eta >= EXCITED_SHARE * eta.max() if eta.max() > 0 else np.zeros(len(eta), bool)
 
 
@@ -112,6 +110,11 @@ def steady_amplitudes(steady: TimeSeries, omega: float) -> dict[str, float]:
     return dict(zip(COORDINATES, map(float, amp)))
 
 
+def stage_count(config) -> int:
+    """How many progress messages :func:`run_analysis` sends for ``config``."""
+    return 3 + (config.free is not None) + (config.forced is not None)
+
+
 def run_analysis(loaded: LoadedConfig, progress: Progress | None = None) -> AnalysisResult:
     """Run every analysis the config asks for.
 
@@ -152,7 +155,7 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None) -> Anal
         free = sim.run(params.replace(e=0.0), cfg.free.duration, dt, x0)
         spec = spectrum_of(free, length)
         out.update(free=free, free_spectrum=spec,
-                   free_peaks_vs_modal=match_peaks(modal, spec, excited_modes(model, params, x0)))
+                   free_peaks_vs_modal=match_peaks(modal, spec, excited_modes(modal, x0)))
     if cfg.forced is not None:
         step("forced vibration")
         forced = sim.run(params, cfg.forced.duration, dt)

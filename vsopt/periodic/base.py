@@ -16,7 +16,7 @@ import numpy as np
 from ..analysis.harmonic import HarmonicResponse
 from ..errors import SimulationError
 from ..model.parameters import PARAMETER_INDEX, Parameters
-from ..model.separator import NX, SeparatorModel
+from ..model.separator import SeparatorModel
 
 
 def scaled_ode(model: SeparatorModel, x, tau, p):
@@ -62,36 +62,35 @@ class Transcription:
     def node_tau(self) -> np.ndarray:  # pragma: no cover - interface
         raise NotImplementedError
 
-    def guess(self, harmonic: HarmonicResponse) -> np.ndarray:  # pragma: no cover - interface
+    def guess_tau(self) -> np.ndarray:  # pragma: no cover - interface
+        """Scaled times of the unknowns' states, in the order of w (for the harmonic guess)."""
         raise NotImplementedError
 
     # -- shared -------------------------------------------------------------
-    def solver(self) -> ca.Function:
+    def guess(self, harmonic: HarmonicResponse) -> np.ndarray:
+        """The harmonic solution at the unknowns' times, as w."""
+        return harmonic.states(self.guess_tau() * 2 * np.pi / harmonic.omega).ravel()
+
+    def _functions(self) -> tuple[ca.Function, ca.Function]:
+        """(rootfinder, nodes): built once per transcription."""
         if self._solver is None:
             w = ca.SX.sym("w", self.n_unknowns())
             p = ca.SX.sym("p", self.model.linear.size1_in(0))
-            g = ca.Function(f"periodic_{self.name}_g", [w, p], [self.equations(w, p)])
-            self._solver = ca.rootfinder(f"periodic_{self.name}", "newton", g, {"abstol": 1e-12, "max_iter": 30, "error_on_fail": True})
+            g = self.equations(w, p)
+            gf = ca.Function(f"periodic_{self.name}_g", [w, p], [g])
+            solver = ca.rootfinder(f"periodic_{self.name}", "newton", gf, {"abstol": 1e-12, "max_iter": 30, "error_on_fail": True})
+            nodes = ca.Function(f"periodic_{self.name}_nodes", [w, p], [self.node_states(w), ca.norm_inf(g)])
+            self._solver = (solver, nodes)
         return self._solver
 
+    def solver(self) -> ca.Function:
+        return self._functions()[0]
+
     def solve(self, params: Parameters, harmonic: HarmonicResponse) -> PeriodicOrbit:
+        solver, nodes = self._functions()
         try:
-            w = np.array(self.solver()(self.guess(harmonic), params.vector())).ravel()
+            w = np.array(solver(self.guess(harmonic), params.vector())).ravel()
         except RuntimeError as exc:
             raise SimulationError(f"the periodic orbit ({self.name}) did not converge: {str(exc).strip().splitlines()[-1]}") from None
-        w_sym = ca.SX.sym("w", self.n_unknowns())
-        p_sym = ca.SX.sym("p", self.model.linear.size1_in(0))
-        f = ca.Function("nodes", [w_sym, p_sym], [self.node_states(w_sym), ca.norm_inf(self.equations(w_sym, p_sym))])
-        X, res = f(w, params.vector())
+        X, res = nodes(w, params.vector())
         return PeriodicOrbit(tau=self.node_tau(), x=np.array(X).T, omega=params.omega, residual=float(res))
-
-
-def harmonic_states(harmonic: HarmonicResponse, tau: np.ndarray) -> np.ndarray:
-    """x = [q; dq] (n, 12) of the harmonic solution at tau."""
-    t = tau * 2 * np.pi / harmonic.omega
-    e = np.exp(1j * harmonic.omega * t)[:, None]
-    q = np.real(e * harmonic.X[None])
-    dq = np.real(1j * harmonic.omega * e * harmonic.X[None])
-    return np.hstack([q, dq])
-
-

@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.separator import NX
-from .base import Transcription, harmonic_states, scaled_ode
+from .base import Transcription, scaled_ode
 
 
 def collocation_coefficients(degree: int, scheme: str):
@@ -63,7 +63,6 @@ class Collocation(Transcription):
     def node_states(self, w):
         return self._blocks(w)[0:NX, :]
 
-    def guess(self, harmonic) -> np.ndarray:
+    def guess_tau(self) -> np.ndarray:
         k = np.arange(self.N)[:, None]
-        tau = ((k + self.tau_c[None, :]) / self.N).ravel()
-        return harmonic_states(harmonic, tau).ravel()
+        return ((k + self.tau_c[None, :]) / self.N).ravel()

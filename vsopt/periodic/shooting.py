@@ -6,7 +6,7 @@ import casadi as ca
 import numpy as np
 
 from ..model.separator import NX
-from .base import Transcription, harmonic_states, scaled_ode
+from .base import Transcription, scaled_ode
 
 
 class MultipleShooting(Transcription):
@@ -42,5 +42,5 @@ class MultipleShooting(Transcription):
     def node_states(self, w):
         return ca.reshape(w, NX, self.N)
 
-    def guess(self, harmonic) -> np.ndarray:
-        return harmonic_states(harmonic, self.node_tau()).ravel()
+    def guess_tau(self) -> np.ndarray:
+        return self.node_tau()

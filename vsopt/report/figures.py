@@ -13,9 +13,9 @@ import numpy as np  # noqa: E402
 from ..analysis.pipeline import AnalysisResult, Spectrum  # noqa: E402
 from ..analysis.simulate import TimeSeries  # noqa: E402
 from ..model.parameters import COORDINATES  # noqa: E402
+from .units import DISPLAY_UNIT, SCALE, SYMBOL  # noqa: E402
 
-LABELS = {"x": "x [mm]", "y": "y [mm]", "z": "z [mm]", "psi": "ψ [mrad]", "theta": "θ [mrad]", "phi": "φ [mrad]"}
-SCALE = 1e3  # m -> mm and rad -> mrad
+LABELS = {c: f"{SYMBOL[c]} [{DISPLAY_UNIT[c]}]" for c in COORDINATES}
 
 
 def _save(fig, path: Path) -> str:
@@ -91,7 +91,7 @@ def mode_shapes(r: AnalysisResult, path: Path) -> str:
     fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharey=True)
     for ax, mode in zip(axes.ravel(), r.modal.modes):
         ax.bar(range(6), mode.energy_share, color="C0")
-        ax.set_xticks(range(6), ["x", "y", "z", "ψ", "θ", "φ"])
+        ax.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
         ax.set_title(f"{mode.frequency_hz:.2f} Hz, ζ = {mode.damping_ratio:.3f}", fontsize=10)
         ax.set_ylim(0, 1.05)
     axes[0, 0].set_ylabel("kinetic-energy share")
@@ -105,7 +105,7 @@ def frequency_response(r: AnalysisResult, path: Path) -> str:
     f, A = r.frf.frequency_hz, r.frf.amplitude
     for i, c in enumerate(COORDINATES):
         ax = axes[0] if i < 3 else axes[1]
-        ax.semilogy(f, np.maximum(A[:, i] * SCALE, 1e-12), label=LABELS[c].split()[0])
+        ax.semilogy(f, np.maximum(A[:, i] * SCALE, 1e-12), label=SYMBOL[c])
     fe = r.params.omega / (2 * np.pi)
     for ax, unit in zip(axes, ("mm", "mrad")):
         for fn in r.modal.natural_frequencies_hz:

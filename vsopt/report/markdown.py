@@ -5,13 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..model.parameters import COORDINATES
-
-#: Reference natural frequencies at beta = 0 from the paper's parameters (issue #2).
-REFERENCE_HZ = (3.307, 17.51, 19.48, 36.55, 41.33, 65.30)
-#: Reference steady amplitudes at the paper's drive (issue #2).
-REFERENCE_STEADY = {"y": 1.30e-3, "psi": 0.53e-3}
-
-_UNIT = {"x": ("mm", 1e3), "y": ("mm", 1e3), "z": ("mm", 1e3), "psi": ("mrad", 1e3), "theta": ("mrad", 1e3), "phi": ("mrad", 1e3)}
+from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
+from .units import DISPLAY_UNIT, SCALE
 
 
 def _fmt(v: float, digits: int = 4) -> str:
@@ -36,7 +31,7 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
     ]
     beta0 = abs(p["beta"]) < 1e-12
     for i, m in enumerate(s["modes"]):
-        ref = f"{REFERENCE_HZ[i]:.4g}" if beta0 else "-"
+        ref = NATURAL_FREQUENCIES_HZ[i] if beta0 else "-"
         lines.append(
             f"| {i + 1} | {m['frequency_hz']:.4f} | {ref} | {m['damped_frequency_hz']:.4f} | "
             f"{m['damping_ratio']:.4f} | {', '.join(m['dominant'])} |"
@@ -85,9 +80,9 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "|---|---|---|---|",
     ]
     for c in COORDINATES:
-        unit, k = _UNIT[c]
-        ref = f"{REFERENCE_STEADY[c] * k:.3g} {unit}" if (c in REFERENCE_STEADY and beta0) else "-"
-        lines.append(f"| {c} | {_fmt(amp[c] * k)} {unit} | {_fmt(harm[c] * k)} {unit} | {ref} |")
+        unit = DISPLAY_UNIT[c]
+        ref = " ".join(STEADY_AMPLITUDE[c]) if (c in STEADY_AMPLITUDE and beta0) else "-"
+        lines.append(f"| {c} | {_fmt(amp[c] * SCALE)} {unit} | {_fmt(harm[c] * SCALE)} {unit} | {ref} |")
     # rotations as the displacement they cause at the spring attachment (z1 away from O1)
     as_length = {c: amp[c] * (1.0 if c in ("x", "y", "z") else p["z1"]) for c in COORDINATES}
     top = max(as_length, key=as_length.get)
