@@ -46,6 +46,8 @@ def _run(args) -> int:
 
     loaded = load_config(args.config)
     out = Path(args.out) if args.out else Path("results") / loaded.name
+    if loaded.config.optimize is not None:
+        return _optimize(loaded, out, args.quiet)
     progress = _Progress(stage_count(loaded.config) + 1, args.quiet)  # + writing results
     try:
         result = run_analysis(loaded, progress)
@@ -60,6 +62,34 @@ def _run(args) -> int:
             a = result.steady_amplitude
             print(f"steady amplitude: y = {a['y'] * 1e3:.4f} mm, psi = {a['psi'] * 1e3:.4f} mrad")
         print(f"results written to {out}/")
+    return 0
+
+
+def _optimize(loaded, out: Path, quiet: bool) -> int:
+    from .optimize.run import run_optimization, stage_count
+    from .report.optimization import write_optimization
+
+    progress = _Progress(stage_count(loaded.config) + 1, quiet)
+    try:
+        result = run_optimization(loaded, progress)
+        progress("writing results")
+        write_optimization(result, out)
+    finally:
+        progress.close()
+    v = result.verification
+    if not quiet:
+        g0, g1 = result.baseline.sieve.as_dict(), result.optimized.sieve.as_dict()
+        for name, s in result.solutions.items():
+            print(f"{name} path: {s.best.status}, {s.best.iterations} iterations, {s.best.seconds:.2f} s, objective {s.best.objective:.6g}")
+        print("design: " + ", ".join(f"{k} = {val:.6g}" for k, val in result.final.design_dict().items()))
+        print(f"along amplitude {g0['along_mean'] * 1e3:.4f} -> {g1['along_mean'] * 1e3:.4f} mm, "
+              f"transverse ratio {g0['transverse_ratio_max']:.4f} -> {g1['transverse_ratio_max']:.4f}")
+        print(f"verification by simulation: {'passed' if v['passed'] else 'FAILED'} "
+              f"(along amplitude differs by {v['differences']['along_mean_rel']:.2e})")
+        print(f"results written to {out}/")
+    if not v["passed"]:
+        print(f"vsopt: error: the optimum failed its verification (see {out}/summary.json, 'verification')", file=sys.stderr)
+        return 1
     return 0
 
 

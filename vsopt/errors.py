@@ -20,3 +20,7 @@ class ConfigError(VsoptError):
 
 class SimulationError(VsoptError):
     """An integration that failed or diverged."""
+
+
+class OptimizationError(VsoptError):
+    """An optimization that did not converge or is infeasible; nothing is reported as optimized."""

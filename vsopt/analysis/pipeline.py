@@ -115,7 +115,7 @@ def stage_count(config) -> int:
     return 3 + (config.free is not None) + (config.forced is not None)
 
 
-def run_analysis(loaded: LoadedConfig, progress: Progress | None = None) -> AnalysisResult:
+def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: SeparatorModel | None = None) -> AnalysisResult:
     """Run every analysis the config asks for.
 
     Examples
@@ -129,7 +129,7 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None) -> Anal
     cfg = loaded.config
     params = loaded.parameters()
     step("building the CasADi model")
-    model = build_model(loaded)
+    model = model if model is not None else build_model(loaded)
     harmonic_fn = build_harmonic_function(model)
     points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
 

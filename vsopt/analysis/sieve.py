@@ -67,7 +67,7 @@ def _major_sq(u, v):
     """Squared major semi-axis of the ellipse u cos + v sin (columns are points)."""
     S = _dot(u, u) + _dot(v, v)
     P2 = _cross_norm2(u, v)
-    return 0.5 * (S + ca.sqrt(ca.fmax(S**2 - 4 * P2, 0)))
+    return 0.5 * (S + ca.sqrt(ca.fmax(S**2 - 4 * P2, 0) + _EPS * S**2 + 1e-300))
 
 
 def point_metrics(a, b, e):

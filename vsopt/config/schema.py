@@ -7,11 +7,12 @@ say the unit.
 
 from __future__ import annotations
 
+import difflib
 from typing import Annotated, Literal, Optional
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from ..model.parameters import COORDINATES
+from ..model.parameters import COORDINATES, PARAMETERS
 from .units import to_si
 
 
@@ -199,3 +200,123 @@ class Config(Strict):
     simulation: Simulation = Field(default_factory=Simulation)
     sieve: SieveGrid = Field(default_factory=SieveGrid)
     frequency_response: FrequencyResponse = Field(default_factory=FrequencyResponse)
+    optimize: Optional["Optimize"] = None
+
+    @model_validator(mode="after")
+    def _verification_needs_forced(self):
+        if self.optimize is not None and self.forced is None:
+            raise ValueError("an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation")
+        return self
+
+
+# -- the design problem (issue 3) ------------------------------------------------
+
+PARAMETER_UNITS = {q.name: q.unit for q in PARAMETERS}
+
+
+class DesignVariable(Strict):
+    """One model parameter set free between bounds (SI after loading)."""
+
+    lower: float = Field(description="lower bound, in the parameter's unit (units allowed)")
+    upper: float = Field(description="upper bound, in the parameter's unit (units allowed)")
+    initial: Optional[float] = Field(None, description="start value (default: the config's value, clipped to the bounds)")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.lower < self.upper:
+            raise ValueError(f"lower ({self.lower:.6g}) must be below upper ({self.upper:.6g})")
+        if self.initial is not None and not self.lower <= self.initial <= self.upper:
+            raise ValueError(f"initial ({self.initial:.6g}) must lie within [{self.lower:.6g}, {self.upper:.6g}]")
+        return self
+
+
+def _design_variables(v):
+    """Convert each variable's bounds with the unit of the parameter it names."""
+    if not isinstance(v, dict) or not v:
+        raise ValueError("expected a non-empty mapping of parameter names to {lower, upper[, initial]}")
+    out = {}
+    for name, spec in v.items():
+        if name not in PARAMETER_UNITS:
+            hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
+            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+            raise ValueError(f"unknown parameter {name!r}{extra}; expected one of {', '.join(PARAMETER_UNITS)}")
+        if not isinstance(spec, dict):
+            raise ValueError(f"{name}: expected a mapping with lower, upper and optionally initial, got {spec!r}")
+        conv = {}
+        for key, val in spec.items():
+            if key in ("lower", "upper", "initial") and val is not None:
+                try:
+                    conv[key] = to_si(val, PARAMETER_UNITS[name])
+                except ValueError as exc:
+                    raise ValueError(f"{name}.{key}: {exc}") from None
+            else:
+                conv[key] = val
+        out[name] = conv
+    return out
+
+
+class Objective(Strict):
+    """minimize  -along_mean / along_reference + weights x (mean squared transverse ratio, ellipticity; spread^2)."""
+
+    along_reference: PositiveLength = Field(1e-3, description="amplitude that scales the objective, m")
+    transverse_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the mean squared transverse ratio")
+    ellipticity_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the mean squared ellipticity")
+    spread_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the squared along-amplitude spread")
+
+
+class Limits(Strict):
+    """Constraints of the design problem; a limit set to null is dropped."""
+
+    transverse_ratio: Optional[_quantity("1", positive=True)] = Field(0.05, description="max transverse/along at every point")
+    ellipticity: Optional[_quantity("1", positive=True)] = Field(0.05, description="max minor/major semi-axis at every point")
+    along_spread: Optional[_quantity("1", positive=True)] = Field(0.10, description="max (max - min)/mean of the along amplitude")
+    along_min: Optional[PositiveLength] = Field(None, description="min along amplitude at every point, m")
+    frequency_margin: Optional[Annotated[float, Field(gt=0, lt=1)]] = Field(
+        0.20, description="every natural frequency at least this fraction away from the excitation frequency"
+    )
+    max_angle: Optional[_quantity("rad", positive=True)] = Field(
+        0.08726646259971647, description="|psi|, |theta|, |phi| on the orbit (small-angle assumption), rad"
+    )
+    amplitude: _state_map(_POS_UNITS) = Field(default_factory=dict, description="max amplitude per coordinate")
+    foundation_force: Optional[_quantity("N", positive=True)] = Field(
+        None, description="max resultant dynamic force of the springs and coupling on the foundation, N"
+    )
+
+
+class Periodic(Strict):
+    """Transcription of the periodic orbit used by the periodic path."""
+
+    transcription: Literal["collocation", "shooting"] = "collocation"
+    intervals: Optional[Annotated[int, Field(ge=4, le=400)]] = Field(None, description="default 40 (collocation), 20 (shooting)")
+    degree: Annotated[int, Field(ge=1, le=9)] = 3
+    scheme: Literal["radau", "legendre"] = "radau"
+
+
+class Solver(Strict):
+    max_iter: Annotated[int, Field(gt=0)] = 500
+    tol: PositiveNumber = 1e-8
+    multistart: Annotated[int, Field(ge=0, le=1000)] = Field(0, description="extra starts sampled in the bounds")
+    seed: int = 0
+    print_level: Annotated[int, Field(ge=0, le=12)] = 0
+
+
+class Verification(Strict):
+    along_rtol: PositiveNumber = Field(2e-3, description="re-simulated vs optimized along amplitude, relative")
+    ratio_atol: PositiveNumber = Field(2e-3, description="re-simulated vs optimized transverse ratio and ellipticity, absolute")
+
+
+class Optimize(Strict):
+    """The design problem: variables, objective, limits, evaluation path, solver."""
+
+    variables: Annotated[dict[str, DesignVariable], BeforeValidator(_design_variables)]
+    objective: Objective = Field(default_factory=Objective)
+    limits: Limits = Field(default_factory=Limits)
+    path: Literal["harmonic+periodic", "harmonic", "periodic"] = Field(
+        "harmonic+periodic", description="harmonic, periodic, or harmonic then periodic refinement"
+    )
+    periodic: Periodic = Field(default_factory=Periodic)
+    solver: Solver = Field(default_factory=Solver)
+    verification: Verification = Field(default_factory=Verification)
+
+
+Config.model_rebuild()

@@ -52,7 +52,12 @@ class Transcription:
     def n_unknowns(self) -> int:  # pragma: no cover - interface
         raise NotImplementedError
 
+    @property
+    def intervals(self) -> int:
+        return self.N
+
     def equations(self, w, p):  # pragma: no cover - interface
+        """Residual (zero on the orbit); ``p`` one parameter column, or one per interval."""
         raise NotImplementedError
 
     def node_states(self, w) -> ca.SX:  # pragma: no cover - interface

@@ -46,19 +46,29 @@ class Collocation(Transcription):
     def _blocks(self, w):
         return ca.reshape(w, NX * (self.d + 1), self.N)
 
-    def equations(self, w, p):
-        h = 1.0 / self.N
-        W = self._blocks(w)
-        g = []
-        for k in range(self.N):
-            Xk = [W[NX * r : NX * (r + 1), k] for r in range(self.d + 1)]
+    def _interval(self) -> ca.Function:
+        """Residual of one interval: collocation equations and continuity into the next start."""
+        if getattr(self, "_interval_fn", None) is None:
+            h = 1.0 / self.N
+            Wk = ca.SX.sym("Wk", NX * (self.d + 1))
+            nxt = ca.SX.sym("next", NX)
+            k = ca.SX.sym("k")
+            p = ca.SX.sym("p", self.model.linear.size1_in(0))
+            Xk = [Wk[NX * r : NX * (r + 1)] for r in range(self.d + 1)]
+            g = []
             for j in range(1, self.d + 1):
                 slope = sum(self.C[r, j] * Xk[r] for r in range(self.d + 1))
-                tau = (k + self.tau_c[j]) * h
-                g.append(slope - h * scaled_ode(self.model, Xk[j], tau, p))
-            end = sum(self.D[r] * Xk[r] for r in range(self.d + 1))
-            g.append(end - W[0:NX, (k + 1) % self.N])
-        return ca.vertcat(*g)
+                g.append(slope - h * scaled_ode(self.model, Xk[j], (k + self.tau_c[j]) * h, p))
+            g.append(sum(self.D[r] * Xk[r] for r in range(self.d + 1)) - nxt)
+            self._interval_fn = ca.Function("collocation_interval", [Wk, nxt, k, p], [ca.vertcat(*g)])
+        return self._interval_fn
+
+    def equations(self, w, p):
+        W = self._blocks(w)
+        nxt = ca.horzcat(W[0:NX, 1:], W[0:NX, 0])
+        ks = ca.DM(np.arange(self.N)).T
+        P = p if p.shape[1] == self.N else ca.repmat(p, 1, self.N)
+        return ca.vec(self._interval().map(self.N)(W, nxt, ks, P))
 
     def node_states(self, w):
         return self._blocks(w)[0:NX, :]

@@ -34,7 +34,7 @@ class MultipleShooting(Transcription):
     def equations(self, w, p):
         X = ca.reshape(w, NX, self.N)
         taus = ca.DM(self.node_tau()).T
-        P = ca.vertcat(ca.repmat(p, 1, self.N), taus)
+        P = ca.vertcat(p if p.shape[1] == self.N else ca.repmat(p, 1, self.N), taus)
         end = self.step.map(self.N)(x0=X, p=P)["xf"]
         nxt = ca.horzcat(X[:, 1:], X[:, 0])
         return ca.vec(end - nxt)

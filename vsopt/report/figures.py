@@ -56,7 +56,7 @@ def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 8
     return _six_panels(title, "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
 
 
-def sieve_trajectories(r: AnalysisResult, path: Path) -> str:
+def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
     """Point trajectories over one period in the plane of the excitation, enlarged about each point."""
     m = r.sieve if r.sieve is not None else r.sieve_harmonic
     beta = r.params.beta
@@ -81,7 +81,7 @@ def sieve_trajectories(r: AnalysisResult, path: Path) -> str:
     axes[1].legend(fontsize=8)
     g = m.as_dict()
     fig.suptitle(
-        f"sieve: along {g['along_mean'] * 1e3:.3f} mm, spread {g['along_spread']:.3f}, "
+        f"{label}: along {g['along_mean'] * 1e3:.3f} mm, spread {g['along_spread']:.3f}, "
         f"transverse ratio <= {g['transverse_ratio_max']:.3f}, ellipticity <= {g['ellipticity_max']:.3f}"
     )
     return _save(fig, path)
