@@ -44,3 +44,29 @@ def baseline_result(baseline):
     from vsopt.analysis.pipeline import run_analysis
 
     return run_analysis(baseline)
+
+
+OPTIMIZE = ROOT / "configs" / "optimize.yaml"
+
+
+def write_config(folder: Path, name: str, base: Path = OPTIMIZE, **sections) -> Path:
+    """A config derived from ``base``: each keyword replaces (dict: updates) one top-level section."""
+    import yaml
+
+    data = yaml.safe_load(base.read_text())
+    for key, value in sections.items():
+        if isinstance(value, dict) and isinstance(data.get(key), dict):
+            data[key] = {**data[key], **value}
+        else:
+            data[key] = value
+    data["name"] = name
+    path = Path(folder) / f"{name}.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.fixture(scope="session")
+def optimize_variables():
+    import yaml
+
+    return yaml.safe_load(OPTIMIZE.read_text())["optimize"]["variables"]

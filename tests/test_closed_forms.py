@@ -5,7 +5,7 @@ import pytest
 
 from vsopt.analysis.harmonic import harmonic_response
 from vsopt.analysis.modal import modal_analysis
-from vsopt.analysis.sieve import evaluate_metrics
+from vsopt.analysis.sieve import _EPS, evaluate_metrics
 from vsopt.analysis.simulate import IntegratorSettings, Simulator
 from vsopt.analysis.spectrum import amplitude_spectrum, find_peaks, harmonic_fit
 from vsopt.model.separator import NQ
@@ -111,7 +111,8 @@ def test_sieve_metrics_of_a_straight_line(delta):
     a = 1e-3 * (np.cos(delta) * e + np.sin(delta) * n)
     m = evaluate_metrics(np.zeros((1, 3)), a[None], np.zeros((1, 3)), beta)
     np.testing.assert_allclose(m.along, 1e-3 * np.cos(delta), rtol=1e-12)
-    np.testing.assert_allclose(m.transverse_ratio, np.tan(delta), atol=1e-12)
+    # the smoothing of the inner square root biases the squared ratio by at most _EPS / 2
+    np.testing.assert_allclose(m.transverse_ratio, np.tan(delta), atol=np.sqrt(_EPS / 2) * 1.001)
     np.testing.assert_allclose(m.ellipticity, 0, atol=1e-12)
     np.testing.assert_allclose(m.direction_error, delta, atol=1e-7)
 

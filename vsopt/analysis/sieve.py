@@ -28,9 +28,12 @@ from .simulate import TimeSeries
 from .spectrum import harmonic_fit
 
 #: Relative regularization of the square roots, so that the metrics stay smooth
-#: (differentiable) on an exactly straight path: a bias of 1e-12 relative.
-_EPS = 1e-24
-
+#: (twice differentiable, for the optimizer) on an exactly straight or a vanishing
+#: path; it biases a squared ratio by at most this much.
+_EPS = 1e-12
+#: Absolute floor (m^2) under every square root: keeps y^(3/2) in second derivatives
+#: from underflowing to zero (a NaN in IPOPT's Hessian) when a motion is exactly zero.
+_TINY = 1e-100
 
 def surface_points(params: Parameters, grid: tuple[int, int] | None = (5, 5), points=None) -> np.ndarray:
     """Body-frame points (n, 3) of the sifting surface.
@@ -63,32 +66,49 @@ def _cross_norm2(u, v):
     return c0**2 + c1**2 + c2**2
 
 
-def _major_sq(u, v):
-    """Squared major semi-axis of the ellipse u cos + v sin (columns are points)."""
+def _major_sq(u, v, floor):
+    """Squared major semi-axis of the ellipse u cos + v sin (columns are points).
+
+    ``floor`` (same units as |u|^4) regularizes the inner square root, which has a
+    kink where the ellipse is a circle or vanishes.
+    """
     S = _dot(u, u) + _dot(v, v)
     P2 = _cross_norm2(u, v)
-    return 0.5 * (S + ca.sqrt(ca.fmax(S**2 - 4 * P2, 0) + _EPS * S**2 + 1e-300))
+    return 0.5 * (S + ca.sqrt(ca.fmax(S**2 - 4 * P2, 0) + floor))
 
 
 def point_metrics(a, b, e):
-    """Per-point metrics (1 x n rows) for first-harmonic coefficients a, b (3 x n)."""
+    """Per-point metrics (1 x n rows) for first-harmonic coefficients a, b (3 x n).
+
+    The ratios are also given squared (``*_sq``): smooth even where the path is exactly
+    straight, which is how the optimizer constrains them.
+    """
     n = a.shape[1]
     E = ca.repmat(e, 1, n)
     ea, eb = _dot(E, a), _dot(E, b)
-    eps = _EPS * (_dot(a, a) + _dot(b, b)) + 1e-300
-    along = ca.sqrt(ea**2 + eb**2 + eps)
+    total = _dot(a, a) + _dot(b, b)
+    floor = (_EPS * total) ** 2 + _TINY
+    along_sq = ea**2 + eb**2 + _TINY
     a_t, b_t = a - E * ca.repmat(ea, 3, 1), b - E * ca.repmat(eb, 3, 1)
-    transverse = ca.sqrt(_major_sq(a_t, b_t) + eps)
-    major2 = _major_sq(a, b) + eps
-    ellipticity = ca.sqrt(_cross_norm2(a, b) + eps**2) / major2
+    transverse_sq = _major_sq(a_t, b_t, floor)
+    major2 = _major_sq(a, b, floor)
+    tr_sq = transverse_sq / along_sq
+    el_sq = _cross_norm2(a, b) / major2**2
     g11, g22, g12 = _dot(a, a), _dot(b, b), _dot(a, b)
     v1 = ca.if_else(g11 >= g22, major2 - g22, g12)
     v2 = ca.if_else(g11 >= g22, g12, major2 - g11)
     u = a * ca.repmat(v1, 3, 1) + b * ca.repmat(v2, 3, 1)
     eu = _dot(E, u)
     u_t = u - E * ca.repmat(eu, 3, 1)
-    direction_error = ca.atan2(ca.sqrt(_dot(u_t, u_t) + _EPS * _dot(u, u) + 1e-300), ca.fabs(eu))
-    return {"along": along, "transverse_ratio": transverse / along, "ellipticity": ellipticity, "direction_error": direction_error}
+    direction_error = ca.atan2(ca.sqrt(_dot(u_t, u_t) + 1e-24 * _dot(u, u) + _TINY), ca.fabs(eu))  # report only
+    return {
+        "along": ca.sqrt(along_sq),
+        "transverse_ratio": ca.sqrt(tr_sq),
+        "ellipticity": ca.sqrt(el_sq),
+        "direction_error": direction_error,
+        "transverse_ratio_sq": tr_sq,
+        "ellipticity_sq": el_sq,
+    }
 
 
 def surface_metrics(per_point: dict) -> dict:

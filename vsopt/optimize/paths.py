@@ -19,7 +19,7 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.harmonic import build_harmonic_function, harmonic_expressions, harmonic_response
-from ..analysis.sieve import _major_sq, build_jacobian_function
+from ..analysis.sieve import _TINY, _major_sq, build_jacobian_function
 from ..model.parameters import PARAMETER_INDEX
 from ..model.separator import NQ, NX, SeparatorModel
 from ..periodic import Collocation, MultipleShooting, Transcription
@@ -68,7 +68,7 @@ class HarmonicPath:
         w = self._p[PARAMETER_INDEX["omega"]]
         u = (K @ Xr - w * (C @ Xi))[:3]
         v = -(K @ Xi + w * (C @ Xr))[:3]
-        nlp.add_constraints("foundation_force", _major_sq(u, v) / limit**2, -np.inf, 1.0)
+        nlp.add_constraints("foundation_force", _major_sq(u, v, _TINY) / limit**2, -np.inf, 1.0)
 
 
 def make_transcription(model: SeparatorModel, settings) -> Transcription:

@@ -134,13 +134,13 @@ class DesignProblem:
         mean = agg["along_mean"]
         J = -mean / obj.along_reference
         if obj.transverse_weight:
-            J += obj.transverse_weight * ca.sumsqr(per["transverse_ratio"]) / n
+            J += obj.transverse_weight * ca.sum2(per["transverse_ratio_sq"]) / n
         if obj.ellipticity_weight:
-            J += obj.ellipticity_weight * ca.sumsqr(per["ellipticity"]) / n
+            J += obj.ellipticity_weight * ca.sum2(per["ellipticity_sq"]) / n
         if lim.transverse_ratio is not None:
-            nlp.add_constraints("transverse_ratio", per["transverse_ratio"] / lim.transverse_ratio, -np.inf, 1.0)
+            nlp.add_constraints("transverse_ratio", per["transverse_ratio_sq"] / lim.transverse_ratio**2, -np.inf, 1.0)
         if lim.ellipticity is not None:
-            nlp.add_constraints("ellipticity", per["ellipticity"] / lim.ellipticity, -np.inf, 1.0)
+            nlp.add_constraints("ellipticity", per["ellipticity_sq"] / lim.ellipticity**2, -np.inf, 1.0)
         if lim.along_min is not None:
             nlp.add_constraints("along_min", per["along"] / lim.along_min, 1.0, np.inf)
         if lim.along_spread is not None or obj.spread_weight:

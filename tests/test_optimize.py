@@ -1,0 +1,124 @@
+"""The design optimizer: formulation checks, a known optimum, path cross-checks, failures."""
+
+import numpy as np
+import pytest
+
+from vsopt.analysis.harmonic import harmonic_response
+from vsopt.analysis.modal import modal_analysis
+from vsopt.analysis.sieve import sieve_from_harmonic, surface_points
+from vsopt.config import load_config
+from vsopt.errors import OptimizationError
+from vsopt.optimize.design import DesignSpace
+from vsopt.optimize.margin import band, margin_matrix
+from vsopt.optimize.run import run_optimization
+
+from conftest import OPTIMIZE, write_config
+
+
+def _reduced(tmp_path, optimize_variables, names, **optimize):
+    variables = {k: optimize_variables[k] for k in names}
+    path = write_config(tmp_path, "reduced_" + "_".join(names), optimize={"variables": variables, "solver": {"multistart": 0}, **optimize})
+    return load_config(path)
+
+
+def test_margin_matrix_eigenvalues_are_the_closed_form(model):
+    """Pencil (B, M) has eigenvalues (lambda_i - c)^2 - d^2: PSD exactly when no mode lies in the band."""
+    loaded = load_config(OPTIMIZE)
+    design = DesignSpace.from_config(loaded.config.optimize, loaded.parameters())
+    import casadi as ca
+    from scipy.linalg import eigh
+
+    p = ca.SX.sym("p", 26)
+    B_fn = ca.Function("B", [p], [margin_matrix(model, p, 0.2)])
+    checked = clear = 0
+    for z in design.samples(40, seed=3):
+        params = design.parameters(design.from_scaled(z))
+        M, _C, K, _f = model.linearize(params)
+        lam = np.sort(eigh(K, M, eigvals_only=True))
+        lo, hi = band(params.omega, 0.2)
+        c, d = (lo + hi) / 2, (hi - lo) / 2
+        B = np.array(B_fn(params.vector()))
+        D = np.diag(1 / np.sqrt(np.diag(M)))
+        mu = np.sort(eigh(B, D @ M @ D, eigvals_only=True))  # B is scaled by D (.) D / c^2
+        expected = np.sort(((lam - c) ** 2 - d**2) / c**2)
+        np.testing.assert_allclose(mu, expected, rtol=1e-7, atol=1e-9 * np.abs(expected).max())
+        outside = bool(np.all((lam <= lo) | (lam >= hi)))
+        assert (np.linalg.eigvalsh(B).min() >= -1e-12) == outside
+        checked += 1
+        clear += outside
+    assert checked == 40 and 0 < clear < 40  # both kinds of design were sampled
+
+
+def test_one_variable_optimum_matches_a_fine_scan(tmp_path, optimize_variables, model):
+    """kz alone: the best along amplitude sits on the margin (a mode at exactly 1.2 f_drive); a scan agrees."""
+    loaded = _reduced(tmp_path, optimize_variables, ["kz"], path="harmonic")
+    result = run_optimization(loaded)
+    kz_opt = result.final.values[0]
+    opt = loaded.config.optimize
+    base = loaded.parameters()
+    points = surface_points(base, (5, 5))
+    from vsopt.analysis.harmonic import build_harmonic_function
+
+    hf = build_harmonic_function(model)
+    grid = np.linspace(opt.variables["kz"].lower, opt.variables["kz"].upper, 1501)
+    best, best_kz = -np.inf, None
+    for kz in grid:
+        p = base.replace(kz=kz)
+        f = np.asarray(modal_analysis(model, p).natural_frequencies_hz)
+        fe = p.omega / (2 * np.pi)
+        s = sieve_from_harmonic(model, harmonic_response(hf, p), p, points).aggregates
+        feasible = (np.all(np.abs(f - fe) >= 0.2 * fe) and s["transverse_ratio_max"] <= 0.05
+                    and s["ellipticity_max"] <= 0.05 and s["along_spread"] <= 0.10)
+        if feasible and s["along_mean"] > best:
+            best, best_kz = s["along_mean"], kz
+    step = grid[1] - grid[0]
+    assert abs(kz_opt - best_kz) <= step, f"optimizer kz = {kz_opt:.1f}, scan {best_kz:.1f} (step {step:.1f})"
+    assert result.final.metrics["along_mean"] >= best * (1 - 1e-9)
+    # the active constraint in closed form: one natural frequency at (1 + 0.2) f_drive
+    rel = np.array(result.verification["frequency_margin"]["relative_distance"])
+    assert np.min(np.abs(rel - 0.2)) < 1e-6
+    assert result.verified
+
+
+@pytest.fixture(scope="module")
+def two_paths(tmp_path_factory, optimize_variables):
+    tmp = tmp_path_factory.mktemp("paths")
+    out = {}
+    for tr, n in (("collocation", 40), ("shooting", 10)):
+        loaded = _reduced(tmp, optimize_variables, ["kz", "beta"], periodic={"transcription": tr, "intervals": n})
+        out[tr] = run_optimization(loaded)
+    return out
+
+
+def test_collocation_and_shooting_agree_on_the_optimum(two_paths):
+    """Same NLP, two transcriptions of the orbit. The objective is flat near its optimum
+    (second order), so designs agree to about the square root of the objective agreement."""
+    c, s = two_paths["collocation"].final, two_paths["shooting"].final
+    dj = abs(c.best.objective / s.best.objective - 1)
+    assert dj < 1e-6, f"objectives differ by {dj:.2e}"
+    dz = np.abs(c.design.to_scaled(c.values) - s.design.to_scaled(s.values)).max()
+    assert dz < 10 * np.sqrt(max(dj, 1e-12)) + 1e-4, f"designs differ by {dz:.2e} of the bound range"
+
+
+def test_periodic_optima_agree_with_time_simulation_and_the_harmonic_optimum(two_paths):
+    for r in two_paths.values():
+        v = r.verification
+        assert v["passed"], v
+        assert v["differences"]["along_mean_rel"] < 1e-6
+        h, p = r.solutions["harmonic"], r.solutions["periodic"]
+        angles = max(p.amplitude[c] for c in ("psi", "theta", "phi"))
+        # the harmonic path leaves out terms of the order of the angles
+        assert abs(p.metrics["along_mean"] / h.metrics["along_mean"] - 1) < angles
+
+
+def test_infeasible_bounds_are_reported_infeasible(tmp_path, optimize_variables):
+    """kz within +-5 % of the paper's value cannot lift the z mode (17.5 Hz) out of the 20 % band."""
+    loaded = _reduced(tmp_path, {"kz": {"lower": "180000 N/m", "upper": "200000 N/m"}}, ["kz"], path="harmonic")
+    with pytest.raises(OptimizationError, match="is infeasible.*Infeasible_Problem_Detected"):
+        run_optimization(loaded)
+
+
+def test_iteration_limit_is_a_failure_with_the_last_iterate(tmp_path, optimize_variables):
+    loaded = _reduced(tmp_path, optimize_variables, list(optimize_variables), path="harmonic", solver={"max_iter": 3, "multistart": 0})
+    with pytest.raises(OptimizationError, match=r"did not converge.*Maximum_Iterations_Exceeded.*last iterate \(SI\): ky = "):
+        run_optimization(loaded)
