@@ -122,3 +122,24 @@ def test_iteration_limit_is_a_failure_with_the_last_iterate(tmp_path, optimize_v
     loaded = _reduced(tmp_path, optimize_variables, list(optimize_variables), path="harmonic", solver={"max_iter": 3, "multistart": 0})
     with pytest.raises(OptimizationError, match=r"did not converge.*Maximum_Iterations_Exceeded.*last iterate \(SI\): ky = "):
         run_optimization(loaded)
+
+
+def test_one_built_problem_serves_other_cases(tmp_path, optimize_variables, model):
+    """Fixed parameters and bounds are NLP parameters: solving a changed case with the built
+    problem equals building the problem for that case."""
+    from vsopt.optimize.paths import HarmonicPath
+    from vsopt.optimize.problem import DesignProblem
+
+    loaded = _reduced(tmp_path, optimize_variables, ["ky", "kz", "kz5"], path="harmonic")
+    opt = loaded.config.optimize
+    params = loaded.parameters()
+    points = surface_points(params, (5, 5))
+    design = DesignSpace.from_config(opt, params)
+    built = DesignProblem(model, design, opt, HarmonicPath(model, points))
+    case = design.with_values(fixed=params.replace(beta=np.radians(20), M=70.0), upper=design.upper * 0.9)
+    fresh = DesignProblem(model, case, opt, HarmonicPath(model, points))
+    a = built.solve(built.start(case), case=case)
+    b = fresh.solve(fresh.start())
+    assert a.success and b.success
+    np.testing.assert_allclose(a.x, b.x, rtol=1e-8, atol=1e-10)
+    np.testing.assert_allclose(built.solution(a, (a,)).values, fresh.solution(b, (b,)).values, rtol=1e-9)

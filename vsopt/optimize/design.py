@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..model.parameters import PARAMETER_INDEX, PARAMETERS, Parameters
+from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX, PARAMETERS, Parameters
 
 UNITS = {q.name: q.unit for q in PARAMETERS}
 
@@ -46,12 +46,35 @@ class DesignSpace:
     def from_scaled(self, z) -> np.ndarray:
         return self.lower + (self.upper - self.lower) * np.asarray(z, dtype=float)
 
-    def symbolic_parameters(self, z):
-        """The model's parameter column (SX or MX, like z) with the design entries as expressions of z."""
-        entries = list(self.fixed.vector())
-        for i, n in enumerate(self.names):
-            entries[PARAMETER_INDEX[n]] = self.lower[i] + (self.upper[i] - self.lower[i]) * z[i]
+    def nlp_parameters(self) -> np.ndarray:
+        """Numeric NLP parameters of this case: the fixed model parameters, then the bounds."""
+        return np.concatenate([self.fixed.vector(), self.lower, self.upper])
+
+    def n_nlp_parameters(self) -> int:
+        return N_PARAMETERS + 2 * self.size
+
+    def symbolic_parameters(self, z, P):
+        """The model's parameter column (SX or MX) from z and the NLP parameters P (see :meth:`nlp_parameters`).
+
+        The fixed values and the bounds are symbolic too, so one built NLP serves every
+        case with the same variables (a study's cases, a sensitivity's perturbations).
+        """
+        n = self.size
+        lower, upper = P[N_PARAMETERS : N_PARAMETERS + n], P[N_PARAMETERS + n :]
+        entries = [P[i] for i in range(N_PARAMETERS)]
+        for i, name in enumerate(self.names):
+            entries[PARAMETER_INDEX[name]] = lower[i] + (upper[i] - lower[i]) * z[i]
         return ca.vertcat(*entries)
+
+    def with_values(self, fixed: Parameters | None = None, lower=None, upper=None, start=None) -> "DesignSpace":
+        """The same variables with other fixed parameters, bounds or start."""
+        return DesignSpace(
+            self.names,
+            self.lower if lower is None else np.asarray(lower, dtype=float),
+            self.upper if upper is None else np.asarray(upper, dtype=float),
+            self.start if start is None else np.asarray(start, dtype=float),
+            self.fixed if fixed is None else fixed,
+        )
 
     def parameters(self, values) -> Parameters:
         return self.fixed.replace(**dict(zip(self.names, map(float, values))))

@@ -51,11 +51,11 @@ def _lower(v):
     return ca.vertcat(*rows)
 
 
-def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, z, p, margin: float) -> None:
+def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: float) -> None:
     """Add the slack L and the constraint B~(p) = L L^T (lower triangle)."""
     Bs = margin_matrix(model, p, margin)
     B_of = nlp.evaluator(Bs)
-    v = type(z).sym("chol", _NL)
+    v = type(p).sym("chol", _NL)
     L = _lower(v)
     R = Bs - L @ L.T
     tril = [R[i, j] for i in range(NQ) for j in range(i + 1)]
@@ -63,8 +63,8 @@ def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, z, p, margin: f
     lb = np.full(_NL, -np.inf)
     lb[diag_idx] = 0.0
 
-    def guess(values):
-        B0 = B_of(values)
+    def guess(values, design):
+        B0 = B_of(values, design)
         shift = max(0.0, -np.linalg.eigvalsh(B0).min()) + 1e-6 * max(1.0, np.abs(B0).max())
         L0 = np.linalg.cholesky(B0 + shift * np.eye(NQ))
         return np.concatenate([L0[i, : i + 1] for i in range(NQ)])

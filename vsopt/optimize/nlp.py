@@ -8,7 +8,8 @@ from typing import Callable
 import casadi as ca
 import numpy as np
 
-Guess = Callable[[dict], np.ndarray]  # initial values of the blocks added before -> this block's
+#: (initial values of the blocks added before, the case's DesignSpace) -> this block's initial values
+Guess = Callable[[dict, object], np.ndarray]
 
 
 @dataclass
@@ -30,8 +31,11 @@ class ConstraintBlock:
 
 @dataclass
 class NLPBuilder:
-    """Collects variable and constraint blocks; :meth:`nlp` stacks them for nlpsol."""
+    """Collects variable and constraint blocks over NLP parameters ``parameters``
+    (numeric per solve: the fixed model parameters and the bounds, see
+    :meth:`vsopt.optimize.design.DesignSpace.nlp_parameters`)."""
 
+    parameters: ca.SX
     variables: list[VariableBlock] = field(default_factory=list)
     constraints: list[ConstraintBlock] = field(default_factory=list)
 
@@ -62,19 +66,19 @@ class NLPBuilder:
             "ubg": cat(self.constraints, "ub"),
         }
 
-    def guess(self, **given: np.ndarray) -> np.ndarray:
-        """Initial iterate: blocks named in ``given`` as given, the others from their guess, in order."""
+    def guess(self, case, **given: np.ndarray) -> np.ndarray:
+        """Initial iterate for ``case`` (a DesignSpace): blocks named in ``given`` as given, the others from their guess."""
         values: dict[str, np.ndarray] = {}
         for b in self.variables:
-            v = given[b.name] if b.name in given else b.guess(values)
+            v = given[b.name] if b.name in given else b.guess(values, case)
             values[b.name] = np.asarray(v, dtype=float).ravel()
         return np.concatenate(list(values.values()))
 
-    def evaluator(self, expr) -> Callable[[dict], np.ndarray]:
-        """Numeric ``expr`` from the values of the blocks added so far (for guesses)."""
+    def evaluator(self, expr) -> Callable[[dict, object], np.ndarray]:
+        """Numeric ``expr`` from the values of the blocks added so far and the case (for guesses)."""
         blocks = list(self.variables)
-        f = ca.Function("guess_eval", [b.sym for b in blocks], [expr])
-        return lambda values: np.array(f(*(values[b.name] for b in blocks)))
+        f = ca.Function("guess_eval", [b.sym for b in blocks] + [self.parameters], [expr])
+        return lambda values, design: np.array(f(*(values[b.name] for b in blocks), design.nlp_parameters()))
 
     def slices(self, blocks) -> dict[str, slice]:
         out, k = {}, 0

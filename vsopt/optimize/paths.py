@@ -112,8 +112,8 @@ class PeriodicPath:
         ws = self.symbol.sym("orbit", n)
         w = ws * ca.DM(scale)
 
-        def guess(values):
-            h = harmonic_response(self.harmonic, design.parameters(design.from_scaled(values["design"])))
+        def guess(values, case):
+            h = harmonic_response(self.harmonic, case.parameters(case.from_scaled(values["design"])))
             return tr.guess(h) / scale
 
         # One copy of the design per interval, tied to z by linear equalities: every
@@ -121,9 +121,9 @@ class PeriodicPath:
         # (and their symbolic construction) block-sparse instead of dense in z.
         N = tr.intervals
         Z = self.symbol.sym("design_copies", design.size, N)
-        nlp.add_variables("design_copies", Z, 0.0, 1.0, lambda values: np.tile(values["design"][:, None], (1, N)).ravel(order="F"))
+        nlp.add_variables("design_copies", Z, 0.0, 1.0, lambda values, case: np.tile(values["design"][:, None], (1, N)).ravel(order="F"))
         nlp.add_constraints("design_copies", Z - ca.repmat(z, 1, N), 0.0, 0.0)
-        P = ca.horzcat(*[design.symbolic_parameters(Z[:, k]) for k in range(N)])
+        P = ca.horzcat(*[design.symbolic_parameters(Z[:, k], nlp.parameters) for k in range(N)])
         nlp.add_variables("orbit", ws, -np.inf, np.inf, guess)
         nlp.add_constraints("periodic_orbit", tr.equations(w, P) / ca.DM(scale), 0.0, 0.0)
 
@@ -139,7 +139,7 @@ class PeriodicPath:
         qscale = ca.DM(scale[:NQ])
         H = self.symbol.sym("orbit_harmonics", NQ, 2)
         h_of = nlp.evaluator(ca.horzcat(X[:NQ, :] @ cos, X[:NQ, :] @ sin) / qscale)
-        nlp.add_variables("orbit_harmonics", H, -np.inf, np.inf, lambda values: h_of(values).ravel(order="F"))
+        nlp.add_variables("orbit_harmonics", H, -np.inf, np.inf, lambda values, case: h_of(values, case).ravel(order="F"))
         nlp.add_constraints("orbit_harmonics", H - ca.horzcat(X[:NQ, :] @ cos, X[:NQ, :] @ sin) / qscale, 0.0, 0.0)
         qa, qb = H[:, 0] * qscale, H[:, 1] * qscale
         if self.linear_displacement:
@@ -156,7 +156,7 @@ class PeriodicPath:
             ab = ca.horzcat((D.T @ ca.kron(cos, ca.DM.eye(3))).T, (D.T @ ca.kron(sin, ca.DM.eye(3))).T) / ref
             AB = self.symbol.sym("sieve_harmonics", 3, 2 * npts)
             ab_of = nlp.evaluator(ab)
-            nlp.add_variables("sieve_harmonics", AB, -np.inf, np.inf, lambda values: ab_of(values).ravel(order="F"))
+            nlp.add_variables("sieve_harmonics", AB, -np.inf, np.inf, lambda values, case: ab_of(values, case).ravel(order="F"))
             nlp.add_constraints("sieve_harmonics", AB - ab, 0.0, 0.0)
             a, b = AB[:, :npts] * ref, AB[:, npts:] * ref
         return Response(a=a, b=b, amplitude=ca.sqrt(qa**2 + qb**2 + 1e-300), nodes=X)

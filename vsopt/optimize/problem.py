@@ -51,6 +51,7 @@ REASONS = {
 class Attempt:
     """One IPOPT solve from one start."""
 
+    design: DesignSpace  # the case solved (fixed parameters, bounds)
     start: np.ndarray  # scaled
     status: str
     success: bool
@@ -116,14 +117,20 @@ class Solution:
 
 
 class DesignProblem:
-    """Builds the NLP for one evaluation path once; :meth:`solve` runs it from any start."""
+    """Builds the NLP for one evaluation path once; :meth:`solve` runs it for any case and start.
+
+    The fixed parameters and the bounds are NLP parameters, not constants: one built
+    problem serves every case with the same variables and limits (study cases,
+    perturbed parameters), and IPOPT's parametric sensitivities are available.
+    """
 
     def __init__(self, model: SeparatorModel, design: DesignSpace, optimize, path, warm: bool = False):
         self.model, self.design, self.settings, self.path = model, design, optimize, path
-        nlp = NLPBuilder()
+        P = path.symbol.sym("nlp_parameters", design.n_nlp_parameters())
+        nlp = NLPBuilder(P)
         z = path.symbol.sym("z", design.size)
-        p = design.symbolic_parameters(z)
-        nlp.add_variables("design", z, 0.0, 1.0, lambda values: self.start())
+        p = design.symbolic_parameters(z, P)
+        nlp.add_variables("design", z, 0.0, 1.0, lambda values, case: case.to_scaled(case.start))
         resp = path.build(nlp, z, p, design)
         obj = optimize.objective
         lim = optimize.limits
@@ -153,7 +160,7 @@ class DesignProblem:
             if obj.spread_weight:
                 J += obj.spread_weight * (band[1] - band[0]) ** 2
         if lim.frequency_margin is not None:
-            add_frequency_margin(nlp, model, z, p, lim.frequency_margin)
+            add_frequency_margin(nlp, model, p, lim.frequency_margin)
         angle_limits = {c: lim.max_angle for c in ("psi", "theta", "phi")} if lim.max_angle is not None else {}
         for c, v in lim.amplitude.items():
             angle_limits[c] = min(v, angle_limits.get(c, np.inf))
@@ -173,24 +180,31 @@ class DesignProblem:
             "ipopt.tol": s.tol,
             "ipopt.hessian_approximation": path.hessian,
             "ipopt.linear_solver": path.linear_solver,
+            # bound multipliers start from mu / slack: fewer iterations and fewer spurious local
+            # infeasibilities than the constant default, over the starts of tests/benchmarks
+            "ipopt.bound_mult_init_method": "mu-based",
         }
         if warm:  # started from a converged neighbour (the harmonic optimum): begin near the central path's end
             opts["ipopt.mu_init"] = 1e-5
-        self.solver = ca.nlpsol(f"design_{path.name}", "ipopt", {"x": x, "f": J, "g": nlp.g}, opts)
+        self.nlp_dict = {"x": x, "f": J, "g": nlp.g, "p": P}
+        self.options = opts
+        self.solver = ca.nlpsol(f"design_{path.name}", "ipopt", self.nlp_dict, opts)
         self.bounds = nlp.bounds()
-        self._report = ca.Function(
-            "report", [x], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g]
-        )
+        self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
 
-    def start(self) -> np.ndarray:
-        return self.design.to_scaled(self.design.start)
+    def start(self, case: DesignSpace | None = None) -> np.ndarray:
+        case = case or self.design
+        return case.to_scaled(case.start)
 
-    def solve(self, z0: np.ndarray, x0: np.ndarray | None = None) -> Attempt:
-        """Solve from the scaled design ``z0`` (or the full initial iterate ``x0``)."""
-        x0 = self.nlp.guess(design=np.asarray(z0, dtype=float)) if x0 is None else x0
+    def solve(self, z0: np.ndarray, x0: np.ndarray | None = None, case: DesignSpace | None = None) -> Attempt:
+        """Solve ``case`` (default: the config's) from the scaled design ``z0`` (or the full iterate ``x0``)."""
+        case = case or self.design
+        if case.names != self.design.names:
+            raise ValueError(f"case variables {case.names} differ from the problem's {self.design.names}")
+        x0 = self.nlp.guess(case, design=np.asarray(z0, dtype=float)) if x0 is None else x0
         t0 = time.perf_counter()
-        sol = self.solver(x0=x0, **self.bounds)
+        sol = self.solver(x0=x0, p=case.nlp_parameters(), **self.bounds)
         seconds = time.perf_counter() - t0
         st = self.solver.stats()
         x = np.array(sol["x"]).ravel()
@@ -199,26 +213,33 @@ class DesignProblem:
         it = st.get("iterations", {})
         history = {k: list(map(float, it.get(k, []))) for k in ("obj", "inf_pr", "inf_du")}
         return Attempt(
-            start=np.asarray(z0, dtype=float), status=st["return_status"], success=bool(st["success"]) and st["return_status"] in SUCCESS,
+            design=case, start=np.asarray(z0, dtype=float), status=st["return_status"],
+            success=bool(st["success"]) and st["return_status"] in SUCCESS,
             iterations=int(st["iter_count"]), seconds=seconds, objective=float(sol["f"]), x=x,
             lam_x=np.array(sol["lam_x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(), violation=viol, history=history,
         )
 
-    def run(self, starts: np.ndarray | None = None, x0: np.ndarray | None = None) -> Solution:
-        """Solve from the config's start (or ``x0``) and the multi-start samples; keep the best converged."""
+    def run(self, case: DesignSpace | None = None) -> Solution:
+        """Solve from the case's start and the multi-start samples; keep the best converged."""
+        case = case or self.design
         s = self.settings.solver
-        attempts = [self.solve(self.start() if starts is None else starts[0], x0)]
-        extra = self.design.samples(s.multistart, s.seed) if starts is None else starts[1:]
-        attempts += [self.solve(z) for z in extra]
+        starts = [self.start(case), *case.samples(s.multistart, s.seed)]
+        attempts = tuple(self.solve(z, case=case) for z in starts)
         ok = [a for a in attempts if a.success]
         best = min(ok, key=lambda a: a.objective) if ok else attempts[-1]
-        return self.solution(best, tuple(attempts))
+        return self.solution(best, attempts)
+
+    def refine(self, previous: Solution) -> Solution:
+        """Solve from another path's optimum (same case)."""
+        a = self.solve(previous.design.to_scaled(previous.values), case=previous.design)
+        return self.solution(a, (a,))
 
     def solution(self, best: Attempt, attempts: tuple[Attempt, ...]) -> Solution:
-        agg, amp, g = (np.array(v).ravel() for v in self._report(best.x))
-        values = self.design.from_scaled(best.x[self._design_slice])
+        case = best.design
+        agg, amp, g = (np.array(v).ravel() for v in self._report(best.x, case.nlp_parameters()))
+        values = case.from_scaled(best.x[self._design_slice])
         return Solution(
-            path=self.path.name, design=self.design, best=best, attempts=attempts, values=values,
+            path=self.path.name, design=case, best=best, attempts=attempts, values=values,
             metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
             constraints=self.violations(g), active=self.active_bounds(best),
         )

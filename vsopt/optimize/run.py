@@ -143,10 +143,7 @@ def run_optimization(loaded: LoadedConfig, progress: Progress | None = None) -> 
         step(f"optimizing on the {name} path")
         t = time.perf_counter()
         problem = DesignProblem(model, design, opt, build_path(name, model, points, opt), warm=previous is not None)
-        if previous is None:
-            sol = problem.run()
-        else:  # refinement from the previous path's optimum
-            sol = problem.solution(a := problem.solve(design.to_scaled(previous.values)), (a,))
+        sol = problem.run() if previous is None else problem.refine(previous)
         solutions[name] = _require(sol)
         previous = sol
         seconds[name] = time.perf_counter() - t
