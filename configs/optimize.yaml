@@ -78,9 +78,9 @@ optimize:
   path: harmonic+periodic     # or harmonic, or periodic
   periodic:
     transcription: collocation   # or shooting
-    intervals: 40
+    intervals: 24               # Legendre 24 x 3 agrees with Radau 40 x 3 to 6e-8 in the objective
     degree: 3
-    scheme: radau
+    scheme: legendre
   solver:
     max_iter: 500
     tol: 1.0e-8

@@ -84,7 +84,7 @@ def test_one_variable_optimum_matches_a_fine_scan(tmp_path, optimize_variables, 
 def two_paths(tmp_path_factory, optimize_variables):
     tmp = tmp_path_factory.mktemp("paths")
     out = {}
-    for tr, n in (("collocation", 40), ("shooting", 10)):
+    for tr, n in (("collocation", None), ("shooting", 10)):
         loaded = _reduced(tmp, optimize_variables, ["kz", "beta"], periodic={"transcription": tr, "intervals": n})
         out[tr] = run_optimization(loaded)
     return out

@@ -16,7 +16,26 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
     run.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+
+    st = sub.add_parser("study", help="run a batch study (many analyses or optimizations)",
+                        description="Run the cases of STUDY; finished cases are kept and skipped on a rerun.")
+    st.add_argument("study", help="YAML study file, e.g. configs/studies/beta_sweep.yaml")
+    st.add_argument("--out", metavar="DIR", help="output folder (default: results/<study name>)")
+    st.add_argument("--workers", type=_positive_int, metavar="N", help="local worker processes (default: the cores)")
+    st.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:port) instead")
+    st.add_argument("--retry-failed", action="store_true", help="run again the cases that failed before")
+    st.add_argument("--quiet", action="store_true", help="no progress output")
     return ap
+
+
+def _positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive whole number, got {v}")
+    return v
 
 
 class _Progress:
@@ -93,6 +112,54 @@ def _optimize(loaded, out: Path, quiet: bool) -> int:
     return 0
 
 
+def _study(args) -> int:
+    from tqdm import tqdm
+
+    from .study.cases import load_study
+    from .study.executors import DaskCluster, ProcessPool
+    from .study.report import write_study
+    from .study.runner import run_study
+
+    ls = load_study(args.study)
+    if args.scheduler and args.workers:
+        print("vsopt: error: --workers and --scheduler exclude each other (the cluster has its own workers)", file=sys.stderr)
+        return 2
+    out = Path(args.out) if args.out else Path("results") / ls.name
+    if args.scheduler:
+        try:
+            executor = DaskCluster(args.scheduler)
+        except (OSError, TimeoutError, ValueError) as exc:
+            print(f"vsopt: error: cannot reach the Dask scheduler {args.scheduler}: {exc}", file=sys.stderr)
+            return 1
+    else:
+        executor = ProcessPool(args.workers)
+    bar = tqdm(total=0, disable=args.quiet, unit="case", file=sys.stderr, leave=False)
+
+    def progress(done: int, total: int, failed: int) -> None:
+        bar.total = total
+        bar.n = done
+        bar.set_postfix(failed=failed)
+        bar.refresh()
+
+    with executor:
+        try:
+            run = run_study(ls, executor, out, retry_failed=args.retry_failed, progress=progress)
+        finally:
+            bar.close()
+    write_study(run)
+    if not args.quiet:
+        print(f"{len(ls.cases)} cases: {len(run.rows) - len(run.failed)} ok, {len(run.failed)} failed; "
+              f"this run: {run.ran} run, {run.skipped} skipped as finished ({run.seconds:.1f} s, {executor.name}, "
+              f"{executor.workers} workers)")
+        if run.stale:
+            print(f"{len(run.stale)} stored cases no longer belong to the study (see report.md)")
+        print(f"results written to {out}/")
+    if run.failed:
+        print(f"vsopt: error: {len(run.failed)} of {len(ls.cases)} cases failed (see {out}/report.md)", file=sys.stderr)
+        return 1
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 1 failed computation, 2 bad input)."""
     parser = _parser()
@@ -100,6 +167,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "run":
             return _run(args)
+        if args.command == "study":
+            return _study(args)
     except VsoptError as exc:
         print(f"vsopt: error: {exc}", file=sys.stderr)
         return exc.exit_code

@@ -90,9 +90,13 @@ class AnalysisResult:
     sieve: Optional[SieveMetrics] = None
 
 
-def build_model(loaded: LoadedConfig) -> SeparatorModel:
+def model_variant(loaded: LoadedConfig) -> ModelVariant:
     m = loaded.config.model
-    return SeparatorModel.build(ModelVariant(kinematics=m.kinematics, spring_frame=m.spring_frame))
+    return ModelVariant(kinematics=m.kinematics, spring_frame=m.spring_frame)
+
+
+def build_model(loaded: LoadedConfig) -> SeparatorModel:
+    return SeparatorModel.build(model_variant(loaded))
 
 
 def integrator_settings(loaded: LoadedConfig) -> IntegratorSettings:

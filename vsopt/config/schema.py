@@ -287,9 +287,9 @@ class Periodic(Strict):
     """Transcription of the periodic orbit used by the periodic path."""
 
     transcription: Literal["collocation", "shooting"] = "collocation"
-    intervals: Optional[Annotated[int, Field(ge=4, le=400)]] = Field(None, description="default 40 (collocation), 20 (shooting)")
+    intervals: Optional[Annotated[int, Field(ge=4, le=400)]] = Field(None, description="default 24 (collocation), 20 (shooting)")
     degree: Annotated[int, Field(ge=1, le=9)] = 3
-    scheme: Literal["radau", "legendre"] = "radau"
+    scheme: Literal["radau", "legendre"] = Field("legendre", description="Legendre (Gauss) points: order 2 degree")
 
 
 class Solver(Strict):

@@ -219,10 +219,10 @@ class DesignProblem:
             lam_x=np.array(sol["lam_x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(), violation=viol, history=history,
         )
 
-    def run(self, case: DesignSpace | None = None) -> Solution:
-        """Solve from the case's start and the multi-start samples; keep the best converged."""
+    def run(self, case: DesignSpace | None = None, solver=None) -> Solution:
+        """Solve from the case's start and the multi-start samples (``solver``: multistart, seed); keep the best."""
         case = case or self.design
-        s = self.settings.solver
+        s = solver or self.settings.solver
         starts = [self.start(case), *case.samples(s.multistart, s.seed)]
         attempts = tuple(self.solve(z, case=case) for z in starts)
         ok = [a for a in attempts if a.success]

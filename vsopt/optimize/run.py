@@ -8,11 +8,12 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..analysis.pipeline import AnalysisResult, build_model, run_analysis
+from ..analysis.pipeline import AnalysisResult, model_variant, run_analysis
 from ..analysis.sieve import surface_points
 from ..config.loader import LoadedConfig
 from ..errors import OptimizationError
 from ..model.separator import SeparatorModel
+from ..workspace import Workspace, structure_key
 from .design import DesignSpace
 from .export import optimized_config
 from .paths import HarmonicPath, PeriodicPath, make_transcription
@@ -29,7 +30,7 @@ MARGIN_RTOL = 1e-6
 class OptimizationResult:
     loaded: LoadedConfig
     design: DesignSpace
-    baseline: AnalysisResult
+    baseline: Optional[AnalysisResult]  # None when skipped (studies)
     solutions: dict  # path name -> Solution, in solve order
     final: Solution
     optimized_loaded: LoadedConfig
@@ -122,17 +123,33 @@ def build_path(name: str, model: SeparatorModel, points, settings):
     return PeriodicPath(model, points, make_transcription(model, settings.periodic))
 
 
-def run_optimization(loaded: LoadedConfig, progress: Progress | None = None) -> OptimizationResult:
-    """Optimize the design of ``loaded`` (which has an optimize: section), then verify it."""
+def problem_for(workspace: Workspace, model: SeparatorModel, design: DesignSpace, opt, path: str, points, warm: bool) -> DesignProblem:
+    """The built NLP for this structure (variables, limits, objective, path, surface points)."""
+    settings = opt.model_dump(mode="json", exclude={"variables": True, "solver": {"multistart", "seed"}, "verification": True})
+    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm)
+    return workspace.get(key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm))
+
+
+def run_optimization(
+    loaded: LoadedConfig, progress: Progress | None = None, workspace: Workspace | None = None, baseline: bool = True
+) -> OptimizationResult:
+    """Optimize the design of ``loaded`` (which has an optimize: section), then verify it.
+
+    ``workspace`` reuses built models and NLPs across calls (a study); ``baseline=False``
+    skips the analysis of the starting design.
+    """
     step = progress or (lambda _msg: None)
+    ws = workspace if workspace is not None else Workspace()
     cfg = loaded.config
     opt = cfg.optimize
     seconds = {}
     t0 = time.perf_counter()
-    step("baseline analysis")
-    model = build_model(loaded)
-    baseline = run_analysis(loaded, model=model)
-    seconds["baseline"] = time.perf_counter() - t0
+    model = ws.model(model_variant(loaded))
+    base = None
+    if baseline:
+        step("baseline analysis")
+        base = run_analysis(loaded, model=model)
+        seconds["baseline"] = time.perf_counter() - t0
     params = loaded.parameters()
     design = DesignSpace.from_config(opt, params)
     points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
@@ -142,8 +159,8 @@ def run_optimization(loaded: LoadedConfig, progress: Progress | None = None) -> 
     for name in opt.path.split("+"):
         step(f"optimizing on the {name} path")
         t = time.perf_counter()
-        problem = DesignProblem(model, design, opt, build_path(name, model, points, opt), warm=previous is not None)
-        sol = problem.run() if previous is None else problem.refine(previous)
+        problem = problem_for(ws, model, design, opt, name, points, warm=previous is not None)
+        sol = problem.run(design, opt.solver) if previous is None else problem.refine(previous)
         solutions[name] = _require(sol)
         previous = sol
         seconds[name] = time.perf_counter() - t
@@ -156,6 +173,6 @@ def run_optimization(loaded: LoadedConfig, progress: Progress | None = None) -> 
     verification = verify(final, optimized, opt)
     seconds["verification"] = time.perf_counter() - t
     return OptimizationResult(
-        loaded=loaded, design=design, baseline=baseline, solutions=solutions, final=final,
+        loaded=loaded, design=design, baseline=base, solutions=solutions, final=final,
         optimized_loaded=opt_loaded, optimized=optimized, verification=verification, seconds=seconds,
     )
