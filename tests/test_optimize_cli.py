@@ -116,3 +116,16 @@ def test_optimize_needs_a_forced_section(tmp_path, capsys):
     assert main(["run", str(cfg), "--quiet"]) == 2
     assert "needs a forced: section" in capsys.readouterr().err
 
+
+
+def test_the_committed_optimized_design_is_the_optimizers_result(summary, tmp_path):
+    """configs/optimized.yaml (base of the tolerance study) must stay what the optimizer finds."""
+    from conftest import ROOT
+
+    out = tmp_path / "committed"
+    assert main(["run", str(ROOT / "configs" / "optimized.yaml"), "--out", str(out), "--quiet"]) == 0
+    s = json.loads((out / "summary.json").read_text())
+    # kz5 is a flat direction (1.8 % for 7e-8 in the objective): compare what the design does
+    assert s["sieve"]["along_mean"] == pytest.approx(summary["optimized"]["sieve"]["along_mean"], rel=1e-6)
+    assert s["sieve"]["transverse_ratio_max"] == pytest.approx(summary["optimized"]["sieve"]["transverse_ratio_max"], abs=1e-4)
+    np.testing.assert_allclose(s["natural_frequencies_hz"], summary["optimized"]["natural_frequencies_hz"], rtol=1e-4)
