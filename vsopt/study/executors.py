@@ -22,6 +22,15 @@ def crashed(payload: dict, reason: str) -> dict:
             "seconds": None, "build_seconds": None}
 
 
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+def _one_thread_per_worker() -> None:
+    """Pool initializer: one BLAS/OpenMP thread per worker (workers = cores), as Dask's nanny does."""
+    for var in THREAD_VARIABLES:
+        os.environ.setdefault(var, "1")
+
+
 class Executor:
     name = "base"
     workers = 1
@@ -49,7 +58,7 @@ class ProcessPool(Executor):
         self._context = multiprocessing.get_context("spawn")  # no fork of a process holding CasADi/OpenMP threads
 
     def _pool(self, n: int) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(max_workers=n, mp_context=self._context)
+        return ProcessPoolExecutor(max_workers=n, mp_context=self._context, initializer=_one_thread_per_worker)
 
     def run(self, fn, payloads):
         pending = deque(payloads)

@@ -76,9 +76,26 @@ def study_summary(run: StudyRun) -> dict:
         "timing": {"wall_s": run.seconds, "worker_s": worker_s, "build_s": build_s,
                    "build_share": build_s / worker_s if worker_s > 0 else None,
                    "cases_per_s": run.ran / run.seconds if run.seconds > 0 and run.ran else None},
+        "statistics": metric_statistics(run),
         "cases": [{"id": r["id"], "overrides": r["overrides"], "status": r["status"], "error": r["error"],
                    "attempts": r["attempts"], "session": r["session"], **(r["result"] or {})} for r in rows],
     }
+
+
+STAT_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
+                "nearest_mode_relative")
+
+
+def metric_statistics(run: StudyRun) -> dict:
+    """Mean, spread and range of each metric over the study's successful cases."""
+    vals = {k: [r["metrics"][k] for _, r in _ok(run) if r.get("metrics", {}).get(k) is not None] for k in STAT_METRICS}
+    out = {}
+    for k, v in vals.items():
+        if v:
+            a = np.asarray(v, dtype=float)
+            out[k] = {"mean": a.mean(), "std": a.std(ddof=1) if a.size > 1 else 0.0, "min": a.min(),
+                      "p05": np.percentile(a, 5), "p95": np.percentile(a, 95), "max": a.max()}
+    return out
 
 
 def _swept_key(run: StudyRun):
@@ -176,6 +193,12 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
                   f"{', '.join(run.stale)}.", ""]
     for f in figures:
         lines += [f"![{f}]({f})", ""]
+    st = summary["statistics"]
+    if st:
+        lines += ["| metric (ok cases) | mean | std | min | 5 % | 95 % | max |", "|---|---|---|---|---|---|---|"]
+        for k, v in st.items():
+            lines.append(f"| {k} | " + " | ".join(f"{v[q]:.5g}" for q in ("mean", "std", "min", "p05", "p95", "max")) + " |")
+        lines.append("")
     header, rows = case_table(run)
     keys = [k for k in header if k.startswith(("parameters.", "drive.", "optimize."))]
     cols = ["id", *keys, "status", "along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread", "nearest_mode_relative"]
