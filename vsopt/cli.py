@@ -25,6 +25,13 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:port) instead")
     st.add_argument("--retry-failed", action="store_true", help="run again the cases that failed before")
     st.add_argument("--quiet", action="store_true", help="no progress output")
+
+    se = sub.add_parser("sensitivity", help="local, global and optimum sensitivities of a config",
+                        description="Sensitivity report of CONFIG in results/<config name>/sensitivity/.")
+    se.add_argument("config", help="YAML config file")
+    se.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>/sensitivity)")
+    se.add_argument("--samples", type=_positive_int, metavar="N", help="Sobol' base samples (a power of 2; overrides the config)")
+    se.add_argument("--quiet", action="store_true", help="no progress output")
     return ap
 
 
@@ -160,6 +167,34 @@ def _study(args) -> int:
     return 0
 
 
+def _sensitivity(args) -> int:
+    from .config import load_config
+    from .config.schema import SensitivitySettings
+    from .errors import ConfigError
+    from .sensitivity.report import findings, write_sensitivity
+    from .sensitivity.run import run_sensitivity, stage_count
+
+    loaded = load_config(args.config)
+    settings = loaded.config.sensitivity or SensitivitySettings()
+    if args.samples is not None:
+        if args.samples & (args.samples - 1) or not 64 <= args.samples <= 65536:
+            raise ConfigError("--samples", [f"expected a power of 2 between 64 and 65536, got {args.samples}"])
+        settings = settings.model_copy(update={"samples": args.samples})
+    out = Path(args.out) if args.out else Path("results") / loaded.name / "sensitivity"
+    progress = _Progress(stage_count(loaded.config) + 1, args.quiet)
+    try:
+        result = run_sensitivity(loaded, progress, settings)
+        progress("writing the report")
+        write_sensitivity(result, out)
+    finally:
+        progress.close()
+    if not args.quiet:
+        for line in findings(result):
+            print(line)
+        print(f"results written to {out}/")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 1 failed computation, 2 bad input)."""
     parser = _parser()
@@ -169,6 +204,8 @@ def main(argv: list[str] | None = None) -> int:
             return _run(args)
         if args.command == "study":
             return _study(args)
+        if args.command == "sensitivity":
+            return _sensitivity(args)
     except VsoptError as exc:
         print(f"vsopt: error: {exc}", file=sys.stderr)
         return exc.exit_code

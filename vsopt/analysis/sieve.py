@@ -104,7 +104,7 @@ def point_metrics(a, b, e):
     return {
         "along": ca.sqrt(along_sq),
         "transverse_ratio": ca.sqrt(tr_sq),
-        "ellipticity": ca.sqrt(el_sq),
+        "ellipticity": ca.sqrt(el_sq + 1e-30),  # finite derivative on an exactly straight path
         "direction_error": direction_error,
         "transverse_ratio_sq": tr_sq,
         "ellipticity_sq": el_sq,
@@ -147,6 +147,22 @@ def build_jacobian_function(model: SeparatorModel) -> ca.Function:
     S = ca.jacobian(model.displacement_point(q, p, r), q)
     S = ca.substitute(S, q, ca.SX.zeros(NQ))
     return ca.Function("sieve_jacobian", [p, r], [S], ["p", "r"], ["S"])
+
+
+def harmonic_sieve(model: SeparatorModel, p, points: np.ndarray, jacobian: ca.Function | None = None):
+    """Symbolic (Xr, Xi, a, b) of the linear steady state for parameter expressions ``p``.
+
+    a, b (3 x n) are the cos and sin coefficients of each point's displacement:
+    a = S Xr, b = -S Xi with S the point's displacement Jacobian at equilibrium.
+    """
+    from .harmonic import harmonic_expressions
+
+    J = jacobian if jacobian is not None else build_jacobian_function(model)
+    Xr, Xi = harmonic_expressions(model, p)
+    S = [J(p, ca.DM(r)) for r in np.asarray(points)]
+    a = ca.horzcat(*[Si @ Xr for Si in S])
+    b = ca.horzcat(*[-(Si @ Xi) for Si in S])
+    return Xr, Xi, a, b
 
 
 @dataclass(frozen=True)

@@ -201,6 +201,7 @@ class Config(Strict):
     sieve: SieveGrid = Field(default_factory=SieveGrid)
     frequency_response: FrequencyResponse = Field(default_factory=FrequencyResponse)
     optimize: Optional["Optimize"] = None
+    sensitivity: Optional["SensitivitySettings"] = None
 
     @model_validator(mode="after")
     def _verification_needs_forced(self):
@@ -317,6 +318,66 @@ class Optimize(Strict):
     periodic: Periodic = Field(default_factory=Periodic)
     solver: Solver = Field(default_factory=Solver)
     verification: Verification = Field(default_factory=Verification)
+
+
+
+def _ranges(v):
+    """{name: [low, high]} with each bound in the parameter's unit (units allowed)."""
+    if v is None:
+        return {}
+    if not isinstance(v, dict):
+        raise ValueError("expected a mapping of parameter names to [low, high]")
+    out = {}
+    for name, pair in v.items():
+        if name not in PARAMETER_UNITS:
+            hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
+            raise ValueError(f"unknown parameter {name!r}" + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            raise ValueError(f"{name}: expected [low, high], got {pair!r}")
+        try:
+            lo, hi = (to_si(x, PARAMETER_UNITS[name]) for x in pair)
+        except ValueError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+        if not lo < hi:
+            raise ValueError(f"{name}: low ({lo:.6g}) must be below high ({hi:.6g})")
+        out[name] = (lo, hi)
+    return out
+
+
+def _parameter_list(v):
+    if v is None:
+        return None
+    if not isinstance(v, list) or not v:
+        raise ValueError("expected a non-empty list of parameter names")
+    for name in v:
+        if name not in PARAMETER_UNITS:
+            hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
+            raise ValueError(f"unknown parameter {name!r}" + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+    return list(dict.fromkeys(v))
+
+
+class SensitivitySettings(Strict):
+    """`vsopt sensitivity`: which parameters vary, over which ranges, how many samples."""
+
+    parameters: Annotated[Optional[list[str]], BeforeValidator(_parameter_list)] = Field(
+        None, description="parameters of the global analysis (default: every parameter whose value is not zero)"
+    )
+    relative: Annotated[float, Field(gt=0, lt=1)] = Field(0.2, description="default range: nominal x (1 +- relative)")
+    ranges: Annotated[dict[str, tuple[float, float]], BeforeValidator(_ranges)] = Field(
+        default_factory=dict, description="explicit [low, high] per parameter, in its unit"
+    )
+    samples: Annotated[int, Field(ge=64, le=65536)] = Field(1024, description="Sobol base sample count N (a power of 2)")
+    morris_trajectories: Annotated[int, Field(ge=4, le=10000)] = 100
+    morris_levels: Annotated[int, Field(ge=2, le=20)] = 4
+    bootstrap: Annotated[int, Field(ge=10, le=10000)] = 200
+    confidence: Annotated[float, Field(gt=0.5, lt=1)] = 0.95
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _power_of_two(self):
+        if self.samples & (self.samples - 1):
+            raise ValueError(f"samples ({self.samples}) must be a power of 2 for Sobol' sequences, e.g. 1024")
+        return self
 
 
 Config.model_rebuild()

@@ -18,8 +18,8 @@ from typing import Optional
 import casadi as ca
 import numpy as np
 
-from ..analysis.harmonic import build_harmonic_function, harmonic_expressions, harmonic_response
-from ..analysis.sieve import _TINY, _major_sq, build_jacobian_function
+from ..analysis.harmonic import build_harmonic_function, harmonic_response
+from ..analysis.sieve import _TINY, _major_sq, build_jacobian_function, harmonic_sieve
 from ..model.parameters import PARAMETER_INDEX
 from ..model.separator import NQ, NX, SeparatorModel
 from ..periodic import Collocation, MultipleShooting, Transcription
@@ -50,11 +50,8 @@ class HarmonicPath:
         self.jacobian = build_jacobian_function(model)
 
     def build(self, nlp: NLPBuilder, z, p, design: DesignSpace) -> Response:
-        Xr, Xi = harmonic_expressions(self.model, p)
+        Xr, Xi, a, b = harmonic_sieve(self.model, p, self.points, self.jacobian)
         self._X, self._p = (Xr, Xi), p
-        S = [self.jacobian(p, ca.DM(r)) for r in self.points]
-        a = ca.horzcat(*[Si @ Xr for Si in S])
-        b = ca.horzcat(*[-(Si @ Xi) for Si in S])
         return Response(a=a, b=b, amplitude=ca.sqrt(Xr**2 + Xi**2 + 1e-300))
 
     def add_amplitude_limit(self, nlp: NLPBuilder, i: int, limit: float, name: str) -> None:

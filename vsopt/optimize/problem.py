@@ -61,6 +61,7 @@ class Attempt:
     x: np.ndarray
     lam_x: np.ndarray
     lam_g: np.ndarray
+    g: np.ndarray
     violation: float
     history: dict = field(repr=False, default_factory=dict)
 
@@ -116,6 +117,19 @@ class Solution:
         }
 
 
+def objective(per: dict, mean, spread, obj):
+    """J = -along_mean / A_ref + w_t mean(tr_i^2) + w_e mean(el_i^2) + w_s spread^2 (README)."""
+    n = per["along"].shape[1]
+    J = -mean / obj.along_reference
+    if obj.transverse_weight:
+        J += obj.transverse_weight * ca.sum2(per["transverse_ratio_sq"]) / n
+    if obj.ellipticity_weight:
+        J += obj.ellipticity_weight * ca.sum2(per["ellipticity_sq"]) / n
+    if obj.spread_weight:
+        J += obj.spread_weight * spread**2
+    return J
+
+
 class DesignProblem:
     """Builds the NLP for one evaluation path once; :meth:`solve` runs it for any case and start.
 
@@ -137,13 +151,8 @@ class DesignProblem:
 
         per = point_metrics(resp.a, resp.b, excitation_direction(p[PARAMETER_INDEX["beta"]]))
         agg = surface_metrics(per)
-        n = per["along"].shape[1]
         mean = agg["along_mean"]
-        J = -mean / obj.along_reference
-        if obj.transverse_weight:
-            J += obj.transverse_weight * ca.sum2(per["transverse_ratio_sq"]) / n
-        if obj.ellipticity_weight:
-            J += obj.ellipticity_weight * ca.sum2(per["ellipticity_sq"]) / n
+        spread = None
         if lim.transverse_ratio is not None:
             nlp.add_constraints("transverse_ratio", per["transverse_ratio_sq"] / lim.transverse_ratio**2, -np.inf, 1.0)
         if lim.ellipticity is not None:
@@ -157,8 +166,8 @@ class DesignProblem:
             nlp.add_constraints("spread_band", ca.vertcat(ratio - band[0], band[1] - ratio), 0.0, np.inf)
             if lim.along_spread is not None:
                 nlp.add_constraints("along_spread", (band[1] - band[0]) / lim.along_spread, -np.inf, 1.0)
-            if obj.spread_weight:
-                J += obj.spread_weight * (band[1] - band[0]) ** 2
+            spread = band[1] - band[0]  # the exact (max - min) / mean at the optimum, smooth
+        J = objective(per, mean, spread, obj)
         if lim.frequency_margin is not None:
             add_frequency_margin(nlp, model, p, lim.frequency_margin)
         angle_limits = {c: lim.max_angle for c in ("psi", "theta", "phi")} if lim.max_angle is not None else {}
@@ -216,7 +225,7 @@ class DesignProblem:
             design=case, start=np.asarray(z0, dtype=float), status=st["return_status"],
             success=bool(st["success"]) and st["return_status"] in SUCCESS,
             iterations=int(st["iter_count"]), seconds=seconds, objective=float(sol["f"]), x=x,
-            lam_x=np.array(sol["lam_x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(), violation=viol, history=history,
+            lam_x=np.array(sol["lam_x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(), g=g, violation=viol, history=history,
         )
 
     def run(self, case: DesignSpace | None = None, solver=None) -> Solution:
