@@ -1,0 +1,189 @@
+"""Sensitivities: exact derivatives vs finite differences, closed forms, vectorized vs loop,
+Sobol' indices of a known zero effect, the optimum's sensitivity vs an independent closed form."""
+
+import json
+
+import numpy as np
+import pytest
+
+from vsopt.analysis.sieve import surface_points
+from vsopt.cli import main
+from vsopt.config import load_config
+from vsopt.config.schema import SensitivitySettings
+from vsopt.model.parameters import PARAMETER_INDEX, PARAMETER_NAMES
+from vsopt.sensitivity.local import local_sensitivity
+from vsopt.sensitivity.outputs import OutputModel
+from vsopt.sensitivity.variance import parameter_ranges, sobol_indices
+
+from conftest import OPTIMIZE, write_config
+
+STIFFNESS = ("kx", "ky", "kz", "kx5", "ky5", "kz5")
+INERTIA = ("M", "Jx1", "Jy1", "Jz1")
+
+
+@pytest.fixture(scope="module")
+def tilted():
+    """The paper's design at beta = 20 deg: no symmetry, so every metric is smooth in every parameter."""
+    loaded = load_config(OPTIMIZE)
+    return loaded, loaded.parameters().replace(beta=np.radians(20))
+
+
+@pytest.fixture(scope="module")
+def outputs(model, tilted):
+    loaded, params = tilted
+    return OutputModel(model, surface_points(params, (5, 5)), loaded.config.optimize.objective)
+
+
+def test_exact_derivatives_match_central_differences(outputs, tilted):
+    _, params = tilted
+    p = params.vector()
+    y, J = outputs.values_and_jacobian(p)
+    worst = 0.0
+    for k, name in enumerate(PARAMETER_NAMES):
+        # h = 1e-4 relative: truncation (h^2 ~ 1e-8) stays below the rounding of the eigen-solver
+        # and of max - min, which grows as 1/h (measured: 1e-6 at h = 1e-4, 6e-4 at h = 1e-6)
+        h = 1e-4 * (abs(p[k]) if p[k] != 0 else 1e-2)
+        e = np.zeros_like(p)
+        e[k] = h
+        fd = (outputs.evaluate_loop(p + e)[0] - outputs.evaluate_loop(p - e)[0]) / (2 * h)
+        # |FD - AD| <= 1e-4 |AD| (truncation) + rounding: the outputs are rounded to ~2e-14 relative
+        # (eigen-solver, max - min; measured), 1e-12 |y| over h covers it fifty times
+        bound = 1e-4 * np.abs(J[:, k]) + 1e-12 * np.abs(y) / h
+        err = np.max(np.abs(fd - J[:, k]) / bound)
+        worst = max(worst, err)
+        assert err < 1, f"d/d{name}: |FD - AD| is {err:.2f} of its bound"
+    assert worst > 0  # the comparison compared something
+
+
+def test_frequency_elasticities_follow_dimensional_analysis(outputs, tilted):
+    """Scaling every stiffness by s scales every frequency by sqrt(s); every inertia by s, by 1/sqrt(s)."""
+    loc = local_sensitivity(outputs, tilted[1])
+    for i in range(6):
+        row = loc.normalized[loc.outputs.index(f"f{i + 1}")]
+        assert sum(row[PARAMETER_INDEX[n]] for n in STIFFNESS) == pytest.approx(0.5, abs=1e-9)
+        assert sum(row[PARAMETER_INDEX[n]] for n in INERTIA) == pytest.approx(-0.5, abs=1e-9)
+        for n in ("bx", "by", "bz", "bx5", "by5", "bz5", "m_d", "e", "omega"):
+            assert abs(row[PARAMETER_INDEX[n]]) < 1e-12  # undamped frequencies ignore damping and drive
+
+
+def test_steady_elasticities_closed_form(outputs, tilted):
+    """The linear response is proportional to the force m_d e w^2: amplitude elasticity 1, ratios 0."""
+    loc = local_sensitivity(outputs, tilted[1])
+    for n in ("m_d", "e"):
+        k = PARAMETER_INDEX[n]
+        assert loc.normalized[loc.outputs.index("along_mean"), k] == pytest.approx(1.0, abs=1e-9)
+        for o in ("transverse_ratio_max", "ellipticity_max", "along_spread"):
+            assert abs(loc.normalized[loc.outputs.index(o), k]) < 1e-8
+    assert loc.units[PARAMETER_INDEX["beta"]] == "1/deg" and loc.units[PARAMETER_INDEX["z5"]] == "1/mm"
+
+
+def test_vectorized_evaluation_equals_the_per_sample_loop(outputs, tilted):
+    p = tilted[1].vector()
+    P = p * (1 + 0.2 * np.random.default_rng(5).uniform(-1, 1, size=(40, p.size)))
+    np.testing.assert_allclose(outputs.evaluate(P), outputs.evaluate_loop(P), rtol=1e-10, atol=1e-15)
+
+
+def test_sobol_finds_that_damping_does_not_move_natural_frequencies(outputs, tilted):
+    s = SensitivitySettings(parameters=["M", "kz", "bz", "by"], samples=256, bootstrap=50)
+    ranges = parameter_ranges(s, tilted[1])
+    sob = sobol_indices(outputs, tilted[1], ranges, s)["indices"]
+    for f in ("f1", "f2", "f3"):
+        assert abs(sob[f]["ST"]["bz"]) < 1e-12 and abs(sob[f]["ST"]["by"]) < 1e-12
+    assert sob["f2"]["ST"]["kz"] > 0.1 and sob["f2"]["ST"]["M"] > 0.1
+    # total >= first order, within the bootstrap intervals (1e-6: indices of parameters without
+    # effect are differences of rounded outputs, below any interval)
+    for o, ind in sob.items():
+        for n in ranges.names:
+            assert ind["ST"][n] + ind["ST_conf"][n] + ind["S1_conf"][n] >= ind["S1"][n] - 1e-6, (o, n)
+
+
+def test_optimum_sensitivity_matches_the_band_edge_closed_form(tmp_path, model, optimize_variables):
+    """kz alone: the optimum puts a mode exactly on the 20 % band edge, so kz* moves with M such that
+    that frequency stays put: dkz*/dM = -(df/dM)/(df/dkz), from the eigenvalue derivatives."""
+    from vsopt.sensitivity.optimum import optimum_sensitivity
+
+    cfg = write_config(tmp_path, "kz_only", optimize={"variables": {"kz": optimize_variables["kz"]}, "path": "harmonic",
+                                                      "solver": {"multistart": 0}})
+    loaded = load_config(cfg)
+    sens = optimum_sensitivity(loaded, model)
+    params = sens.solution.parameters()
+    out = OutputModel(model, surface_points(params, (5, 5)), loaded.config.optimize.objective)
+    y, J = out.values_and_jacobian(params.vector())
+    fe = params.omega / (2 * np.pi)
+    f = y[-6:]
+    mode = int(np.argmin(np.abs(f - 1.2 * fe)))
+    assert abs(f[mode] / fe - 1.2) < 1e-6  # the margin is the active constraint
+    dfd = J[-6 + mode]
+    expected = -dfd[PARAMETER_INDEX["M"]] / dfd[PARAMETER_INDEX["kz"]]
+    got = sens.d_design[0, sens.parameters.index("M")]
+    assert got == pytest.approx(expected, rel=1e-3)
+    # the drive frequency moves the band edge: df/dkz dkz = 1.2 / (2 pi) domega
+    got_w = sens.d_design[0, sens.parameters.index("omega")]
+    assert got_w == pytest.approx(1.2 / (2 * np.pi) / dfd[PARAMETER_INDEX["kz"]], rel=1e-3)
+
+
+def test_optimum_objective_sensitivity_matches_reoptimization(model):
+    """dJ*/dp from the envelope theorem vs re-optimizing with p perturbed (from the converged optimum)."""
+    import casadi as ca
+
+    from vsopt.sensitivity.optimum import optimum_sensitivity
+
+    loaded = load_config(OPTIMIZE)
+    sens = optimum_sensitivity(loaded, model)
+    sol = sens.solution
+    assert sens.undetermined == ("kz5",)  # beta = 0: the drive does not excite what kz5 holds
+    from vsopt.optimize.paths import HarmonicPath
+    from vsopt.optimize.problem import DesignProblem
+
+    pr = DesignProblem(model, sol.design, loaded.config.optimize, HarmonicPath(model, surface_points(sol.design.fixed, (5, 5))))
+    warm = ca.nlpsol("warm", "ipopt", pr.nlp_dict, {
+        **pr.options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-9, "ipopt.warm_start_bound_push": 1e-9,
+        "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.bound_mult_init_method": "constant", "ipopt.tol": 1e-12})
+    a = sol.best
+    for name in ("M", "m_d", "by", "omega"):
+        k = PARAMETER_INDEX[name]
+        h = 1e-4 * getattr(sol.design.fixed, name)
+        J = []
+        for s in (1, -1):
+            P = sol.design.nlp_parameters()
+            P[k] += s * h
+            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=P, **pr.bounds)
+            assert warm.stats()["success"]
+            J.append(float(r["f"]))
+        fd = (J[0] - J[1]) / (2 * h)
+        got = sens.d_objective[sens.parameters.index(name)]
+        assert got == pytest.approx(fd, rel=1e-5, abs=1e-10), name
+
+
+def test_cli_writes_a_self_contained_report(tmp_path):
+    out = tmp_path / "sens"
+    assert main(["sensitivity", str(OPTIMIZE), "--samples", "64", "--out", str(out), "--quiet"]) == 0
+    for f in ("report.md", "report.html", "sensitivity.json", "elasticities.csv", "sobol.csv", "morris.csv",
+              "tornado.csv", "optimum.csv", "elasticities.png", "sobol.png", "optimum.png", "tornado_along_mean.png"):
+        assert (out / f).stat().st_size > 0, f
+    page = (out / "report.html").read_text()
+    assert page.count("data:image/png;base64,") >= 8 and "http" not in page.replace("http-equiv", "")
+    s = json.loads((out / "sensitivity.json").read_text())
+    assert {"local", "sobol", "morris", "tornado", "optimum", "findings"} <= set(s)
+    assert len(s["findings"]) >= 4 and "transverse ratio" in " ".join(s["findings"])
+    rows = (out / "elasticities.csv").read_text().strip().splitlines()
+    assert len(rows) == 1 + 26
+
+
+@pytest.mark.parametrize(
+    "section, args, expected",
+    [
+        ({"parameters": ["kyy"]}, [], ["sensitivity.parameters", "unknown parameter 'kyy'", "did you mean 'ky'"]),
+        ({"samples": 1000}, [], ["sensitivity", "power of 2"]),
+        ({"parameters": ["beta", "ky"]}, [], ["beta is 0", "sensitivity.ranges.beta"]),
+        ({"ranges": {"ky": ["2 kN/m", "1 kN/m"]}}, [], ["sensitivity.ranges", "must be below"]),
+        (None, ["--samples", "100"], ["--samples", "power of 2"]),
+    ],
+)
+def test_bad_sensitivity_input_exits_2(tmp_path, capsys, section, args, expected):
+    cfg = write_config(tmp_path, "bad", **({"sensitivity": section} if section is not None else {}))
+    assert main(["sensitivity", str(cfg), "--out", str(tmp_path / "out"), "--quiet", *args]) == 2
+    err = capsys.readouterr().err
+    for text in expected:
+        assert text in err, (text, err)
+    assert "Traceback" not in err and not (tmp_path / "out").exists()
