@@ -32,7 +32,6 @@ from scipy.optimize import minimize
 
 from vsopt.analysis.pipeline import build_model
 from vsopt.analysis.sieve import surface_points
-from vsopt.config import load_config
 from vsopt.config.loader import validate
 from vsopt.config.loader import LoadedConfig, read_yaml
 from vsopt.optimize.design import DesignSpace

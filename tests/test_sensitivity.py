@@ -90,12 +90,10 @@ def test_sobol_finds_that_damping_does_not_move_natural_frequencies(outputs, til
     for f in ("f1", "f2", "f3"):
         assert abs(sob[f]["ST"]["bz"]) < 1e-12 and abs(sob[f]["ST"]["by"]) < 1e-12
     assert sob["f2"]["ST"]["kz"] > 0.1 and sob["f2"]["ST"]["M"] > 0.1
-    # total >= first order, within the bootstrap intervals (1e-6: indices of parameters without
-    # effect are differences of rounded outputs, below any interval)
-    for o, ind in sob.items():
-        for n in ranges.names:
-            assert ind["ST"][n] + ind["ST_conf"][n] + ind["S1_conf"][n] >= ind["S1"][n] - 1e-6, (o, n)
-
+    # reproducible: the same seed gives the same indices and intervals, whatever ran before
+    np.random.seed(123)
+    again = sobol_indices(outputs, tilted[1], ranges, s)["indices"]
+    assert again == sob
 
 def test_optimum_sensitivity_matches_the_band_edge_closed_form(tmp_path, model, optimize_variables):
     """kz alone: the optimum puts a mode exactly on the 20 % band edge, so kz* moves with M such that

@@ -111,6 +111,16 @@ def validate(data: Any, source: str) -> Config:
         raise ConfigError(source, format_validation_error(exc, Config)) from None
 
 
+def read_file(path: Path, what: str = "file") -> str:
+    """A text file's content; a missing or unreadable file is a ConfigError naming it."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(str(path), [f"{what} not found"]) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(str(path), [f"cannot read the {what}: {exc}"]) from None
+
+
 def load_config(path: str | Path) -> "LoadedConfig":
     """Read, parse and validate a config file.
 
@@ -121,12 +131,7 @@ def load_config(path: str | Path) -> "LoadedConfig":
     0.235
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(str(path), ["file not found"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(str(path), [f"cannot read the file: {exc}"]) from None
+    text = read_file(path)
     data = read_yaml(text, str(path))
     config = validate(data, str(path))
     name = config.name or path.stem

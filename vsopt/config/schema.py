@@ -231,16 +231,20 @@ class DesignVariable(Strict):
         return self
 
 
+def _known_parameter(name) -> None:
+    if name not in PARAMETER_UNITS:
+        hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
+        extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+        raise ValueError(f"unknown parameter {name!r}{extra}; expected one of {', '.join(PARAMETER_UNITS)}")
+
+
 def _design_variables(v):
     """Convert each variable's bounds with the unit of the parameter it names."""
     if not isinstance(v, dict) or not v:
         raise ValueError("expected a non-empty mapping of parameter names to {lower, upper[, initial]}")
     out = {}
     for name, spec in v.items():
-        if name not in PARAMETER_UNITS:
-            hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
-            extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-            raise ValueError(f"unknown parameter {name!r}{extra}; expected one of {', '.join(PARAMETER_UNITS)}")
+        _known_parameter(name)
         if not isinstance(spec, dict):
             raise ValueError(f"{name}: expected a mapping with lower, upper and optionally initial, got {spec!r}")
         conv = {}
@@ -329,9 +333,7 @@ def _ranges(v):
         raise ValueError("expected a mapping of parameter names to [low, high]")
     out = {}
     for name, pair in v.items():
-        if name not in PARAMETER_UNITS:
-            hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
-            raise ValueError(f"unknown parameter {name!r}" + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+        _known_parameter(name)
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
             raise ValueError(f"{name}: expected [low, high], got {pair!r}")
         try:
@@ -350,9 +352,7 @@ def _parameter_list(v):
     if not isinstance(v, list) or not v:
         raise ValueError("expected a non-empty list of parameter names")
     for name in v:
-        if name not in PARAMETER_UNITS:
-            hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
-            raise ValueError(f"unknown parameter {name!r}" + (f" (did you mean {hint[0]!r}?)" if hint else ""))
+        _known_parameter(name)
     return list(dict.fromkeys(v))
 
 

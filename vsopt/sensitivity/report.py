@@ -35,11 +35,8 @@ def findings(r: SensitivityResult) -> list[str]:
         if o in idx:
             st = sorted(idx[o]["ST"].items(), key=lambda kv: -kv[1])[:3]
             out.append(f"The {LABEL[o]} varies mostly with " + ", ".join(f"{k} (total Sobol' index {v:.2f})" for k, v in st)
-                       + f" over the ranges studied; its local elasticity is largest for "
+                       + " over the ranges studied; its local elasticity is largest for "
                        + ", ".join(f"{k} ({v:+.2f})" for k, v in r.local.top(o, 3)) + ".")
-    f = [o for o in r.local.outputs if o.startswith("f")]
-    for o in f[:1]:
-        pass
     if r.optimum is not None:
         e = r.optimum.elasticities()["objective"]
         top = sorted(((k, v) for k, v in e.items() if v is not None), key=lambda kv: -abs(kv[1]))[:3]

@@ -30,6 +30,12 @@ class Ranges:
         return P
 
 
+def _seed(settings) -> int:
+    """SALib treats seed 0 as "no seed" (``if seed:``) and then draws from numpy's global
+    generator; shift by one so that every configured seed, 0 included, is reproducible."""
+    return settings.seed + 1
+
+
 def parameter_ranges(settings, params: Parameters, source: str = "sensitivity") -> Ranges:
     """Explicit ranges, else nominal x (1 +- relative); default set: every non-zero parameter."""
     names = settings.parameters or [n for n in PARAMETER_NAMES if getattr(params, n) != 0 or n in settings.ranges]
@@ -57,7 +63,7 @@ def sobol_indices(outputs: OutputModel, params: Parameters, ranges: Ranges, sett
     from SALib.sample import sobol as sobol_sample
 
     problem = ranges.problem()
-    X = sobol_sample.sample(problem, settings.samples, calc_second_order=False, seed=settings.seed)
+    X = sobol_sample.sample(problem, settings.samples, calc_second_order=False, seed=_seed(settings))
     Y = outputs.evaluate(ranges.full(X, params))
     constant = _constant_outputs(outputs, Y)
     out = {"samples": int(X.shape[0]), "base_samples": settings.samples, "indices": {}}
@@ -65,7 +71,7 @@ def sobol_indices(outputs: OutputModel, params: Parameters, ranges: Ranges, sett
         if constant[j]:
             continue
         Si = sobol.analyze(problem, Y[:, j], calc_second_order=False, num_resamples=settings.bootstrap,
-                           conf_level=settings.confidence, seed=settings.seed)
+                           conf_level=settings.confidence, seed=_seed(settings))
         out["indices"][name] = {k: dict(zip(ranges.names, map(float, Si[k]))) for k in ("S1", "S1_conf", "ST", "ST_conf")}
     return out
 
@@ -75,7 +81,7 @@ def morris_screening(outputs: OutputModel, params: Parameters, ranges: Ranges, s
     from SALib.sample import morris as morris_sample
 
     problem = ranges.problem()
-    X = morris_sample.sample(problem, settings.morris_trajectories, num_levels=settings.morris_levels, seed=settings.seed)
+    X = morris_sample.sample(problem, settings.morris_trajectories, num_levels=settings.morris_levels, seed=_seed(settings))
     Y = outputs.evaluate(ranges.full(X, params))
     constant = _constant_outputs(outputs, Y)
     out = {"samples": int(X.shape[0]), "trajectories": settings.morris_trajectories, "indices": {}}
@@ -83,7 +89,7 @@ def morris_screening(outputs: OutputModel, params: Parameters, ranges: Ranges, s
         if constant[j]:
             continue
         Si = morris.analyze(problem, X, Y[:, j], num_resamples=settings.bootstrap, conf_level=settings.confidence,
-                            num_levels=settings.morris_levels, seed=settings.seed)
+                            num_levels=settings.morris_levels, seed=_seed(settings))
         out["indices"][name] = {k: dict(zip(ranges.names, map(float, Si[k]))) for k in ("mu", "mu_star", "mu_star_conf", "sigma")}
     return out
 

@@ -14,7 +14,7 @@ import numpy as np
 import yaml
 from pydantic import ValidationError
 
-from ..config.loader import LoadedConfig, format_validation_error, load_config, read_yaml, validate
+from ..config.loader import LoadedConfig, format_validation_error, load_config, read_file, read_yaml, validate
 from ..errors import ConfigError
 from .schema import Study
 
@@ -43,12 +43,7 @@ class LoadedStudy:
 def load_study(path: str | Path) -> LoadedStudy:
     """Read and validate a study file and its base config; expand the cases."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(str(path), ["study file not found"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(str(path), [f"cannot read the study file: {exc}"]) from None
+    text = read_file(path, "study file")
     data = read_yaml(text, str(path))
     if not isinstance(data, dict):
         raise ConfigError(str(path), [f"expected a mapping at the top level, got {type(data).__name__}"])
