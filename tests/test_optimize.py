@@ -143,3 +143,25 @@ def test_one_built_problem_serves_other_cases(tmp_path, optimize_variables, mode
     assert a.success and b.success
     np.testing.assert_allclose(a.x, b.x, rtol=1e-8, atol=1e-10)
     np.testing.assert_allclose(built.solution(a, (a,)).values, fresh.solution(b, (b,)).values, rtol=1e-9)
+
+
+def test_amplitude_and_foundation_force_limits_bind(tmp_path, optimize_variables, model, harmonic_fn):
+    """Limits below the unconstrained optimum's values are met with equality at the new optimum."""
+    free = run_optimization(_reduced(tmp_path, optimize_variables, ["ky", "kz", "ky5"], path="harmonic"))
+    p = free.final.parameters()
+    M, C, K, _f = model.linearize(p)
+    X = harmonic_response(harmonic_fn, p).X
+    Fc = ((K + 1j * p.omega * C) @ X)[:3]
+    t = np.linspace(0, 2 * np.pi, 20001)
+    force = np.linalg.norm(np.real(np.outer(np.exp(1j * t), Fc)), axis=1).max()  # peak of the resultant
+    y_amp = abs(X[1])
+    limits = {"foundation_force": f"{0.9 * force} N", "amplitude": {"y": f"{0.95 * y_amp * 1e3} mm"}}
+    bound = run_optimization(_reduced(tmp_path, optimize_variables, ["ky", "kz", "ky5"], path="harmonic", limits=limits))
+    q = bound.final.parameters()
+    M, C, K, _f = model.linearize(q)
+    X = harmonic_response(harmonic_fn, q).X
+    Fq = np.linalg.norm(np.real(np.outer(np.exp(1j * t), ((K + 1j * q.omega * C) @ X)[:3])), axis=1).max()
+    assert Fq <= 0.9 * force * (1 + 1e-6) and abs(X[1]) <= 0.95 * y_amp * (1 + 1e-6)
+    # at least one of them binds (the optimum wants more amplitude, which needs more force)
+    assert min(abs(Fq / (0.9 * force) - 1), abs(abs(X[1]) / (0.95 * y_amp) - 1)) < 1e-5
+    assert bound.final.metrics["along_mean"] < free.final.metrics["along_mean"]
