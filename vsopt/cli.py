@@ -170,7 +170,6 @@ def _study(args) -> int:
 def _sensitivity(args) -> int:
     from .config import load_config
     from .config.schema import SensitivitySettings
-    from .errors import ConfigError
     from .sensitivity.report import findings, write_sensitivity
     from .sensitivity.run import run_sensitivity, stage_count
 
@@ -178,7 +177,8 @@ def _sensitivity(args) -> int:
     settings = loaded.config.sensitivity or SensitivitySettings()
     if args.samples is not None:
         if args.samples & (args.samples - 1) or not 64 <= args.samples <= 65536:
-            raise ConfigError("--samples", [f"expected a power of 2 between 64 and 65536, got {args.samples}"])
+            print(f"vsopt: error: --samples: expected a power of 2 between 64 and 65536, got {args.samples}", file=sys.stderr)
+            return 2
         settings = settings.model_copy(update={"samples": args.samples})
     out = Path(args.out) if args.out else Path("results") / loaded.name / "sensitivity"
     progress = _Progress(stage_count(loaded.config) + 1, args.quiet)

@@ -1,0 +1,85 @@
+"""Harmonic (frequency-domain) steady state of the linearized model.
+
+For the force f sin(omega t) = Re(-i f e^{i omega t}) the steady response is
+q(t) = Re(X e^{i omega t}) = Xr cos(omega t) - Xi sin(omega t) with
+
+    (K - omega^2 M + i omega C) X = -i f,
+
+solved in real form as one CasADi Function of the parameters, so that the
+optimizer, the sensitivities and the reports use the same expression.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ..model.parameters import COORDINATES, PARAMETER_INDEX, Parameters
+from ..model.separator import NQ, SeparatorModel
+
+
+def harmonic_expressions(model: SeparatorModel, p):
+    """Symbolic (Xr, Xi) of the steady response for the parameter column ``p``."""
+    M, C, K, f = model.linear(p)
+    w = p[PARAMETER_INDEX["omega"]]
+    A = K - w**2 * M
+    B = w * C
+    lhs = ca.vertcat(ca.horzcat(A, -B), ca.horzcat(B, A))
+    rhs = ca.vertcat(ca.SX.zeros(NQ, 1) if isinstance(p, ca.SX) else ca.MX.zeros(NQ, 1), -f)
+    X = ca.solve(lhs, rhs)
+    return X[:NQ], X[NQ:]
+
+
+def build_harmonic_function(model: SeparatorModel) -> ca.Function:
+    """``harmonic(p) -> (Xr, Xi)``: complex amplitude of q for force amplitude F sin(omega t)."""
+    p = ca.SX.sym("p", model.linear.size1_in(0))
+    Xr, Xi = harmonic_expressions(model, p)
+    return ca.Function("harmonic", [p], [Xr, Xi], ["p"], ["Xr", "Xi"])
+
+
+@dataclass(frozen=True)
+class HarmonicResponse:
+    """Complex amplitudes X (6,) of q at one excitation frequency."""
+
+    omega: float
+    X: np.ndarray
+
+    @property
+    def amplitude(self) -> np.ndarray:
+        return np.abs(self.X)
+
+    def amplitude_dict(self) -> dict[str, float]:
+        return dict(zip(COORDINATES, map(float, self.amplitude)))
+
+    def states(self, t: np.ndarray) -> np.ndarray:
+        """x = [q; dq] (n, 12) of the steady response at times t."""
+        e = np.exp(1j * self.omega * np.asarray(t))[:, None] * self.X[None, :]
+        return np.hstack([np.real(e), np.real(1j * self.omega * e)])
+
+
+def harmonic_response(harmonic: ca.Function, params: Parameters) -> HarmonicResponse:
+    Xr, Xi = harmonic(params.vector())
+    return HarmonicResponse(params.omega, np.array(Xr).ravel() + 1j * np.array(Xi).ravel())
+
+
+@dataclass(frozen=True)
+class FrequencyResponse:
+    """Steady amplitude of each coordinate vs excitation frequency (unbalance drive, F = m_d e w^2)."""
+
+    frequency_hz: np.ndarray
+    amplitude: np.ndarray  # (n, 6), m and rad
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {"frf_frequency_hz": self.frequency_hz, "frf_amplitude": self.amplitude}
+
+
+def frequency_response(harmonic: ca.Function, params: Parameters, f_min: float, f_max: float, n: int) -> FrequencyResponse:
+    """Sweep omega over [f_min, f_max] Hz in one mapped CasADi evaluation."""
+    f = np.linspace(f_min, f_max, n)
+    P = np.repeat(params.vector()[:, None], n, axis=1)
+    P[PARAMETER_INDEX["omega"], :] = 2 * np.pi * f
+    Xr, Xi = harmonic.map(n)(P)
+    amp = np.hypot(np.array(Xr), np.array(Xi)).T
+    return FrequencyResponse(frequency_hz=f, amplitude=amp)

@@ -1,0 +1,134 @@
+"""Time-domain simulation with CasADi's own integrators (cvodes, idas, rk, collocation)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from ..errors import SimulationError
+from ..model.parameters import COORDINATES, Parameters
+from ..model.separator import NQ, NX, SeparatorModel
+
+PLUGINS = ("cvodes", "idas", "rk", "collocation")
+
+
+@dataclass(frozen=True)
+class IntegratorSettings:
+    """Numerical settings of a simulation (SI)."""
+
+    plugin: str = "cvodes"
+    abstol: float = 1e-10
+    reltol: float = 1e-8
+    max_num_steps: int = 100000
+    steps_per_sample: int = 4  # fixed-step plugins (rk, collocation) only
+    max_angle: float = 0.5  # rad; beyond this the orbit is reported as diverged
+    multistep: str = "adams"  # cvodes: Adams suits this lightly damped, non-stiff oscillator; "bdf" for stiff cases
+
+    def options(self) -> dict:
+        if self.plugin not in PLUGINS:
+            raise ValueError(f"unknown integrator {self.plugin!r}; expected one of {PLUGINS}")
+        if self.plugin in ("cvodes", "idas"):
+            opts = {"abstol": self.abstol, "reltol": self.reltol, "max_num_steps": self.max_num_steps}
+            if self.plugin == "cvodes":
+                opts["linear_multistep_method"] = self.multistep
+            return opts
+        opts = {"number_of_finite_elements": self.steps_per_sample}
+        if self.plugin == "collocation":
+            opts.update({"interpolation_order": 3, "collocation_scheme": "radau"})
+        return opts
+
+
+@dataclass(frozen=True)
+class TimeSeries:
+    """Sampled motion: t (n,), q, dq, ddq (n, 6), SI."""
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+
+    def coordinate(self, name: str) -> np.ndarray:
+        return self.q[:, COORDINATES.index(name)]
+
+    def last(self, duration: float) -> "TimeSeries":
+        """The samples of the final ``duration`` seconds."""
+        keep = self.t >= self.t[-1] - duration - 1e-12
+        return TimeSeries(self.t[keep], self.q[keep], self.dq[keep], self.ddq[keep])
+
+    def arrays(self, prefix: str) -> dict[str, np.ndarray]:
+        return {f"{prefix}_t": self.t, f"{prefix}_q": self.q, f"{prefix}_dq": self.dq, f"{prefix}_ddq": self.ddq}
+
+
+def _time_grid(duration: float, step: float) -> np.ndarray:
+    n = int(round(duration / step))
+    if n < 2 or abs(n * step - duration) > 1e-9 * duration:
+        raise ValueError(f"duration {duration} s must be a whole number (>= 2) of output steps {step} s")
+    return np.linspace(0.0, duration, n + 1)
+
+
+class Simulator:
+    """Builds CasADi integrators for one model and reuses them across calls.
+
+    The output grid is fixed when an integrator is built, so one is kept per
+    (grid, settings); the parameters are an input, never baked in.
+    """
+
+    def __init__(self, model: SeparatorModel, settings: IntegratorSettings | None = None):
+        self.model = model
+        self.settings = settings or IntegratorSettings()
+        self._build = lru_cache(maxsize=8)(self._make_integrator)
+        self._rhs = lru_cache(maxsize=8)(self.model.ode.map)
+
+    def _make_integrator(self, duration: float, step: float) -> ca.Function:
+        x = ca.SX.sym("x", NX)
+        t = ca.SX.sym("t")
+        p = ca.SX.sym("p", self.model.ode.size1_in(2))
+        dae = {"x": x, "t": t, "p": p, "ode": ca.cse(self.model.ode(x, t, p))}
+        grid = _time_grid(duration, step)
+        name = f"sim_{self.settings.plugin}"
+        return ca.integrator(name, self.settings.plugin, dae, 0.0, list(grid[1:]), self.settings.options())
+
+    def integrator(self, duration: float, step: float) -> ca.Function:
+        """The (cached) integrator for this grid: F(x0, p) -> xf (12 x n)."""
+        return self._build(float(duration), float(step))
+
+    def run(self, params: Parameters, duration: float, step: float, x0=None, accelerations: bool = True) -> TimeSeries:
+        """Simulate from ``x0`` (12,; default rest) for ``duration`` s, sampled every ``step`` s.
+
+        Accelerations are the model's right-hand side at the samples (exact, not
+        differenced); ``accelerations=False`` skips them (ddq is then NaN).
+        """
+        x0 = np.zeros(NX) if x0 is None else np.asarray(x0, dtype=float).ravel()
+        F = self.integrator(duration, step)
+        try:
+            xf = np.array(F(x0=x0, p=params.vector())["xf"])
+        except RuntimeError as exc:
+            last = str(exc).strip().splitlines()[-1] if str(exc).strip() else "unknown error"
+            hint = ""
+            if "TOO_MUCH_WORK" in last:
+                hint = f" (max_num_steps = {self.settings.max_num_steps} was reached: raise simulation.max_num_steps)"
+            raise SimulationError(f"the {self.settings.plugin} integration failed: {last}{hint}") from None
+        X = np.column_stack([x0, xf]).T
+        t = _time_grid(duration, step)
+        self._check(t, X)
+        if accelerations:
+            ddq = np.array(self._rhs(X.shape[0])(X.T, t[None, :], params.vector())).T[:, NQ:]
+        else:
+            ddq = np.full((len(t), NQ), np.nan)
+        return TimeSeries(t=t, q=X[:, :NQ], dq=X[:, NQ:], ddq=ddq)
+
+    def _check(self, t: np.ndarray, X: np.ndarray) -> None:
+        bad = ~np.isfinite(X).all(axis=1)
+        if bad.any():
+            raise SimulationError(f"the integration diverged: non-finite state at t = {t[np.argmax(bad)]:.4g} s")
+        angles = np.abs(X[:, 3:6])
+        over = angles.max(axis=1) > self.settings.max_angle
+        if over.any():
+            k = int(np.argmax(over))
+            raise SimulationError(
+                f"the motion diverged: an angle reached {angles[k].max():.3g} rad at t = {t[k]:.4g} s, beyond "
+                f"max_angle = {self.settings.max_angle} rad (the model holds for small oscillations)"
+            )

@@ -1,0 +1,383 @@
+"""The validated, immutable configuration (pydantic models, unknown keys rejected).
+
+Every physical field is declared with its SI unit; the loader turns strings with
+units into SI floats once (:func:`vsopt.config.units.to_si`). Field descriptions
+say the unit.
+"""
+
+from __future__ import annotations
+
+import difflib
+from typing import Annotated, Literal, Optional
+
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+
+from ..model.parameters import COORDINATES, PARAMETERS
+from .units import to_si
+
+
+def _quantity(unit: str, *, positive: bool = False, nonnegative: bool = False, nonzero: bool = False):
+    def check(v: float) -> float:
+        if positive and v <= 0:
+            raise ValueError(f"must be > 0 {unit}")
+        if nonnegative and v < 0:
+            raise ValueError(f"must be >= 0 {unit}")
+        if nonzero and v == 0:
+            raise ValueError("must not be zero")
+        return v
+
+    return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), AfterValidator(check)]
+
+
+Mass = _quantity("kg", positive=True)
+Inertia = _quantity("kg*m^2", positive=True)
+Stiffness = _quantity("N/m", nonnegative=True)
+Damping = _quantity("N*s/m", nonnegative=True)
+Length = _quantity("m")
+PositiveLength = _quantity("m", positive=True)
+NonnegativeLength = _quantity("m", nonnegative=True)
+Angle = _quantity("rad")
+AngularVelocity = _quantity("rad/s", positive=True)
+Duration = _quantity("s", positive=True)
+NonnegativeTime = _quantity("s", nonnegative=True)
+Frequency = _quantity("Hz", positive=True)
+PositiveNumber = _quantity("1", positive=True)
+
+
+class Strict(BaseModel):
+    """Base: frozen, unknown keys rejected, no NaN/inf."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, validate_default=True)
+
+
+class ModelSettings(Strict):
+    kinematics: Literal["small_angle", "exact"] = Field("small_angle", description="eq. 6-8 or eq. 3-5")
+    spring_frame: Literal["corrected", "paper"] = Field(
+        "corrected", description="leaf-spring frame turned by -beta (corrected) or +beta (eq. 10 literally)"
+    )
+
+
+class MachineParameters(Strict):
+    """Section 5 of the paper. SI units; strings with units accepted."""
+
+    M: Mass = Field(description="mass of the frame, kg")
+    Jx1: Inertia = Field(description="moment of inertia about x1, kg m^2")
+    Jy1: Inertia = Field(description="moment of inertia about y1, kg m^2")
+    Jz1: Inertia = Field(description="moment of inertia about z1, kg m^2")
+    kx: Stiffness = Field(description="leaf-spring stiffness along x_sp, N/m")
+    ky: Stiffness = Field(description="leaf-spring stiffness along y_sp, N/m")
+    kz: Stiffness = Field(description="leaf-spring stiffness along z_sp, N/m")
+    bx: Damping = Field(description="leaf-spring damping along x_sp, N s/m")
+    by: Damping = Field(description="leaf-spring damping along y_sp, N s/m")
+    bz: Damping = Field(description="leaf-spring damping along z_sp, N s/m")
+    kx5: Stiffness = Field(description="coupling stiffness along x, N/m")
+    ky5: Stiffness = Field(description="coupling stiffness along y, N/m")
+    kz5: Stiffness = Field(description="coupling stiffness along z, N/m")
+    bx5: Damping = Field(description="coupling damping along x, N s/m")
+    by5: Damping = Field(description="coupling damping along y, N s/m")
+    bz5: Damping = Field(description="coupling damping along z, N s/m")
+    y1: PositiveLength = Field(description="leaf-spring attachment half-spacing along y1, m")
+    z1: PositiveLength = Field(description="leaf-spring attachment half-spacing along z1, m")
+    r_c: Optional[NonnegativeLength] = Field(None, description="coupling distance from O1 on the shaft line, m")
+    x5: Optional[Length] = Field(None, description="coupling point x, m (instead of r_c)")
+    y5: Optional[Length] = Field(None, description="coupling point y, m (instead of r_c)")
+    z5: Length = Field(description="coupling point z, m")
+    beta: Angle = Field(description="inclination of the force from O1y1 towards O1x1, rad (0 to 90 deg)")
+
+    @model_validator(mode="after")
+    def _coupling_point(self):
+        direct = (self.x5 is not None, self.y5 is not None)
+        if self.r_c is not None and any(direct):
+            raise ValueError("give either r_c (coupling on the shaft line) or x5 and y5 (coupling point), not both")
+        if self.r_c is None and not all(direct):
+            raise ValueError("missing coupling position: give r_c, or both x5 and y5")
+        if not (-1e-12 <= self.beta <= 1.5707963267948966 + 1e-12):
+            raise ValueError(f"beta = {self.beta:.6g} rad is outside the paper's range 0 to 90 deg")
+        return self
+
+
+class Drive(Strict):
+    """The unbalanced shafts (eq. 14): F = m_d e omega^2."""
+
+    m_d: _quantity("kg", nonnegative=True) = Field(description="unbalanced mass, kg")
+    e: NonnegativeLength = Field(description="eccentricity, m")
+    omega: AngularVelocity = Field(description="shaft angular velocity, rad/s")
+
+
+Coordinate = Literal["x", "y", "z", "psi", "theta", "phi"]
+
+
+def _state_map(unit_for: dict[str, str]):
+    def convert(v):
+        if v is None:
+            return {}
+        if not isinstance(v, dict):
+            raise ValueError(f"expected a mapping of coordinates ({', '.join(COORDINATES)}) to values, got {v!r}")
+        out = {}
+        for k, val in v.items():
+            if k not in unit_for:
+                raise ValueError(f"unknown coordinate {k!r}; expected one of {', '.join(COORDINATES)}")
+            try:
+                out[k] = to_si(val, unit_for[k])
+            except ValueError as exc:
+                raise ValueError(f"{k}: {exc}") from None
+        return out
+
+    return Annotated[dict[str, float], BeforeValidator(convert)]
+
+
+_POS_UNITS = dict(zip(COORDINATES, ("m", "m", "m", "rad", "rad", "rad")))
+_VEL_UNITS = dict(zip(COORDINATES, ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s")))
+
+
+class FreeVibration(Strict):
+    """Section 6.1: release from an initial displacement, no drive."""
+
+    initial: _state_map(_POS_UNITS) = Field(default_factory=dict, description="initial displacement per coordinate")
+    initial_velocity: _state_map(_VEL_UNITS) = Field(default_factory=dict, description="initial velocity")
+    duration: Duration = Field(description="simulated time, s")
+
+
+class ForcedVibration(Strict):
+    """Section 6.2: from rest under the drive."""
+
+    duration: Duration = Field(description="simulated time, s")
+    settle: NonnegativeTime = Field(description="transient discarded before steady-state analysis, s")
+
+    @model_validator(mode="after")
+    def _settle_shorter(self):
+        if self.settle >= self.duration:
+            raise ValueError(f"settle ({self.settle} s) must be shorter than duration ({self.duration} s)")
+        return self
+
+
+class Simulation(Strict):
+    integrator: Literal["cvodes", "idas", "rk", "collocation"] = "cvodes"
+    multistep: Literal["adams", "bdf"] = Field("adams", description="cvodes linear multistep method")
+    abstol: PositiveNumber = 1e-10
+    reltol: PositiveNumber = 1e-8
+    output_step: Duration = Field(1e-3, description="output sample step, s")
+    max_num_steps: Annotated[int, Field(gt=0)] = 100000
+    max_angle: Angle = Field(0.5, description="an orbit beyond this angle (rad) is reported as diverged")
+
+
+class SieveGrid(Strict):
+    """Points on the sifting surface (body frame)."""
+
+    grid: Optional[tuple[Annotated[int, Field(ge=2, le=50)], Annotated[int, Field(ge=2, le=50)]]] = Field(
+        (5, 5), description="ny x nz grid over the rectangle of the leaf-spring attachment points (x = 0)"
+    )
+    points: Optional[list[tuple[Length, Length, Length]]] = Field(None, description="explicit points [x, y, z], m")
+
+    @model_validator(mode="after")
+    def _one_kind(self):
+        if self.points is not None and len(self.points) == 0:
+            raise ValueError("points must not be empty")
+        return self
+
+
+class FrequencyResponse(Strict):
+    f_min: Frequency = 0.5
+    f_max: Frequency = 80.0
+    points: Annotated[int, Field(ge=10, le=100000)] = 1000
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if self.f_min >= self.f_max:
+            raise ValueError(f"f_min ({self.f_min} Hz) must be below f_max ({self.f_max} Hz)")
+        return self
+
+
+class Config(Strict):
+    """A whole vsopt configuration file."""
+
+    name: Optional[Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]] = None
+    model: ModelSettings = Field(default_factory=ModelSettings)
+    parameters: MachineParameters
+    drive: Drive
+    free: Optional[FreeVibration] = None
+    forced: Optional[ForcedVibration] = None
+    simulation: Simulation = Field(default_factory=Simulation)
+    sieve: SieveGrid = Field(default_factory=SieveGrid)
+    frequency_response: FrequencyResponse = Field(default_factory=FrequencyResponse)
+    optimize: Optional["Optimize"] = None
+    sensitivity: Optional["SensitivitySettings"] = None
+
+    @model_validator(mode="after")
+    def _verification_needs_forced(self):
+        if self.optimize is not None and self.forced is None:
+            raise ValueError("an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation")
+        return self
+
+
+# -- the design problem (issue 3) ------------------------------------------------
+
+PARAMETER_UNITS = {q.name: q.unit for q in PARAMETERS}
+
+
+class DesignVariable(Strict):
+    """One model parameter set free between bounds (SI after loading)."""
+
+    lower: float = Field(description="lower bound, in the parameter's unit (units allowed)")
+    upper: float = Field(description="upper bound, in the parameter's unit (units allowed)")
+    initial: Optional[float] = Field(None, description="start value (default: the config's value, clipped to the bounds)")
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        if not self.lower < self.upper:
+            raise ValueError(f"lower ({self.lower:.6g}) must be below upper ({self.upper:.6g})")
+        if self.initial is not None and not self.lower <= self.initial <= self.upper:
+            raise ValueError(f"initial ({self.initial:.6g}) must lie within [{self.lower:.6g}, {self.upper:.6g}]")
+        return self
+
+
+def _known_parameter(name) -> None:
+    if name not in PARAMETER_UNITS:
+        hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
+        extra = f" (did you mean {hint[0]!r}?)" if hint else ""
+        raise ValueError(f"unknown parameter {name!r}{extra}; expected one of {', '.join(PARAMETER_UNITS)}")
+
+
+def _design_variables(v):
+    """Convert each variable's bounds with the unit of the parameter it names."""
+    if not isinstance(v, dict) or not v:
+        raise ValueError("expected a non-empty mapping of parameter names to {lower, upper[, initial]}")
+    out = {}
+    for name, spec in v.items():
+        _known_parameter(name)
+        if not isinstance(spec, dict):
+            raise ValueError(f"{name}: expected a mapping with lower, upper and optionally initial, got {spec!r}")
+        conv = {}
+        for key, val in spec.items():
+            if key in ("lower", "upper", "initial") and val is not None:
+                try:
+                    conv[key] = to_si(val, PARAMETER_UNITS[name])
+                except ValueError as exc:
+                    raise ValueError(f"{name}.{key}: {exc}") from None
+            else:
+                conv[key] = val
+        out[name] = conv
+    return out
+
+
+class Objective(Strict):
+    """minimize  -along_mean / along_reference + weights x (mean squared transverse ratio, ellipticity; spread^2)."""
+
+    along_reference: PositiveLength = Field(1e-3, description="amplitude that scales the objective, m")
+    transverse_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the mean squared transverse ratio")
+    ellipticity_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the mean squared ellipticity")
+    spread_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the squared along-amplitude spread")
+
+
+class Limits(Strict):
+    """Constraints of the design problem; a limit set to null is dropped."""
+
+    transverse_ratio: Optional[_quantity("1", positive=True)] = Field(0.05, description="max transverse/along at every point")
+    ellipticity: Optional[_quantity("1", positive=True)] = Field(0.05, description="max minor/major semi-axis at every point")
+    along_spread: Optional[_quantity("1", positive=True)] = Field(0.10, description="max (max - min)/mean of the along amplitude")
+    along_min: Optional[PositiveLength] = Field(None, description="min along amplitude at every point, m")
+    frequency_margin: Optional[Annotated[float, Field(gt=0, lt=1)]] = Field(
+        0.20, description="every natural frequency at least this fraction away from the excitation frequency"
+    )
+    max_angle: Optional[_quantity("rad", positive=True)] = Field(
+        0.08726646259971647, description="|psi|, |theta|, |phi| on the orbit (small-angle assumption), rad"
+    )
+    amplitude: _state_map(_POS_UNITS) = Field(default_factory=dict, description="max amplitude per coordinate")
+    foundation_force: Optional[_quantity("N", positive=True)] = Field(
+        None, description="max resultant dynamic force of the springs and coupling on the foundation, N"
+    )
+
+
+class Periodic(Strict):
+    """Transcription of the periodic orbit used by the periodic path."""
+
+    transcription: Literal["collocation", "shooting"] = "collocation"
+    intervals: Optional[Annotated[int, Field(ge=4, le=400)]] = Field(None, description="default 24 (collocation), 20 (shooting)")
+    degree: Annotated[int, Field(ge=1, le=9)] = 3
+    scheme: Literal["radau", "legendre"] = Field("legendre", description="Legendre (Gauss) points: order 2 degree")
+
+
+class Solver(Strict):
+    max_iter: Annotated[int, Field(gt=0)] = 500
+    tol: PositiveNumber = 1e-8
+    multistart: Annotated[int, Field(ge=0, le=1000)] = Field(0, description="extra starts sampled in the bounds")
+    seed: int = 0
+    print_level: Annotated[int, Field(ge=0, le=12)] = 0
+
+
+class Verification(Strict):
+    along_rtol: PositiveNumber = Field(2e-3, description="re-simulated vs optimized along amplitude, relative")
+    ratio_atol: PositiveNumber = Field(2e-3, description="re-simulated vs optimized transverse ratio and ellipticity, absolute")
+
+
+class Optimize(Strict):
+    """The design problem: variables, objective, limits, evaluation path, solver."""
+
+    variables: Annotated[dict[str, DesignVariable], BeforeValidator(_design_variables)]
+    objective: Objective = Field(default_factory=Objective)
+    limits: Limits = Field(default_factory=Limits)
+    path: Literal["harmonic+periodic", "harmonic", "periodic"] = Field(
+        "harmonic+periodic", description="harmonic, periodic, or harmonic then periodic refinement"
+    )
+    periodic: Periodic = Field(default_factory=Periodic)
+    solver: Solver = Field(default_factory=Solver)
+    verification: Verification = Field(default_factory=Verification)
+
+
+
+def _ranges(v):
+    """{name: [low, high]} with each bound in the parameter's unit (units allowed)."""
+    if v is None:
+        return {}
+    if not isinstance(v, dict):
+        raise ValueError("expected a mapping of parameter names to [low, high]")
+    out = {}
+    for name, pair in v.items():
+        _known_parameter(name)
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            raise ValueError(f"{name}: expected [low, high], got {pair!r}")
+        try:
+            lo, hi = (to_si(x, PARAMETER_UNITS[name]) for x in pair)
+        except ValueError as exc:
+            raise ValueError(f"{name}: {exc}") from None
+        if not lo < hi:
+            raise ValueError(f"{name}: low ({lo:.6g}) must be below high ({hi:.6g})")
+        out[name] = (lo, hi)
+    return out
+
+
+def _parameter_list(v):
+    if v is None:
+        return None
+    if not isinstance(v, list) or not v:
+        raise ValueError("expected a non-empty list of parameter names")
+    for name in v:
+        _known_parameter(name)
+    return list(dict.fromkeys(v))
+
+
+class SensitivitySettings(Strict):
+    """`vsopt sensitivity`: which parameters vary, over which ranges, how many samples."""
+
+    parameters: Annotated[Optional[list[str]], BeforeValidator(_parameter_list)] = Field(
+        None, description="parameters of the global analysis (default: every parameter whose value is not zero)"
+    )
+    relative: Annotated[float, Field(gt=0, lt=1)] = Field(0.2, description="default range: nominal x (1 +- relative)")
+    ranges: Annotated[dict[str, tuple[float, float]], BeforeValidator(_ranges)] = Field(
+        default_factory=dict, description="explicit [low, high] per parameter, in its unit"
+    )
+    samples: Annotated[int, Field(ge=64, le=65536)] = Field(1024, description="Sobol base sample count N (a power of 2)")
+    morris_trajectories: Annotated[int, Field(ge=4, le=10000)] = 100
+    morris_levels: Annotated[int, Field(ge=2, le=20)] = 4
+    bootstrap: Annotated[int, Field(ge=10, le=10000)] = 200
+    confidence: Annotated[float, Field(gt=0.5, lt=1)] = 0.95
+    seed: int = 0
+
+    @model_validator(mode="after")
+    def _power_of_two(self):
+        if self.samples & (self.samples - 1):
+            raise ValueError(f"samples ({self.samples}) must be a power of 2 for Sobol' sequences, e.g. 1024")
+        return self
+
+
+Config.model_rebuild()

@@ -1,0 +1,145 @@
+"""The separator's parameter vector: names, units and order.
+
+Every model Function takes the parameters as one symbolic column ``p`` in the
+order of :data:`PARAMETERS`, so that any of them can be a design variable or a
+sensitivity input without rebuilding the model. Inside vsopt everything is SI.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import Mapping
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ParameterInfo:
+    """Name, SI unit and meaning of one model parameter."""
+
+    name: str
+    unit: str
+    desc: str
+    nonnegative: bool = True
+    positive: bool = False
+
+
+#: The model parameters in the order of the symbolic vector ``p``.
+PARAMETERS: tuple[ParameterInfo, ...] = (
+    ParameterInfo("M", "kg", "mass of the vibrating frame", positive=True),
+    ParameterInfo("Jx1", "kg*m^2", "principal moment of inertia about x1", positive=True),
+    ParameterInfo("Jy1", "kg*m^2", "principal moment of inertia about y1", positive=True),
+    ParameterInfo("Jz1", "kg*m^2", "principal moment of inertia about z1", positive=True),
+    ParameterInfo("kx", "N/m", "leaf-spring stiffness along x_sp (each of four)"),
+    ParameterInfo("ky", "N/m", "leaf-spring stiffness along y_sp (each of four)"),
+    ParameterInfo("kz", "N/m", "leaf-spring stiffness along z_sp (each of four)"),
+    ParameterInfo("bx", "N*s/m", "leaf-spring damping along x_sp (each of four)"),
+    ParameterInfo("by", "N*s/m", "leaf-spring damping along y_sp (each of four)"),
+    ParameterInfo("bz", "N*s/m", "leaf-spring damping along z_sp (each of four)"),
+    ParameterInfo("kx5", "N/m", "flexible-coupling stiffness along x"),
+    ParameterInfo("ky5", "N/m", "flexible-coupling stiffness along y"),
+    ParameterInfo("kz5", "N/m", "flexible-coupling stiffness along z"),
+    ParameterInfo("bx5", "N*s/m", "flexible-coupling damping along x"),
+    ParameterInfo("by5", "N*s/m", "flexible-coupling damping along y"),
+    ParameterInfo("bz5", "N*s/m", "flexible-coupling damping along z"),
+    ParameterInfo("y1", "m", "leaf-spring attachment half-spacing along y1 (points at +-y1)"),
+    ParameterInfo("z1", "m", "leaf-spring attachment half-spacing along z1 (points at +-z1)"),
+    ParameterInfo("r_c", "m", "distance of the coupling point from O1 along the shaft line"),
+    ParameterInfo("x5", "m", "coupling point x offset (added to -r_c cos beta)", nonnegative=False),
+    ParameterInfo("y5", "m", "coupling point y offset (added to r_c sin beta)", nonnegative=False),
+    ParameterInfo("z5", "m", "coupling point z coordinate", nonnegative=False),
+    ParameterInfo("beta", "rad", "inclination of the excitation force from O1y1 towards O1x1"),
+    ParameterInfo("m_d", "kg", "unbalanced mass of the shafts"),
+    ParameterInfo("e", "m", "eccentricity of the unbalanced mass"),
+    ParameterInfo("omega", "rad/s", "angular velocity of the shafts (excitation frequency)"),
+)
+
+PARAMETER_NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
+PARAMETER_INDEX: dict[str, int] = {n: i for i, n in enumerate(PARAMETER_NAMES)}
+N_PARAMETERS = len(PARAMETERS)
+
+#: Generalized coordinates, in the order of q.
+COORDINATES: tuple[str, ...] = ("x", "y", "z", "psi", "theta", "phi")
+COORDINATE_UNITS: tuple[str, ...] = ("m", "m", "m", "rad", "rad", "rad")
+
+
+@dataclass(frozen=True)
+class Parameters:
+    """Numeric values of every model parameter, SI units (see :data:`PARAMETERS`).
+
+    Examples
+    --------
+    >>> p = Parameters.from_mapping({n: 1.0 for n in PARAMETER_NAMES})
+    >>> p.replace(beta=0.5).beta
+    0.5
+    """
+
+    M: float
+    Jx1: float
+    Jy1: float
+    Jz1: float
+    kx: float
+    ky: float
+    kz: float
+    bx: float
+    by: float
+    bz: float
+    kx5: float
+    ky5: float
+    kz5: float
+    bx5: float
+    by5: float
+    bz5: float
+    y1: float
+    z1: float
+    r_c: float
+    x5: float
+    y5: float
+    z5: float
+    beta: float
+    m_d: float
+    e: float
+    omega: float
+
+    @classmethod
+    def from_mapping(cls, values: Mapping[str, float]) -> "Parameters":
+        unknown = set(values) - set(PARAMETER_NAMES)
+        if unknown:
+            raise KeyError(f"unknown parameter(s): {sorted(unknown)}")
+        return cls(**{n: float(values[n]) for n in PARAMETER_NAMES})
+
+    @classmethod
+    def from_vector(cls, vector) -> "Parameters":
+        v = np.asarray(vector, dtype=float).ravel()
+        if v.size != N_PARAMETERS:
+            raise ValueError(f"expected {N_PARAMETERS} parameters, got {v.size}")
+        return cls(*map(float, v))
+
+    def vector(self) -> np.ndarray:
+        """The parameters as the column the CasADi Functions take."""
+        return np.array([getattr(self, f.name) for f in fields(self)], dtype=float)
+
+    def as_dict(self) -> dict[str, float]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def replace(self, **changes: float) -> "Parameters":
+        d = self.as_dict()
+        for k, v in changes.items():
+            if k not in d:
+                raise KeyError(f"unknown parameter {k!r}")
+            d[k] = float(v)
+        return Parameters(**d)
+
+    @property
+    def force_amplitude(self) -> float:
+        """Amplitude F = m_d e omega^2 of the excitation force (eq. 14), N."""
+        return self.m_d * self.e * self.omega**2
+
+    @property
+    def coupling_point(self) -> tuple[float, float, float]:
+        """Effective coupling point (x5, y5, z5) in the body frame, m."""
+        return (
+            self.x5 - self.r_c * np.cos(self.beta),
+            self.y5 + self.r_c * np.sin(self.beta),
+            self.z5,
+        )

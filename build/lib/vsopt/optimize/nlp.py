@@ -1,0 +1,94 @@
+"""A small NLP builder: named blocks of decision variables and constraints with bounds."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import casadi as ca
+import numpy as np
+
+#: (initial values of the blocks added before, the case's DesignSpace) -> this block's initial values
+Guess = Callable[[dict, object], np.ndarray]
+
+
+@dataclass
+class VariableBlock:
+    name: str
+    sym: ca.SX
+    lb: np.ndarray
+    ub: np.ndarray
+    guess: Guess
+
+
+@dataclass
+class ConstraintBlock:
+    name: str
+    expr: ca.SX
+    lb: np.ndarray
+    ub: np.ndarray
+
+
+@dataclass
+class NLPBuilder:
+    """Collects variable and constraint blocks over NLP parameters ``parameters``
+    (numeric per solve: the fixed model parameters and the bounds, see
+    :meth:`vsopt.optimize.design.DesignSpace.nlp_parameters`)."""
+
+    parameters: ca.SX
+    variables: list[VariableBlock] = field(default_factory=list)
+    constraints: list[ConstraintBlock] = field(default_factory=list)
+
+    def add_variables(self, name: str, sym, lb, ub, guess: Guess) -> None:
+        n = sym.numel()
+        self.variables.append(VariableBlock(name, ca.vec(sym), _full(lb, n), _full(ub, n), guess))
+
+    def add_constraints(self, name: str, expr, lb, ub) -> None:
+        expr = ca.vec(expr)
+        n = expr.numel()
+        if n:
+            self.constraints.append(ConstraintBlock(name, expr, _full(lb, n), _full(ub, n)))
+
+    @property
+    def x(self):
+        return ca.vertcat(*(b.sym for b in self.variables))
+
+    @property
+    def g(self):
+        return ca.vertcat(*(b.expr for b in self.constraints))
+
+    def bounds(self) -> dict[str, np.ndarray]:
+        cat = lambda blocks, key: np.concatenate([getattr(b, key) for b in blocks]) if blocks else np.zeros(0)  # noqa: E731
+        return {
+            "lbx": cat(self.variables, "lb"),
+            "ubx": cat(self.variables, "ub"),
+            "lbg": cat(self.constraints, "lb"),
+            "ubg": cat(self.constraints, "ub"),
+        }
+
+    def guess(self, case, **given: np.ndarray) -> np.ndarray:
+        """Initial iterate for ``case`` (a DesignSpace): blocks named in ``given`` as given, the others from their guess."""
+        values: dict[str, np.ndarray] = {}
+        for b in self.variables:
+            v = given[b.name] if b.name in given else b.guess(values, case)
+            values[b.name] = np.asarray(v, dtype=float).ravel()
+        return np.concatenate(list(values.values()))
+
+    def evaluator(self, expr) -> Callable[[dict, object], np.ndarray]:
+        """Numeric ``expr`` from the values of the blocks added so far and the case (for guesses)."""
+        blocks = list(self.variables)
+        f = ca.Function("guess_eval", [b.sym for b in blocks] + [self.parameters], [expr])
+        return lambda values, design: np.array(f(*(values[b.name] for b in blocks), design.nlp_parameters()))
+
+    def slices(self, blocks) -> dict[str, slice]:
+        out, k = {}, 0
+        for b in blocks:
+            n = len(b.lb)
+            out[b.name] = slice(k, k + n)
+            k += n
+        return out
+
+
+def _full(v, n: int) -> np.ndarray:
+    a = np.asarray(v, dtype=float).ravel()
+    return np.full(n, float(a[0])) if a.size == 1 else a

@@ -1,0 +1,268 @@
+"""The design problem as one NLP, solved by IPOPT: objective, limits, multi-start.
+
+Formulation (README, "The design problem"): minimize
+
+    J = -along_mean / A_ref + w_t mean(tr_i^2) + w_e mean(el_i^2) + w_s spread^2
+
+over the scaled design z in [0, 1]^n, subject to, at every sieve point i,
+tr_i <= tr_max, el_i <= el_max, along_i >= along_min, spread <= s_max (through two
+auxiliary variables lo <= along_i / mean <= hi, hi - lo <= s_max: the exact
+(max - min) / mean without a non-smooth max), the frequency margin
+(:mod:`vsopt.optimize.margin`), |psi|, |theta|, |phi| <= max_angle, optional
+coordinate amplitude and foundation-force limits. The steady motion comes from one
+of the evaluation paths (:mod:`vsopt.optimize.paths`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+
+from ..analysis.sieve import AGGREGATES, excitation_direction, point_metrics, surface_metrics
+from ..model.parameters import COORDINATES, PARAMETER_INDEX
+from ..model.separator import SeparatorModel
+from .design import DesignSpace
+from .margin import add_frequency_margin
+from .nlp import NLPBuilder
+
+#: A bound multiplier above this (relative to the objective) marks the bound active.
+ACTIVE_MULTIPLIER = 1e-6
+
+SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+INFEASIBLE = ("Infeasible_Problem_Detected",)
+
+#: What IPOPT's return statuses mean for a user.
+REASONS = {
+    "Infeasible_Problem_Detected": "the limits cannot all be met within the bounds (IPOPT converged to a point of local infeasibility)",
+    "Maximum_Iterations_Exceeded": "the iteration limit was reached (raise optimize.solver.max_iter)",
+    "Restoration_Failed": "the restoration phase failed: no feasible step from the current point",
+    "Search_Direction_Becomes_Too_Small": "the search direction became too small; the problem may be badly scaled",
+    "Error_In_Step_Computation": "the step could not be computed (singular KKT system)",
+    "Maximum_CpuTime_Exceeded": "the time limit was reached",
+    "Invalid_Number_Detected": "the model returned NaN or inf at an iterate",
+    "Diverging_Iterates": "the iterates diverged",
+}
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One IPOPT solve from one start."""
+
+    design: DesignSpace  # the case solved (fixed parameters, bounds)
+    start: np.ndarray  # scaled
+    status: str
+    success: bool
+    iterations: int
+    seconds: float
+    objective: float
+    x: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    g: np.ndarray
+    violation: float
+    history: dict = field(repr=False, default_factory=dict)
+
+    @property
+    def infeasible(self) -> bool:
+        return self.status in INFEASIBLE
+
+    @property
+    def reason(self) -> str:
+        return REASONS.get(self.status, self.status.replace("_", " ").lower())
+
+
+@dataclass(frozen=True)
+class Solution:
+    """The best converged attempt (or the last one, if none converged) of one path."""
+
+    path: str
+    design: DesignSpace
+    best: Attempt
+    attempts: tuple[Attempt, ...]
+    values: np.ndarray  # SI design values
+    metrics: dict  # predicted sieve aggregates
+    amplitude: dict  # predicted first-harmonic amplitude per coordinate
+    constraints: dict  # name -> max violation
+    active: tuple  # per variable: "lower", "upper" or None, from the bound multipliers
+
+    @property
+    def success(self) -> bool:
+        return self.best.success
+
+    @property
+    def infeasible(self) -> bool:
+        return not self.success and all(a.infeasible for a in self.attempts)
+
+    def design_dict(self) -> dict[str, float]:
+        return self.design.as_dict(self.values)
+
+    def parameters(self):
+        return self.design.parameters(self.values)
+
+    def solver_summary(self) -> dict:
+        b = self.best
+        return {
+            "path": self.path,
+            "status": b.status,
+            "success": b.success,
+            "iterations": b.iterations,
+            "time_s": b.seconds,
+            "time_s_all_starts": sum(a.seconds for a in self.attempts),
+            "objective": b.objective,
+            "starts": [{"status": a.status, "objective": a.objective, "iterations": a.iterations} for a in self.attempts],
+            "max_constraint_violation": b.violation,
+        }
+
+
+def objective(per: dict, mean, spread, obj):
+    """J = -along_mean / A_ref + w_t mean(tr_i^2) + w_e mean(el_i^2) + w_s spread^2 (README)."""
+    n = per["along"].shape[1]
+    J = -mean / obj.along_reference
+    if obj.transverse_weight:
+        J += obj.transverse_weight * ca.sum2(per["transverse_ratio_sq"]) / n
+    if obj.ellipticity_weight:
+        J += obj.ellipticity_weight * ca.sum2(per["ellipticity_sq"]) / n
+    if obj.spread_weight:
+        J += obj.spread_weight * spread**2
+    return J
+
+
+class DesignProblem:
+    """Builds the NLP for one evaluation path once; :meth:`solve` runs it for any case and start.
+
+    The fixed parameters and the bounds are NLP parameters, not constants: one built
+    problem serves every case with the same variables and limits (study cases,
+    perturbed parameters), and IPOPT's parametric sensitivities are available.
+    """
+
+    def __init__(self, model: SeparatorModel, design: DesignSpace, optimize, path, warm: bool = False):
+        self.model, self.design, self.settings, self.path = model, design, optimize, path
+        P = path.symbol.sym("nlp_parameters", design.n_nlp_parameters())
+        nlp = NLPBuilder(P)
+        z = path.symbol.sym("z", design.size)
+        p = design.symbolic_parameters(z, P)
+        nlp.add_variables("design", z, 0.0, 1.0, lambda values, case: case.to_scaled(case.start))
+        resp = path.build(nlp, z, p, design)
+        obj = optimize.objective
+        lim = optimize.limits
+
+        per = point_metrics(resp.a, resp.b, excitation_direction(p[PARAMETER_INDEX["beta"]]))
+        agg = surface_metrics(per)
+        mean = agg["along_mean"]
+        spread = None
+        if lim.transverse_ratio is not None:
+            nlp.add_constraints("transverse_ratio", per["transverse_ratio_sq"] / lim.transverse_ratio**2, -np.inf, 1.0)
+        if lim.ellipticity is not None:
+            nlp.add_constraints("ellipticity", per["ellipticity_sq"] / lim.ellipticity**2, -np.inf, 1.0)
+        if lim.along_min is not None:
+            nlp.add_constraints("along_min", per["along"] / lim.along_min, 1.0, np.inf)
+        if lim.along_spread is not None or obj.spread_weight:
+            band = path.symbol.sym("spread_band", 2)  # lo, hi of along_i / mean
+            ratio = per["along"] / mean
+            nlp.add_variables("spread_band", band, 0.0, np.inf, nlp.evaluator(ca.vertcat(ca.mmin(ratio), ca.mmax(ratio))))
+            nlp.add_constraints("spread_band", ca.vertcat(ratio - band[0], band[1] - ratio), 0.0, np.inf)
+            if lim.along_spread is not None:
+                nlp.add_constraints("along_spread", (band[1] - band[0]) / lim.along_spread, -np.inf, 1.0)
+            spread = band[1] - band[0]  # the exact (max - min) / mean at the optimum, smooth
+        J = objective(per, mean, spread, obj)
+        if lim.frequency_margin is not None:
+            add_frequency_margin(nlp, model, p, lim.frequency_margin)
+        angle_limits = {c: lim.max_angle for c in ("psi", "theta", "phi")} if lim.max_angle is not None else {}
+        for c, v in lim.amplitude.items():
+            angle_limits[c] = min(v, angle_limits.get(c, np.inf))
+        for c, v in angle_limits.items():
+            path.add_amplitude_limit(nlp, COORDINATES.index(c), v, f"amplitude_{c}")
+        if lim.foundation_force is not None:
+            path.add_force_limit(nlp, lim.foundation_force)
+
+        self.nlp = nlp
+        x = nlp.x
+        s = optimize.solver
+        opts = {
+            "print_time": False,
+            "ipopt.print_level": s.print_level,
+            "ipopt.sb": "yes",
+            "ipopt.max_iter": s.max_iter,
+            "ipopt.tol": s.tol,
+            "ipopt.hessian_approximation": path.hessian,
+            "ipopt.linear_solver": path.linear_solver,
+            # bound multipliers start from mu / slack: fewer iterations and fewer spurious local
+            # infeasibilities than the constant default, over the starts of tests/benchmarks
+            "ipopt.bound_mult_init_method": "mu-based",
+        }
+        if warm:  # started from a converged neighbour (the harmonic optimum): begin near the central path's end
+            opts["ipopt.mu_init"] = 1e-5
+        self.nlp_dict = {"x": x, "f": J, "g": nlp.g, "p": P}
+        self.options = opts
+        self.solver = ca.nlpsol(f"design_{path.name}", "ipopt", self.nlp_dict, opts)
+        self.bounds = nlp.bounds()
+        self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
+        self._design_slice = nlp.slices(nlp.variables)["design"]
+
+    def start(self, case: DesignSpace | None = None) -> np.ndarray:
+        case = case or self.design
+        return case.to_scaled(case.start)
+
+    def solve(self, z0: np.ndarray, x0: np.ndarray | None = None, case: DesignSpace | None = None) -> Attempt:
+        """Solve ``case`` (default: the config's) from the scaled design ``z0`` (or the full iterate ``x0``)."""
+        case = case or self.design
+        if case.names != self.design.names:
+            raise ValueError(f"case variables {case.names} differ from the problem's {self.design.names}")
+        x0 = self.nlp.guess(case, design=np.asarray(z0, dtype=float)) if x0 is None else x0
+        t0 = time.perf_counter()
+        sol = self.solver(x0=x0, p=case.nlp_parameters(), **self.bounds)
+        seconds = time.perf_counter() - t0
+        st = self.solver.stats()
+        x = np.array(sol["x"]).ravel()
+        g = np.array(sol["g"]).ravel()
+        viol = float(max(np.max(self.bounds["lbg"] - g, initial=0.0), np.max(g - self.bounds["ubg"], initial=0.0)))
+        it = st.get("iterations", {})
+        history = {k: list(map(float, it.get(k, []))) for k in ("obj", "inf_pr", "inf_du")}
+        return Attempt(
+            design=case, start=np.asarray(z0, dtype=float), status=st["return_status"],
+            success=bool(st["success"]) and st["return_status"] in SUCCESS,
+            iterations=int(st["iter_count"]), seconds=seconds, objective=float(sol["f"]), x=x,
+            lam_x=np.array(sol["lam_x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(), g=g, violation=viol, history=history,
+        )
+
+    def run(self, case: DesignSpace | None = None, solver=None) -> Solution:
+        """Solve from the case's start and the multi-start samples (``solver``: multistart, seed); keep the best."""
+        case = case or self.design
+        s = solver or self.settings.solver
+        starts = [self.start(case), *case.samples(s.multistart, s.seed)]
+        attempts = tuple(self.solve(z, case=case) for z in starts)
+        ok = [a for a in attempts if a.success]
+        best = min(ok, key=lambda a: a.objective) if ok else attempts[-1]
+        return self.solution(best, attempts)
+
+    def refine(self, previous: Solution) -> Solution:
+        """Solve from another path's optimum (same case)."""
+        a = self.solve(previous.design.to_scaled(previous.values), case=previous.design)
+        return self.solution(a, (a,))
+
+    def solution(self, best: Attempt, attempts: tuple[Attempt, ...]) -> Solution:
+        case = best.design
+        agg, amp, g = (np.array(v).ravel() for v in self._report(best.x, case.nlp_parameters()))
+        values = case.from_scaled(best.x[self._design_slice])
+        return Solution(
+            path=self.path.name, design=case, best=best, attempts=attempts, values=values,
+            metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
+            constraints=self.violations(g), active=self.active_bounds(best),
+        )
+
+    def active_bounds(self, attempt: Attempt) -> tuple:
+        """A bound is active where its multiplier is not negligible (CasADi: < 0 lower, > 0 upper)."""
+        lam = attempt.lam_x[self._design_slice]
+        thr = ACTIVE_MULTIPLIER * max(1.0, abs(attempt.objective))
+        return tuple("lower" if m < -thr else "upper" if m > thr else None for m in lam)
+
+    def violations(self, g: np.ndarray) -> dict[str, float]:
+        """Largest bound violation of each constraint block (0 when met), in its scaled units."""
+        out = {}
+        for blk, sl in zip(self.nlp.constraints, self.nlp.slices(self.nlp.constraints).values()):
+            gv = g[sl]
+            out[blk.name] = float(max(np.max(blk.lb - gv, initial=0.0), np.max(gv - blk.ub, initial=0.0)))
+        return out

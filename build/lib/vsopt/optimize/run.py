@@ -1,0 +1,178 @@
+"""`vsopt run` for a config with an optimize: section: solve, refine, verify."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+import numpy as np
+
+from ..analysis.pipeline import AnalysisResult, model_variant, run_analysis
+from ..analysis.sieve import surface_points
+from ..config.loader import LoadedConfig
+from ..errors import OptimizationError
+from ..model.separator import SeparatorModel
+from ..workspace import Workspace, structure_key
+from .design import DesignSpace
+from .export import optimized_config
+from .paths import HarmonicPath, PeriodicPath, make_transcription
+from .problem import DesignProblem, Solution
+
+Progress = Callable[[str], None]
+
+#: An eigen-analysis may put a frequency this far (relative) inside the band: the
+#: NLP's own feasibility tolerance on the scaled margin matrix.
+MARGIN_RTOL = 1e-6
+
+
+@dataclass(frozen=True)
+class OptimizationResult:
+    loaded: LoadedConfig
+    design: DesignSpace
+    baseline: Optional[AnalysisResult]  # None when skipped (studies)
+    solutions: dict  # path name -> Solution, in solve order
+    final: Solution
+    optimized_loaded: LoadedConfig
+    optimized: AnalysisResult  # the re-simulated optimum (verification)
+    verification: dict
+    seconds: dict  # stage -> wall time
+
+    @property
+    def verified(self) -> bool:
+        return bool(self.verification["passed"])
+
+
+def stage_count(config) -> int:
+    """Progress messages :func:`run_optimization` sends."""
+    return 2 + len(config.optimize.path.split("+"))
+
+
+def _require(solution: Solution) -> Solution:
+    """Raise unless the solution converged; the message gives status, reason and last iterate."""
+    if solution.success:
+        return solution
+    b = solution.best
+    last = ", ".join(f"{k} = {v:.6g}" for k, v in solution.design_dict().items())
+    kind = "is infeasible" if solution.infeasible else "did not converge"
+    tried = f" from {len(solution.attempts)} starts" if len(solution.attempts) > 1 else ""
+    raise OptimizationError(
+        f"the optimization ({solution.path} path) {kind}{tried}: IPOPT status {b.status} - {b.reason}; "
+        f"{b.iterations} iterations, objective {b.objective:.6g}, constraint violation {b.violation:.3g}; "
+        f"last iterate (SI): {last}"
+    )
+
+
+def margin_check(modal, omega: float, margin: Optional[float]) -> dict:
+    """The eigen-analysis check of the frequency margin on the final design."""
+    f = np.asarray(modal.natural_frequencies_hz)
+    fe = omega / (2 * np.pi)
+    rel = np.abs(f - fe) / fe
+    out = {"excitation_hz": fe, "natural_frequencies_hz": f.tolist(), "relative_distance": rel.tolist(), "margin": margin}
+    out["passed"] = True if margin is None else bool(np.all(rel >= margin - MARGIN_RTOL))
+    return out
+
+
+def verify(final: Solution, optimized: AnalysisResult, settings) -> dict:
+    """Re-simulated sieve metrics and natural frequencies against the optimizer's prediction."""
+    tol = settings.verification
+    sim = optimized.sieve.aggregates
+    pred = final.metrics
+    diff = {
+        "along_mean_rel": abs(sim["along_mean"] / pred["along_mean"] - 1),
+        "along_spread_abs": abs(sim["along_spread"] - pred["along_spread"]),
+        "transverse_ratio_max_abs": abs(sim["transverse_ratio_max"] - pred["transverse_ratio_max"]),
+        "ellipticity_max_abs": abs(sim["ellipticity_max"] - pred["ellipticity_max"]),
+    }
+    agree = diff["along_mean_rel"] <= tol.along_rtol and all(
+        diff[k] <= tol.ratio_atol for k in ("along_spread_abs", "transverse_ratio_max_abs", "ellipticity_max_abs")
+    )
+    margin = margin_check(optimized.modal, optimized.params.omega, settings.limits.frequency_margin)
+    lim = settings.limits
+    amp = optimized.steady_amplitude
+    angle_ok = lim.max_angle is None or max(amp["psi"], amp["theta"], amp["phi"]) <= lim.max_angle * (1 + tol.along_rtol)
+    return {
+        "predicted": pred,
+        "simulated": {**optimized.sieve.as_dict(), "along_mean": sim["along_mean"]},
+        "simulated_steady_amplitude": amp,
+        "predicted_steady_amplitude": final.amplitude,
+        "differences": diff,
+        "tolerances": tol.model_dump(),
+        "metrics_agree": bool(agree),
+        "frequency_margin": margin,
+        "angles_within_limit": bool(angle_ok),
+        "passed": bool(agree and margin["passed"] and angle_ok),
+    }
+
+
+def paths_difference(a: Solution, b: Solution) -> dict:
+    """How far two optima (e.g. harmonic and periodic) lie apart."""
+    za, zb = a.design.to_scaled(a.values), b.design.to_scaled(b.values)
+    return {
+        "design_rel": {n: abs(vb - va) / max(abs(va), 1e-12) for n, va, vb in zip(a.design.names, a.values, b.values)},
+        "design_scaled_max": float(np.max(np.abs(zb - za))),
+        "objective_rel": abs(b.best.objective - a.best.objective) / max(abs(a.best.objective), 1e-12),
+        "along_mean_rel": abs(b.metrics["along_mean"] / a.metrics["along_mean"] - 1),
+        "transverse_ratio_max_abs": abs(b.metrics["transverse_ratio_max"] - a.metrics["transverse_ratio_max"]),
+    }
+
+
+def build_path(name: str, model: SeparatorModel, points, settings):
+    if name == "harmonic":
+        return HarmonicPath(model, points)
+    return PeriodicPath(model, points, make_transcription(model, settings.periodic))
+
+
+def problem_for(workspace: Workspace, model: SeparatorModel, design: DesignSpace, opt, path: str, points, warm: bool) -> DesignProblem:
+    """The built NLP for this structure (variables, limits, objective, path, surface points)."""
+    settings = opt.model_dump(mode="json", exclude={"variables": True, "solver": {"multistart", "seed"}, "verification": True})
+    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm)
+    return workspace.get(key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm))
+
+
+def run_optimization(
+    loaded: LoadedConfig, progress: Progress | None = None, workspace: Workspace | None = None, baseline: bool = True
+) -> OptimizationResult:
+    """Optimize the design of ``loaded`` (which has an optimize: section), then verify it.
+
+    ``workspace`` reuses built models and NLPs across calls (a study); ``baseline=False``
+    skips the analysis of the starting design.
+    """
+    step = progress or (lambda _msg: None)
+    ws = workspace if workspace is not None else Workspace()
+    cfg = loaded.config
+    opt = cfg.optimize
+    seconds = {}
+    t0 = time.perf_counter()
+    model = ws.model(model_variant(loaded))
+    base = None
+    if baseline:
+        step("baseline analysis")
+        base = run_analysis(loaded, model=model)
+        seconds["baseline"] = time.perf_counter() - t0
+    params = loaded.parameters()
+    design = DesignSpace.from_config(opt, params)
+    points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
+
+    solutions: dict[str, Solution] = {}
+    previous: Solution | None = None
+    for name in opt.path.split("+"):
+        step(f"optimizing on the {name} path")
+        t = time.perf_counter()
+        problem = problem_for(ws, model, design, opt, name, points, warm=previous is not None)
+        sol = problem.run(design, opt.solver) if previous is None else problem.refine(previous)
+        solutions[name] = _require(sol)
+        previous = sol
+        seconds[name] = time.perf_counter() - t
+    final = previous
+
+    step("verifying the optimum by simulation")
+    t = time.perf_counter()
+    opt_loaded = optimized_config(loaded, final.design_dict(), final.parameters())
+    optimized = run_analysis(opt_loaded, model=model)
+    verification = verify(final, optimized, opt)
+    seconds["verification"] = time.perf_counter() - t
+    return OptimizationResult(
+        loaded=loaded, design=design, baseline=base, solutions=solutions, final=final,
+        optimized_loaded=opt_loaded, optimized=optimized, verification=verification, seconds=seconds,
+    )

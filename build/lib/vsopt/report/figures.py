@@ -1,0 +1,137 @@
+"""Figures of an analysis run (matplotlib, Agg); plotting only, no numerics."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..analysis.pipeline import AnalysisResult, Spectrum  # noqa: E402
+from ..analysis.simulate import TimeSeries  # noqa: E402
+from ..model.parameters import COORDINATES  # noqa: E402
+from .units import DISPLAY_UNIT, SCALE, SYMBOL  # noqa: E402
+
+LABELS = {c: f"{SYMBOL[c]} [{DISPLAY_UNIT[c]}]" for c in COORDINATES}
+
+
+def _save(fig, path: Path) -> str:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path.name
+
+
+def _six_panels(title: str, xlabel: str, draw, path: Path) -> str:
+    """One panel a coordinate (translations left, rotations right); ``draw(ax, i, c)`` fills each."""
+    fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
+    for i, (ax, c) in enumerate(zip(axes.T.ravel(), COORDINATES)):
+        draw(ax, i, c)
+        ax.set_ylabel(LABELS[c])
+        ax.grid(alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel(xlabel)
+    fig.suptitle(title)
+    return _save(fig, path)
+
+
+def time_histories(ts: TimeSeries, title: str, path: Path) -> str:
+    return _six_panels(title, "t [s]", lambda ax, i, c: ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7), path)
+
+
+def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 80.0) -> str:
+    keep = spec.frequency_hz <= f_max
+
+    def draw(ax, i, c):
+        ax.plot(spec.frequency_hz[keep], spec.amplitude[keep, i] * SCALE, lw=0.8)
+        for fn in natural_hz:
+            ax.axvline(fn, color="0.6", ls="--", lw=0.6)
+        for f, a in spec.peaks[c]:
+            if f <= f_max:
+                ax.annotate(f"{f:.2f}", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points")
+
+    return _six_panels(title, "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
+
+
+def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
+    """Point trajectories over one period in the plane of the excitation, enlarged about each point."""
+    m = r.sieve if r.sieve is not None else r.sieve_harmonic
+    beta = r.params.beta
+    e = np.array([np.sin(beta), np.cos(beta), 0.0])
+    tau = np.linspace(0, 2 * np.pi, 121)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    span = np.ptp(m.points[:, 1:], axis=0).max() or 1.0
+    amp = max(np.max(np.linalg.norm(m.a, axis=1) + np.linalg.norm(m.b, axis=1)), 1e-12)
+    k = 0.08 * span / amp
+    for j, pt in enumerate(m.points):
+        d = np.outer(np.cos(tau), m.a[j]) + np.outer(np.sin(tau), m.b[j])
+        axes[0].plot(pt[1] + k * d[:, 1], pt[2] + k * d[:, 2], lw=1)
+        axes[1].plot(d[:, 0] * SCALE, d[:, 1] * SCALE, lw=0.8)
+    axes[0].set(xlabel="y [m] (body)", ylabel="z [m] (body)", title=f"trajectories in the y-z plane (x{k:.0f})")
+    axes[0].set_aspect("equal")
+    lim = 1.2 * amp * SCALE
+    axes[1].plot([-lim * e[0], lim * e[0]], [-lim * e[1], lim * e[1]], "k--", lw=0.8, label="excitation direction")
+    axes[1].set(xlabel="x [mm]", ylabel="y [mm]", title="displacement in the x-y plane, all points")
+    axes[1].set_xlim(-lim, lim)
+    axes[1].set_ylim(-lim, lim)
+    axes[1].set_aspect("equal")
+    axes[1].legend(fontsize=8)
+    g = m.as_dict()
+    fig.suptitle(
+        f"{label}: along {g['along_mean'] * 1e3:.3f} mm, spread {g['along_spread']:.3f}, "
+        f"transverse ratio <= {g['transverse_ratio_max']:.3f}, ellipticity <= {g['ellipticity_max']:.3f}"
+    )
+    return _save(fig, path)
+
+
+def mode_shapes(r: AnalysisResult, path: Path) -> str:
+    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharey=True)
+    for ax, mode in zip(axes.ravel(), r.modal.modes):
+        ax.bar(range(6), mode.energy_share, color="C0")
+        ax.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
+        ax.set_title(f"{mode.frequency_hz:.2f} Hz, ζ = {mode.damping_ratio:.3f}", fontsize=10)
+        ax.set_ylim(0, 1.05)
+    axes[0, 0].set_ylabel("kinetic-energy share")
+    axes[1, 0].set_ylabel("kinetic-energy share")
+    fig.suptitle("mode shapes (share of each coordinate in the mode's kinetic energy)")
+    return _save(fig, path)
+
+
+def frequency_response(r: AnalysisResult, path: Path) -> str:
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharex=True)
+    f, A = r.frf.frequency_hz, r.frf.amplitude
+    for i, c in enumerate(COORDINATES):
+        ax = axes[0] if i < 3 else axes[1]
+        ax.semilogy(f, np.maximum(A[:, i] * SCALE, 1e-12), label=SYMBOL[c])
+    fe = r.params.omega / (2 * np.pi)
+    for ax, unit in zip(axes, ("mm", "mrad")):
+        for fn in r.modal.natural_frequencies_hz:
+            ax.axvline(fn, color="0.6", ls="--", lw=0.6)
+        ax.axvline(fe, color="C3", lw=1.0, label=f"drive {fe:.2f} Hz")
+        ax.set(xlabel="excitation frequency [Hz]", ylabel=f"steady amplitude [{unit}]")
+        ax.set_ylim(bottom=max(ax.get_ylim()[1] * 1e-8, 1e-9))
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3, which="both")
+    fig.suptitle("frequency response, unbalance drive F = m_d e ω² (dashed: natural frequencies)")
+    return _save(fig, path)
+
+
+def analysis_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
+    figs = {
+        "mode_shapes": mode_shapes(r, folder / "mode_shapes.png"),
+        "frequency_response": frequency_response(r, folder / "frequency_response.png"),
+        "sieve_trajectories": sieve_trajectories(r, folder / "sieve_trajectories.png"),
+    }
+    fn = r.modal.natural_frequencies_hz
+    if r.free is not None:
+        figs["free_time"] = time_histories(r.free, "free vibration (paper fig. 8)", folder / "free_time.png")
+        figs["free_spectrum"] = spectra(r.free_spectrum, fn, "free vibration spectrum (paper fig. 9)", folder / "free_spectrum.png")
+    if r.forced is not None:
+        figs["forced_time"] = time_histories(r.forced, "forced vibration (paper fig. 10)", folder / "forced_time.png")
+        figs["forced_spectrum"] = spectra(
+            r.forced_spectrum, fn, "forced vibration spectrum (paper fig. 11)", folder / "forced_spectrum.png"
+        )
+    return figs

@@ -1,0 +1,200 @@
+"""Results of an optimization run: summary.json, optimized.yaml, figures, report.md."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..optimize.design import UNITS  # noqa: E402
+from ..optimize.run import OptimizationResult, margin_check, paths_difference  # noqa: E402
+from .figures import _save, sieve_trajectories  # noqa: E402
+from .output import atomic_directory, write_json  # noqa: E402
+from .summary import analysis_summary, meta  # noqa: E402
+
+
+def design_block(r: OptimizationResult) -> dict:
+    d, sol = r.design, r.final
+    active = sol.active
+    return {
+        n: {"value": float(v), "unit": UNITS[n], "start": float(s), "lower": float(lo), "upper": float(hi), "active_bound": a}
+        for n, v, s, lo, hi, a in zip(d.names, sol.values, d.start, d.lower, d.upper, active)
+    }
+
+
+def optimization_summary(r: OptimizationResult) -> dict:
+    opt = r.loaded.config.optimize
+    out = {
+        "name": r.loaded.name,
+        "formulation": {
+            "objective": opt.objective.model_dump(),
+            "limits": opt.limits.model_dump(),
+            "path": opt.path,
+            "periodic": opt.periodic.model_dump(),
+        },
+        "baseline": analysis_summary(r.baseline),
+        "optimized": analysis_summary(r.optimized),
+        "design": design_block(r),
+        "solver": {name: s.solver_summary() for name, s in r.solutions.items()},
+        "predicted": {name: {"sieve": s.metrics, "steady_amplitude": s.amplitude, "constraint_violation": s.constraints} for name, s in r.solutions.items()},
+        "verification": r.verification,
+        "baseline_frequency_margin": _baseline_margin(r),
+        "time_s": r.seconds,
+    }
+    if len(r.solutions) == 2:
+        a, b = r.solutions.values()
+        out["paths_difference"] = paths_difference(a, b)
+    out["meta"] = meta(r.loaded.hash, r.loaded.source)
+    return out
+
+
+def _baseline_margin(r: OptimizationResult) -> dict:
+    return margin_check(r.baseline.modal, r.baseline.params.omega, r.loaded.config.optimize.limits.frequency_margin)
+
+
+def convergence(r: OptimizationResult, path: Path) -> str:
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    for name, s in r.solutions.items():
+        h = s.best.history
+        it = np.arange(len(h["obj"]))
+        axes[0].plot(it, h["obj"], marker=".", label=name)
+        axes[1].semilogy(it, np.maximum(h["inf_pr"], 1e-16), marker=".", label=f"{name}: primal")
+        axes[1].semilogy(it, np.maximum(h["inf_du"], 1e-16), ls="--", label=f"{name}: dual")
+    axes[0].set(xlabel="IPOPT iteration", ylabel="objective", title="objective")
+    axes[1].set(xlabel="IPOPT iteration", ylabel="infeasibility", title="primal and dual infeasibility")
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
+        ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def frequencies(r: OptimizationResult, path: Path) -> str:
+    fe = r.baseline.params.omega / (2 * np.pi)
+    m = r.loaded.config.optimize.limits.frequency_margin
+    fig, ax = plt.subplots(figsize=(9, 3.8))
+    for row, (label, res) in enumerate((("baseline", r.baseline), ("optimized", r.optimized))):
+        f = res.modal.natural_frequencies_hz
+        ax.scatter(f, np.full(len(f), row), s=60, zorder=3, label=label)
+        for k, fk in enumerate(f):
+            ax.annotate(f"{fk:.2f}", (fk, row), xytext=(0, 8), textcoords="offset points", ha="center", fontsize=8)
+    ax.axvline(fe, color="C3", lw=1.2, label=f"drive {fe:.2f} Hz")
+    if m is not None:
+        ax.axvspan((1 - m) * fe, (1 + m) * fe, color="C3", alpha=0.12, label=f"±{100 * m:.0f} % band")
+    ax.set_yticks([0, 1], ["baseline", "optimized"])
+    ax.set_ylim(-0.6, 1.6)
+    ax.set_xlabel("natural frequency [Hz]")
+    ax.grid(alpha=0.3, axis="x")
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_title("natural frequencies before and after, against the excitation frequency")
+    return _save(fig, path)
+
+
+def optimization_report(s: dict, figures: dict[str, str]) -> str:
+    v = s["verification"]
+    b, o = s["baseline"], s["optimized"]
+    bm = s["baseline_frequency_margin"]
+    lines = [
+        f"# vsopt optimization: {s['name']}",
+        "",
+        f"Path: `{s['formulation']['path']}`. Objective: maximize the mean amplitude of the sieve surface along the "
+        "excitation direction (scaled by `along_reference`), with the weighted terms and limits of the config "
+        "(README, *The design problem*). Config hash `" + s["meta"]["config_hash"] + "`.",
+        "",
+        "## Result",
+        "",
+        ("**Verified**: the re-simulated optimum agrees with the optimizer's prediction and clears the frequency margin."
+         if v["passed"] else "**FLAGGED**: the verification of the optimum failed; see the verification section."),
+        "",
+        "| quantity | baseline | optimized |",
+        "|---|---|---|",
+    ]
+    for key, label, scale, fmt in (
+        ("along_mean", "mean along amplitude [mm]", 1e3, ".4f"),
+        ("along_spread", "along spread (max-min)/mean", 1, ".4f"),
+        ("transverse_ratio_max", "largest transverse ratio", 1, ".4f"),
+        ("ellipticity_max", "largest ellipticity", 1, ".4f"),
+        ("direction_error_max_deg", "largest direction error [deg]", 1, ".3f"),
+    ):
+        lines.append(f"| {label} | {b['sieve'][key] * scale:{fmt}} | {o['sieve'][key] * scale:{fmt}} |")
+    lines.append(
+        f"| nearest natural frequency to the drive | {b['resonance_margin']['nearest_mode_hz']:.3f} Hz "
+        f"({100 * b['resonance_margin']['relative']:.1f} %) | {o['resonance_margin']['nearest_mode_hz']:.3f} Hz "
+        f"({100 * o['resonance_margin']['relative']:.1f} %) |"
+    )
+    m = bm["margin"]
+    if m is not None:
+        lines += [
+            "",
+            f"The baseline design {'meets' if bm['passed'] else '**violates**'} the {100 * m:.0f} % resonance margin "
+            f"(nearest mode {100 * min(bm['relative_distance']):.1f} % from the drive); the optimized design "
+            f"{'meets' if v['frequency_margin']['passed'] else '**violates**'} it "
+            f"(eigen-analysis of the final design: nearest {100 * min(v['frequency_margin']['relative_distance']):.1f} %).",
+        ]
+    lines += ["", "## Design", "", "| variable | start | optimized | lower | upper | active bound |", "|---|---|---|---|---|---|"]
+    for n, d in s["design"].items():
+        lines.append(
+            f"| {n} [{d['unit']}] | {d['start']:.6g} | {d['value']:.6g} | {d['lower']:.6g} | {d['upper']:.6g} | {d['active_bound'] or '-'} |"
+        )
+    lines += ["", "## Solver", "", "| path | status | iterations | time [s] | objective | starts |", "|---|---|---|---|---|---|"]
+    for name, sv in s["solver"].items():
+        lines.append(
+            f"| {name} | {sv['status']} | {sv['iterations']} | {sv['time_s']:.3f} | {sv['objective']:.8g} | {len(sv['starts'])} |"
+        )
+    if "paths_difference" in s:
+        pdiff = s["paths_difference"]
+        lines += [
+            "",
+            f"Harmonic vs periodic optimum: objective differs by {pdiff['objective_rel']:.2e} (relative), the design by at most "
+            f"{pdiff['design_scaled_max']:.2e} of its bound range, the along amplitude by {pdiff['along_mean_rel']:.2e}: "
+            "the nonlinear terms the harmonic path leaves out move the optimum by this much.",
+        ]
+    lines += ["", f"![convergence]({figures['convergence']})", "", "## Verification", ""]
+    d = v["differences"]
+    lines += [
+        "The optimized design was simulated from rest with the time integrator; the steady window's sieve metrics "
+        "and an eigen-analysis were compared with the optimizer's prediction:",
+        "",
+        "| metric | predicted | simulated | difference |",
+        "|---|---|---|---|",
+        f"| mean along amplitude [mm] | {v['predicted']['along_mean'] * 1e3:.6f} | {v['simulated']['along_mean'] * 1e3:.6f} | {d['along_mean_rel']:.2e} (rel) |",
+        f"| along spread | {v['predicted']['along_spread']:.6f} | {v['simulated']['along_spread']:.6f} | {d['along_spread_abs']:.2e} |",
+        f"| transverse ratio | {v['predicted']['transverse_ratio_max']:.6f} | {v['simulated']['transverse_ratio_max']:.6f} | {d['transverse_ratio_max_abs']:.2e} |",
+        f"| ellipticity | {v['predicted']['ellipticity_max']:.6f} | {v['simulated']['ellipticity_max']:.6f} | {d['ellipticity_max_abs']:.2e} |",
+        "",
+        f"Tolerances: {v['tolerances']['along_rtol']:g} relative (along), {v['tolerances']['ratio_atol']:g} absolute (ratios). "
+        f"Metrics agree: {'yes' if v['metrics_agree'] else 'NO'}; frequency margin by eigen-analysis: "
+        f"{'met' if v['frequency_margin']['passed'] else 'NOT met'}; angles within the limit: {'yes' if v['angles_within_limit'] else 'NO'}.",
+        "",
+        f"![natural frequencies]({figures['frequencies']})",
+        "",
+        "## Sieve motion before and after",
+        "",
+        f"![baseline]({figures['sieve_baseline']})",
+        "",
+        f"![optimized]({figures['sieve_optimized']})",
+        "",
+        "`optimized.yaml` is the optimized design as a complete config: `vsopt run optimized.yaml` analyses it.",
+        "",
+    ]
+    return "\n".join(lines)
+
+
+def write_optimization(r: OptimizationResult, out_dir: str | Path) -> Path:
+    """Write the optimization's results folder whole (atomically)."""
+    summary = optimization_summary(r)
+    with atomic_directory(out_dir) as tmp:
+        write_json(tmp / "summary.json", summary)
+        (tmp / "optimized.yaml").write_text(r.optimized_loaded.text, encoding="utf-8")
+        np.savez_compressed(tmp / "timeseries.npz", **r.optimized.forced.arrays("optimized_forced"))
+        figures = {
+            "convergence": convergence(r, tmp / "convergence.png"),
+            "frequencies": frequencies(r, tmp / "natural_frequencies.png"),
+            "sieve_baseline": sieve_trajectories(r.baseline, tmp / "sieve_baseline.png", "baseline"),
+            "sieve_optimized": sieve_trajectories(r.optimized, tmp / "sieve_optimized.png", "optimized"),
+        }
+        (tmp / "report.md").write_text(optimization_report(summary, figures), encoding="utf-8")
+    return Path(out_dir)

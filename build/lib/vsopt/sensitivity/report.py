@@ -1,0 +1,238 @@
+"""The sensitivity report: sensitivity.json, CSV tables, figures, report.md and a self-contained report.html."""
+
+from __future__ import annotations
+
+import base64
+import csv
+import html
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..report.output import atomic_directory, to_jsonable, write_json  # noqa: E402
+from ..report.summary import meta  # noqa: E402
+from .run import SensitivityResult  # noqa: E402
+
+KEY = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread")
+LABEL = {"along_mean": "mean along amplitude", "transverse_ratio_max": "largest transverse ratio",
+         "ellipticity_max": "largest ellipticity", "along_spread": "along spread", "objective": "objective",
+         **{f"f{i}": f"natural frequency {i}" for i in range(1, 7)}}
+
+
+def key_outputs(r: SensitivityResult) -> list[str]:
+    return [*KEY, *(["objective"] if "objective" in r.local.outputs else []), "f2"]
+
+
+def findings(r: SensitivityResult) -> list[str]:
+    """Sentences written from the numbers: what dominates each key output."""
+    out = []
+    idx = r.sobol["indices"]
+    for o in key_outputs(r):
+        if o in idx:
+            st = sorted(idx[o]["ST"].items(), key=lambda kv: -kv[1])[:3]
+            out.append(f"The {LABEL[o]} varies mostly with " + ", ".join(f"{k} (total Sobol' index {v:.2f})" for k, v in st)
+                       + " over the ranges studied; its local elasticity is largest for "
+                       + ", ".join(f"{k} ({v:+.2f})" for k, v in r.local.top(o, 3)) + ".")
+    if r.optimum is not None:
+        e = r.optimum.elasticities()["objective"]
+        top = sorted(((k, v) for k, v in e.items() if v is not None), key=lambda kv: -abs(kv[1]))[:3]
+        out.append("At the optimum, the objective's elasticity to the fixed parameters is largest for "
+                   + ", ".join(f"{k} ({v:+.3f})" for k, v in top) + ".")
+        if r.optimum.undetermined:
+            out.append("Not determined by the optimum (neither objective nor constraints depend on them there): "
+                       + ", ".join(r.optimum.undetermined) + ".")
+    return out
+
+
+def _save(fig, path: Path) -> str:
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path.name
+
+
+def tornado_figure(r: SensitivityResult, output: str, path: Path, top: int = 10) -> str:
+    t = r.tornado[output]
+    y0 = t["nominal"]
+    rows = sorted(r.ranges.names, key=lambda n: -abs(t["high"][n] - t["low"][n]))[:top][::-1]
+    fig, ax = plt.subplots(figsize=(7, 0.35 * len(rows) + 1.5))
+    scale = 100 / abs(y0) if y0 else 1.0
+    for i, n in enumerate(rows):
+        lo, hi = (t["low"][n] - y0) * scale, (t["high"][n] - y0) * scale
+        ax.barh(i, lo, color="C0", label="parameter at its low end" if i == 0 else None)
+        ax.barh(i, hi, color="C3", label="parameter at its high end" if i == 0 else None)
+    ax.set_yticks(range(len(rows)), rows)
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xlabel(f"change of the {LABEL[output]} [%]" if y0 else f"change of the {LABEL[output]}")
+    ax.set_title(f"tornado: {LABEL[output]} (nominal {y0:.4g})")
+    ax.legend(fontsize=8)
+    return _save(fig, path)
+
+
+def heatmap_figure(r: SensitivityResult, path: Path) -> str:
+    loc = r.local
+    outs = list(loc.outputs)
+    pars = [p for p, u in zip(loc.parameters, loc.units) if u == "elasticity"]
+    ip = [loc.parameters.index(p) for p in pars]
+    E = np.nan_to_num(loc.normalized[:, ip].T)
+    fig, ax = plt.subplots(figsize=(1 + 0.8 * len(outs), 0.32 * len(pars) + 1.8))
+    lim = max(np.abs(E).max(), 1e-12)
+    im = ax.imshow(E, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
+    ax.set_xticks(range(len(outs)), outs, rotation=45, ha="right")
+    ax.set_yticks(range(len(pars)), pars)
+    for i in range(len(pars)):
+        for j in range(len(outs)):
+            if abs(E[i, j]) >= 0.01:
+                ax.text(j, i, f"{E[i, j]:.2f}", ha="center", va="center", fontsize=6)
+    fig.colorbar(im, ax=ax, label="elasticity d ln y / d ln p")
+    ax.set_title("local elasticities at the config's design")
+    return _save(fig, path)
+
+
+def sobol_figure(r: SensitivityResult, path: Path) -> str:
+    outs = [o for o in key_outputs(r) if o in r.sobol["indices"]]
+    fig, axes = plt.subplots(len(outs), 1, figsize=(10, 2.4 * len(outs)), squeeze=False)
+    names = list(r.ranges.names)
+    x = np.arange(len(names))
+    for ax, o in zip(axes[:, 0], outs):
+        s = r.sobol["indices"][o]
+        ax.bar(x - 0.2, [s["S1"][n] for n in names], 0.4, yerr=[s["S1_conf"][n] for n in names], label="first order S1", capsize=2)
+        ax.bar(x + 0.2, [s["ST"][n] for n in names], 0.4, yerr=[s["ST_conf"][n] for n in names], label="total ST", capsize=2)
+        ax.set_xticks(x, names, rotation=60, fontsize=7)
+        ax.set_ylabel(o, fontsize=8)
+        ax.grid(alpha=0.3, axis="y")
+    axes[0, 0].legend(fontsize=8)
+    axes[0, 0].set_title(f"Sobol' indices with {100 * r.settings.confidence:.0f} % bootstrap intervals "
+                         f"({r.sobol['samples']} evaluations)")
+    return _save(fig, path)
+
+
+def morris_figure(r: SensitivityResult, path: Path) -> str:
+    outs = [o for o in key_outputs(r) if o in r.morris["indices"]]
+    fig, axes = plt.subplots(1, len(outs), figsize=(3.3 * len(outs), 3.4), squeeze=False)
+    for ax, o in zip(axes[0], outs):
+        m = r.morris["indices"][o]
+        mu, sg = np.array([m["mu_star"][n] for n in r.ranges.names]), np.array([m["sigma"][n] for n in r.ranges.names])
+        ax.scatter(mu, sg, s=12)
+        for k in np.argsort(-mu)[:4]:
+            ax.annotate(r.ranges.names[k], (mu[k], sg[k]), fontsize=7)
+        ax.set(xlabel="mu*", ylabel="sigma", title=o)
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"Morris screening ({r.morris['trajectories']} trajectories)")
+    return _save(fig, path)
+
+
+def optimum_figure(r: SensitivityResult, path: Path) -> str:
+    e = r.optimum.elasticities()
+    rows = ["objective", *r.optimum.solution.design.names]
+    pars = [p for p in r.optimum.parameters if any(e[row].get(p) not in (None, 0.0) for row in rows)]
+    E = np.array([[e[row].get(p) if e[row].get(p) is not None else np.nan for p in pars] for row in rows])
+    fig, ax = plt.subplots(figsize=(0.45 * len(pars) + 2.5, 0.45 * len(rows) + 1.8))
+    lim = max(np.nanmax(np.abs(E)) if np.isfinite(E).any() else 1.0, 1e-12)
+    im = ax.imshow(np.nan_to_num(E), cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
+    ax.set_xticks(range(len(pars)), pars, rotation=60, fontsize=7)
+    ax.set_yticks(range(len(rows)), rows)
+    for i in range(len(rows)):
+        for j in range(len(pars)):
+            v = E[i, j]
+            ax.text(j, i, "undet." if not np.isfinite(v) else (f"{v:.2f}" if abs(v) >= 0.005 else ""), ha="center", va="center", fontsize=6)
+    fig.colorbar(im, ax=ax, label="elasticity of the optimum")
+    ax.set_title("how the optimum moves with the fixed parameters")
+    return _save(fig, path)
+
+
+def _csv(path: Path, header: list[str], rows: list[list]) -> None:
+    with path.open("w", newline="", encoding="utf-8") as f:
+        w = csv.writer(f)
+        w.writerow(header)
+        w.writerows([[("" if v is None else v) for v in row] for row in rows])
+
+
+def tables(r: SensitivityResult, folder: Path) -> list[str]:
+    loc = r.local
+    _csv(folder / "elasticities.csv", ["parameter", "normalization", *loc.outputs],
+         [[p, u, *loc.normalized[:, k]] for k, (p, u) in enumerate(zip(loc.parameters, loc.units))])
+    _csv(folder / "tornado.csv", ["output", "parameter", "low", "high", "nominal", "y_at_low", "y_at_high"],
+         [[o, n, lo, hi, t["nominal"], t["low"][n], t["high"][n]] for o, t in r.tornado.items()
+          for n, (lo, hi) in zip(r.ranges.names, r.ranges.bounds)])
+    _csv(folder / "sobol.csv", ["output", "parameter", "S1", "S1_conf", "ST", "ST_conf"],
+         [[o, n, s["S1"][n], s["S1_conf"][n], s["ST"][n], s["ST_conf"][n]] for o, s in r.sobol["indices"].items() for n in r.ranges.names])
+    _csv(folder / "morris.csv", ["output", "parameter", "mu", "mu_star", "mu_star_conf", "sigma"],
+         [[o, n, s["mu"][n], s["mu_star"][n], s["mu_star_conf"][n], s["sigma"][n]] for o, s in r.morris["indices"].items() for n in r.ranges.names])
+    names = ["elasticities.csv", "tornado.csv", "sobol.csv", "morris.csv"]
+    if r.optimum is not None:
+        e = r.optimum.elasticities()
+        d = r.optimum.as_dict()["derivatives_si"]
+        _csv(folder / "optimum.csv", ["quantity", "parameter", "normalized", "derivative_si"],
+             [[q, p, e[q][p], d[q][p]] for q in e for p in r.optimum.parameters])
+        names.append("optimum.csv")
+    return names
+
+
+def summary(r: SensitivityResult) -> dict:
+    return {
+        "name": r.loaded.name,
+        "settings": r.settings.model_dump(),
+        "ranges": {n: list(b) for n, b in zip(r.ranges.names, r.ranges.bounds)},
+        "local": r.local.as_dict(),
+        "tornado": r.tornado,
+        "sobol": r.sobol,
+        "morris": r.morris,
+        "optimum": r.optimum.as_dict() if r.optimum is not None else None,
+        "findings": findings(r),
+        "evaluation": r.evaluation,
+        "time_s": r.seconds,
+        "meta": meta(r.loaded.hash, r.loaded.source),
+    }
+
+
+def markdown(r: SensitivityResult, s: dict, figures: list[str], csvs: list[str]) -> str:
+    lines = [f"# vsopt sensitivity: {s['name']}", "", "## Main findings", ""]
+    lines += [f"- {t}" for t in s["findings"]]
+    lines += ["", f"Steady outputs from the harmonic solution of the linearized model; natural frequencies from the "
+              f"eigen-analysis. Ranges: {', '.join(f'{n} [{lo:.4g}, {hi:.4g}]' for n, (lo, hi) in s['ranges'].items())}. "
+              f"Samples evaluated by {s['evaluation']}.", ""]
+    for f in figures:
+        lines += [f"![{f}]({f})", ""]
+    lines += ["Tables: " + ", ".join(f"`{c}`" for c in csvs) + ", and every number in `sensitivity.json`.", ""]
+    return "\n".join(lines)
+
+
+def to_html(md_text: str, folder: Path) -> str:
+    """A self-contained page: the Markdown's text, with each image embedded as base64."""
+    body = []
+    for line in md_text.splitlines():
+        if line.startswith("![") and line.endswith(")"):
+            name = line[line.index("(") + 1 : -1]
+            data = base64.b64encode((folder / name).read_bytes()).decode()
+            body.append(f'<p><img alt="{html.escape(name)}" src="data:image/png;base64,{data}" style="max-width:100%"></p>')
+        elif line.startswith("# "):
+            body.append(f"<h1>{html.escape(line[2:])}</h1>")
+        elif line.startswith("## "):
+            body.append(f"<h2>{html.escape(line[3:])}</h2>")
+        elif line.startswith("- "):
+            body.append(f"<ul><li>{html.escape(line[2:])}</li></ul>")
+        elif line.strip():
+            body.append(f"<p>{html.escape(line)}</p>")
+    return ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>vsopt sensitivity</title>"
+            "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;line-height:1.4}</style></head><body>\n"
+            + "\n".join(body) + "\n</body></html>\n")
+
+
+def write_sensitivity(r: SensitivityResult, out_dir: str | Path) -> Path:
+    s = summary(r)
+    with atomic_directory(out_dir) as tmp:
+        figures = [tornado_figure(r, o, tmp / f"tornado_{o}.png") for o in key_outputs(r)]
+        figures += [heatmap_figure(r, tmp / "elasticities.png"), sobol_figure(r, tmp / "sobol.png"), morris_figure(r, tmp / "morris.png")]
+        if r.optimum is not None:
+            figures.append(optimum_figure(r, tmp / "optimum.png"))
+        csvs = tables(r, tmp)
+        write_json(tmp / "sensitivity.json", to_jsonable(s))
+        md = markdown(r, s, figures, csvs)
+        (tmp / "report.md").write_text(md, encoding="utf-8")
+        (tmp / "report.html").write_text(to_html(md, tmp), encoding="utf-8")
+    return Path(out_dir)

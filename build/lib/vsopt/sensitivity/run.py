@@ -1,0 +1,70 @@
+"""`vsopt sensitivity CONFIG`: local, global and optimum sensitivities of one config."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Callable, Optional
+
+from ..analysis.pipeline import build_model
+from ..analysis.sieve import surface_points
+from ..config.loader import LoadedConfig
+from ..config.schema import SensitivitySettings
+from .local import LocalSensitivity, local_sensitivity
+from .optimum import OptimumSensitivity, optimum_sensitivity
+from .outputs import OutputModel
+from .variance import Ranges, morris_screening, parameter_ranges, sobol_indices, tornado
+
+
+@dataclass(frozen=True)
+class SensitivityResult:
+    loaded: LoadedConfig
+    settings: SensitivitySettings
+    local: LocalSensitivity
+    ranges: Ranges
+    tornado: dict
+    sobol: dict
+    morris: dict
+    optimum: Optional[OptimumSensitivity]
+    seconds: dict
+    evaluation: str  # how the samples were evaluated (compiled or interpreted)
+
+
+def stage_count(config) -> int:
+    return 4 + (config.optimize is not None)
+
+
+def run_sensitivity(loaded: LoadedConfig, progress: Callable[[str], None] | None = None,
+                    settings: SensitivitySettings | None = None) -> SensitivityResult:
+    step = progress or (lambda _m: None)
+    cfg = loaded.config
+    s = settings or cfg.sensitivity or SensitivitySettings()
+    params = loaded.parameters()
+    seconds = {}
+    t = time.perf_counter()
+    step("building the output functions")
+    model = build_model(loaded)
+    outputs = OutputModel(model, surface_points(params, cfg.sieve.grid, cfg.sieve.points),
+                          cfg.optimize.objective if cfg.optimize is not None else None)
+    ranges = parameter_ranges(s, params, loaded.source)
+    seconds["build"] = time.perf_counter() - t
+    t = time.perf_counter()
+    step("local sensitivities (exact derivatives)")
+    loc = local_sensitivity(outputs, params)
+    tor = tornado(outputs, params, ranges)
+    seconds["local"] = time.perf_counter() - t
+    t = time.perf_counter()
+    step(f"Sobol' indices ({s.samples * (len(ranges.names) + 2)} evaluations)")
+    sob = sobol_indices(outputs, params, ranges, s)
+    seconds["sobol"] = time.perf_counter() - t
+    t = time.perf_counter()
+    step("Morris screening")
+    mor = morris_screening(outputs, params, ranges, s)
+    seconds["morris"] = time.perf_counter() - t
+    opt = None
+    if cfg.optimize is not None:
+        t = time.perf_counter()
+        step("sensitivity of the optimum")
+        opt = optimum_sensitivity(loaded, model)
+        seconds["optimum"] = time.perf_counter() - t
+    return SensitivityResult(loaded, s, loc, ranges, tor, sob, mor, opt, seconds, outputs.compiled_with or "")

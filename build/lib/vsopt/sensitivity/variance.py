@@ -1,0 +1,109 @@
+"""Global sensitivities with SALib: Sobol' first and total order (bootstrap intervals), Morris screening.
+
+Every model evaluation of an analysis is one vectorized call (:meth:`OutputModel.evaluate`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import ConfigError
+from ..model.parameters import PARAMETER_INDEX, PARAMETER_NAMES, Parameters
+from .outputs import OutputModel
+
+
+@dataclass(frozen=True)
+class Ranges:
+    names: tuple[str, ...]
+    bounds: np.ndarray  # (d, 2), SI
+
+    def problem(self) -> dict:
+        return {"num_vars": len(self.names), "names": list(self.names), "bounds": self.bounds.tolist()}
+
+    def full(self, X: np.ndarray, params: Parameters) -> np.ndarray:
+        """Sample rows over the varied parameters -> full parameter rows (others nominal)."""
+        P = np.repeat(params.vector()[None, :], X.shape[0], axis=0)
+        for j, n in enumerate(self.names):
+            P[:, PARAMETER_INDEX[n]] = X[:, j]
+        return P
+
+
+def _seed(settings) -> int:
+    """SALib treats seed 0 as "no seed" (``if seed:``) and then draws from numpy's global
+    generator; shift by one so that every configured seed, 0 included, is reproducible."""
+    return settings.seed + 1
+
+
+def parameter_ranges(settings, params: Parameters, source: str = "sensitivity") -> Ranges:
+    """Explicit ranges, else nominal x (1 +- relative); default set: every non-zero parameter."""
+    names = settings.parameters or [n for n in PARAMETER_NAMES if getattr(params, n) != 0 or n in settings.ranges]
+    bounds = []
+    for n in names:
+        if n in settings.ranges:
+            bounds.append(settings.ranges[n])
+            continue
+        v = getattr(params, n)
+        if v == 0:
+            raise ConfigError(source, [f"sensitivity.parameters: {n} is 0, so +-{settings.relative:g} of it is no range; "
+                                       f"give sensitivity.ranges.{n}: [low, high]"])
+        lo, hi = sorted((v * (1 - settings.relative), v * (1 + settings.relative)))
+        bounds.append((lo, hi))
+    return Ranges(tuple(names), np.asarray(bounds, dtype=float))
+
+
+def _constant_outputs(outputs, Y):
+    """Outputs that are constant over the samples (no variance: indices undefined)."""
+    return np.ptp(Y, axis=0) <= 1e-12 * np.maximum(np.abs(Y).max(axis=0), 1e-300)
+
+
+def sobol_indices(outputs: OutputModel, params: Parameters, ranges: Ranges, settings) -> dict:
+    from SALib.analyze import sobol
+    from SALib.sample import sobol as sobol_sample
+
+    problem = ranges.problem()
+    X = sobol_sample.sample(problem, settings.samples, calc_second_order=False, seed=_seed(settings))
+    Y = outputs.evaluate(ranges.full(X, params))
+    constant = _constant_outputs(outputs, Y)
+    out = {"samples": int(X.shape[0]), "base_samples": settings.samples, "indices": {}}
+    for j, name in enumerate(outputs.names):
+        if constant[j]:
+            continue
+        Si = sobol.analyze(problem, Y[:, j], calc_second_order=False, num_resamples=settings.bootstrap,
+                           conf_level=settings.confidence, seed=_seed(settings))
+        out["indices"][name] = {k: dict(zip(ranges.names, map(float, Si[k]))) for k in ("S1", "S1_conf", "ST", "ST_conf")}
+    return out
+
+
+def morris_screening(outputs: OutputModel, params: Parameters, ranges: Ranges, settings) -> dict:
+    from SALib.analyze import morris
+    from SALib.sample import morris as morris_sample
+
+    problem = ranges.problem()
+    X = morris_sample.sample(problem, settings.morris_trajectories, num_levels=settings.morris_levels, seed=_seed(settings))
+    Y = outputs.evaluate(ranges.full(X, params))
+    constant = _constant_outputs(outputs, Y)
+    out = {"samples": int(X.shape[0]), "trajectories": settings.morris_trajectories, "indices": {}}
+    for j, name in enumerate(outputs.names):
+        if constant[j]:
+            continue
+        Si = morris.analyze(problem, X, Y[:, j], num_resamples=settings.bootstrap, conf_level=settings.confidence,
+                            num_levels=settings.morris_levels, seed=_seed(settings))
+        out["indices"][name] = {k: dict(zip(ranges.names, map(float, Si[k]))) for k in ("mu", "mu_star", "mu_star_conf", "sigma")}
+    return out
+
+
+def tornado(outputs: OutputModel, params: Parameters, ranges: Ranges) -> dict:
+    """Each output at each parameter's low and high end, the others nominal (one vectorized call)."""
+    d = len(ranges.names)
+    X = np.repeat(np.array([[getattr(params, n) for n in ranges.names]]), 2 * d + 1, axis=0)
+    for j in range(d):
+        X[1 + 2 * j, j], X[2 + 2 * j, j] = ranges.bounds[j]
+    Y = outputs.evaluate(ranges.full(X, params))
+    return {
+        name: {"nominal": float(Y[0, i]),
+               "low": dict(zip(ranges.names, map(float, Y[1::2, i]))),
+               "high": dict(zip(ranges.names, map(float, Y[2::2, i])))}
+        for i, name in enumerate(outputs.names)
+    }

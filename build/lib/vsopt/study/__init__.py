@@ -1,0 +1,1 @@
+"""Batch studies: cases from a study file, a store, executors (issue 4)."""

@@ -1,0 +1,236 @@
+"""A study's outputs: cases.csv, summary.json, plots against the swept parameter, report.md."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import tempfile
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..model.parameters import PARAMETERS  # noqa: E402
+from ..report.output import to_jsonable  # noqa: E402
+from .runner import StudyRun  # noqa: E402
+
+METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
+           "nearest_mode_relative", "objective", "verified")
+_UNIT = {q.name: q.unit for q in PARAMETERS}
+
+
+def _write_atomic(path: Path, data: bytes) -> None:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
+
+
+def _display(key: str, value):
+    """Angles in degrees for plots and tables; everything else SI."""
+    name = key.rsplit(".", 1)[-1]
+    if value is not None and _UNIT.get(name) == "rad":
+        return float(np.degrees(value)), "deg"
+    return value, _UNIT.get(name, "")
+
+
+def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
+    cases = {c.id: c for c in run.study.cases}
+    keys = sorted({k for c in run.study.cases for k in c.overrides})
+    design = sorted({n for r in run.rows if r["result"] for n in r["result"].get("design", {})})
+    header = ["id", "status", "overrides", *keys, *METRICS, *[f"f{i + 1}_hz" for i in range(6)],
+              *[f"design.{n}" for n in design], "seconds", "session", "error"]
+    rows = []
+    for r in run.rows:
+        res = r["result"] or {}
+        m = res.get("metrics", {})
+        row = {"id": r["id"], "status": r["status"], "overrides": json.dumps(r["overrides"], sort_keys=True),
+               "seconds": r["seconds"], "session": r["session"], "error": (r["error"] or "").splitlines()[0] if r["error"] else ""}
+        row.update({k: cases[r["id"]].values.get(k) for k in keys})
+        row.update({k: m.get(k) for k in METRICS})
+        row.update({f"f{i + 1}_hz": f for i, f in enumerate(m.get("natural_frequencies_hz", []))})
+        row.update({f"design.{n}": v for n, v in res.get("design", {}).items()})
+        rows.append(row)
+    return header, rows
+
+
+def study_summary(run: StudyRun) -> dict:
+    rows = run.rows
+    worker_s = sum(r["seconds"] or 0 for r in rows if r["session"] == run.session)
+    build_s = sum(r["build_seconds"] or 0 for r in rows if r["session"] == run.session)
+    return {
+        "name": run.study.name,
+        "study": run.study.source,
+        "base": run.study.base.source,
+        "mode": run.study.cases[0].mode if run.study.cases else None,
+        "counts": {"cases": len(run.study.cases), "stored": len(rows), "ok": sum(r["status"] == "ok" for r in rows),
+                   "failed": len(run.failed), "ran_this_session": run.ran, "skipped_this_session": run.skipped},
+        "stale_ids": run.stale,
+        "session": run.session,
+        "executor": {"kind": run.executor, "workers": run.workers},
+        "timing": {"wall_s": run.seconds, "worker_s": worker_s, "build_s": build_s,
+                   "build_share": build_s / worker_s if worker_s > 0 else None,
+                   "cases_per_s": run.ran / run.seconds if run.seconds > 0 and run.ran else None},
+        "statistics": metric_statistics(run),
+        "cases": [{"id": r["id"], "overrides": r["overrides"], "status": r["status"], "error": r["error"],
+                   "attempts": r["attempts"], "session": r["session"], **(r["result"] or {})} for r in rows],
+    }
+
+
+STAT_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
+                "nearest_mode_relative")
+
+
+def metric_statistics(run: StudyRun) -> dict:
+    """Mean, spread and range of each metric over the study's successful cases."""
+    vals = {k: [r["metrics"][k] for _, r in _ok(run) if r.get("metrics", {}).get(k) is not None] for k in STAT_METRICS}
+    out = {}
+    for k, v in vals.items():
+        if v:
+            a = np.asarray(v, dtype=float)
+            out[k] = {"mean": a.mean(), "std": a.std(ddof=1) if a.size > 1 else 0.0, "min": a.min(),
+                      "p05": np.percentile(a, 5), "p95": np.percentile(a, 95), "max": a.max()}
+    return out
+
+
+def _swept_key(run: StudyRun):
+    keys = [k for k, v in run.study.study.grid.items() if len(v) > 1]
+    return keys[0] if len(keys) == 1 and not run.study.study.samples else None
+
+
+def _ok(run):
+    cases = {c.id: c for c in run.study.cases}
+    return [(cases[r["id"]], r["result"]) for r in run.rows if r["status"] == "ok" and r["result"]]
+
+
+def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
+    ok = sorted(_ok(run), key=lambda cr: cr[0].values.get(key) or 0)
+    if not ok:
+        return []
+    x = [_display(key, c.values.get(key))[0] for c, _ in ok]
+    xl = f"{key} [{_display(key, 0.0)[1]}]"
+    m = [r["metrics"] for _, r in ok]
+    fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+    axes[0, 0].plot(x, [v["along_mean"] * 1e3 for v in m], "o-")
+    axes[0, 0].set_ylabel("mean along amplitude [mm]")
+    axes[0, 1].plot(x, [v["transverse_ratio_max"] for v in m], "o-", label="transverse ratio")
+    axes[0, 1].plot(x, [v["ellipticity_max"] for v in m], "s-", label="ellipticity")
+    axes[0, 1].plot(x, [v["along_spread"] for v in m], "^-", label="along spread")
+    axes[0, 1].legend(fontsize=8)
+    axes[0, 1].set_ylabel("largest over the surface")
+    axes[1, 0].plot(x, [v["nearest_mode_relative"] * 100 for v in m], "o-")
+    axes[1, 0].set_ylabel("nearest mode from the drive [%]")
+    axes[1, 1].plot(x, [v["direction_error_max_deg"] for v in m], "o-")
+    axes[1, 1].set_ylabel("largest direction error [deg]")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel(xl)
+    fig.suptitle(f"{run.study.name}: sieve motion of each case against {key}")
+    names = [_save(fig, folder / "metrics_vs_sweep.png")]
+    design = sorted({n for _, r in ok for n in r.get("design", {})})
+    if design:
+        fig, axes = plt.subplots(1, len(design), figsize=(3.2 * len(design), 3.6), squeeze=False)
+        for ax, n in zip(axes[0], design):
+            ax.plot(x, [_display(n, r["design"].get(n))[0] for _, r in ok], "o-")
+            ax.set_title(f"{n} [{_display(n, 0.0)[1]}]", fontsize=10)
+            ax.set_xlabel(xl)
+            ax.grid(alpha=0.3)
+        fig.suptitle(f"{run.study.name}: optimal design against {key}")
+        names.append(_save(fig, folder / "design_vs_sweep.png"))
+    return names
+
+
+def plot_histograms(run: StudyRun, folder: Path) -> list[str]:
+    ok = _ok(run)
+    if not ok:
+        return []
+    nominal = next((r for c, r in ok if not c.overrides), None)
+    keys = [("along_mean", 1e3, "mean along amplitude [mm]"), ("transverse_ratio_max", 1, "largest transverse ratio"),
+            ("ellipticity_max", 1, "largest ellipticity"), ("along_spread", 1, "along spread"),
+            ("nearest_mode_relative", 100, "nearest mode from the drive [%]"), ("direction_error_max_deg", 1, "direction error [deg]")]
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
+    for ax, (k, s, label) in zip(axes.ravel(), keys):
+        vals = [r["metrics"][k] * s for c, r in ok if c.overrides]
+        ax.hist(vals, bins=min(30, max(5, len(vals) // 4)), color="C0", alpha=0.8)
+        if nominal is not None:
+            ax.axvline(nominal["metrics"][k] * s, color="C3", lw=1.5, label="nominal")
+            ax.legend(fontsize=8)
+        ax.set_xlabel(label)
+    fig.suptitle(f"{run.study.name}: {sum(1 for c, _ in ok if c.overrides)} sampled cases")
+    return [_save(fig, folder / "histograms.png")]
+
+
+def _save(fig, path: Path) -> str:
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=110, format="png")
+    plt.close(fig)
+    _write_atomic(path, buf.getvalue())
+    return path.name
+
+
+def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
+    c = summary["counts"]
+    t = summary["timing"]
+    lines = [
+        f"# vsopt study: {summary['name']}",
+        "",
+        f"Base config `{summary['base']}`, mode `{summary['mode']}`, {c['cases']} cases: {c['ok']} ok, "
+        f"{c['failed']} failed, {c['cases'] - c['stored']} not finished. This session ran {c['ran_this_session']} "
+        f"(skipped {c['skipped_this_session']} finished earlier) on a {summary['executor']['kind']} with "
+        f"{summary['executor']['workers']} workers in {t['wall_s']:.1f} s"
+        + (f"; {100 * t['build_share']:.0f} % of the workers' time went into building models and NLPs." if t["build_share"] is not None else "."),
+        "",
+    ]
+    if run.stale:
+        lines += [f"Stored cases that no longer belong to the study (their content changed or they were removed): "
+                  f"{', '.join(run.stale)}.", ""]
+    for f in figures:
+        lines += [f"![{f}]({f})", ""]
+    st = summary["statistics"]
+    if st:
+        lines += ["| metric (ok cases) | mean | std | min | 5 % | 95 % | max |", "|---|---|---|---|---|---|---|"]
+        for k, v in st.items():
+            lines.append(f"| {k} | " + " | ".join(f"{v[q]:.5g}" for q in ("mean", "std", "min", "p05", "p95", "max")) + " |")
+        lines.append("")
+    header, rows = case_table(run)
+    keys = [k for k in header if k.startswith(("parameters.", "drive.", "optimize."))]
+    cols = ["id", *keys, "status", "along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread", "nearest_mode_relative"]
+    if len(rows) <= 60:
+        lines += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
+        for r in rows:
+            cells = []
+            for k in cols:
+                v = r.get(k)
+                if k in keys:
+                    v = _display(k, v)[0]
+                cells.append(f"{v:.5g}" if isinstance(v, float) else ("-" if v is None else str(v)))
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    if run.failed:
+        lines += ["## Failed cases", ""]
+        lines += [f"- `{r['id']}` {json.dumps(r['overrides'])}: {(r['error'] or '').splitlines()[0]}" for r in run.failed]
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_study(run: StudyRun) -> None:
+    folder = run.out_dir
+    folder.mkdir(parents=True, exist_ok=True)
+    summary = study_summary(run)
+    header, rows = case_table(run)
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=header, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    _write_atomic(folder / "cases.csv", buf.getvalue().encode())
+    _write_atomic(folder / "summary.json", (json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n").encode())
+    key = _swept_key(run)
+    figures = plot_sweep(run, key, folder) if key else plot_histograms(run, folder) if run.study.study.samples else []
+    _write_atomic(folder / "report.md", study_report(run, summary, figures).encode())

@@ -1,0 +1,84 @@
+"""Run a study: skip what the store already holds, run the rest, record each case as it finishes."""
+
+from __future__ import annotations
+
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Callable, Optional
+
+from .cases import LoadedStudy
+from .executors import Executor
+from .store import Store
+from .worker import run_case
+
+#: progress(done, total, failed) after every finished case
+Progress = Callable[[int, int, int], None]
+
+
+@dataclass(frozen=True)
+class StudyRun:
+    """What one run of a study did, and the store's content for the study's cases."""
+
+    study: LoadedStudy
+    out_dir: Path
+    session: str
+    ran: int  # cases run in this session
+    skipped: int  # finished earlier (ok, or failed without --retry-failed)
+    rows: list  # stored rows of the study's current cases, in case order
+    stale: list  # stored ids that no longer belong to the study
+    seconds: float
+    executor: str
+    workers: int
+
+    @property
+    def failed(self) -> list:
+        return [r for r in self.rows if r["status"] != "ok"]
+
+    @property
+    def complete(self) -> bool:
+        return len(self.rows) == len(self.study.cases)
+
+    @property
+    def success(self) -> bool:
+        return self.complete and not self.failed
+
+
+def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_failed: bool = False,
+              progress: Optional[Progress] = None) -> StudyRun:
+    out_dir = Path(out_dir)
+    session = uuid.uuid4().hex[:12]
+    t0 = time.perf_counter()
+    with Store(out_dir / "study.sqlite") as store:
+        stored = store.statuses()
+        todo, skipped = [], 0
+        for case in ls.cases:
+            st = stored.get(case.id)
+            if st == "ok" or (st == "failed" and not retry_failed):
+                skipped += 1
+            elif case.error is not None:  # invalid config: fails without a worker
+                store.record(case.id, ls.name, case.mode, case.overrides,
+                             {"status": "failed", "error": f"invalid case config: {case.error}"}, session)
+            else:
+                todo.append(case)
+        payloads = [{"id": c.id, "mode": c.mode, "text": c.text, "baseline": ls.study.baseline} for c in todo]
+        by_id = {c.id: c for c in todo}
+        done = failed = 0
+        if progress:
+            progress(0, len(payloads), 0)
+        for payload, outcome in executor.run(run_case, payloads):
+            case = by_id[payload["id"]]
+            store.record(case.id, ls.name, case.mode, case.overrides, outcome, session)
+            done += 1
+            failed += outcome["status"] != "ok"
+            if progress:
+                progress(done, len(payloads), failed)
+        rows = {r["id"]: r for r in store.rows()}
+    ids = [c.id for c in ls.cases]
+    stale = sorted(set(rows) - set(ids))
+    return StudyRun(
+        study=ls, out_dir=out_dir, session=session, ran=len(payloads), skipped=skipped,
+        rows=[rows[i] for i in ids if i in rows], stale=stale, seconds=time.perf_counter() - t0,
+        executor=executor.name, workers=executor.workers,
+    )

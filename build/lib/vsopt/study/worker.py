@@ -1,0 +1,80 @@
+"""One case, run in a worker process: validate, analyse or optimize, return a plain outcome.
+
+Each worker process keeps one :class:`~vsopt.workspace.Workspace` (built models and
+NLPs) for all the cases it runs: a per-process memo, created on first use.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import time
+import traceback
+
+import numpy as np
+
+from ..config.loader import LoadedConfig, read_yaml, validate
+from ..errors import VsoptError
+from ..report.output import to_jsonable
+from ..workspace import Workspace
+
+
+@functools.lru_cache(maxsize=1)
+def workspace() -> Workspace:
+    """This process's workspace (one per worker process)."""
+    return Workspace()
+
+
+def _margin(natural_hz, omega: float) -> float:
+    fe = omega / (2 * np.pi)
+    return float(np.min(np.abs(np.asarray(natural_hz) - fe)) / fe)
+
+
+def _analysis_metrics(result) -> dict:
+    sieve = result.sieve if result.sieve is not None else result.sieve_harmonic
+    f = result.modal.natural_frequencies_hz
+    out = {**sieve.as_dict(), "natural_frequencies_hz": list(f), "nearest_mode_relative": _margin(f, result.params.omega)}
+    amp = result.steady_amplitude or result.harmonic.amplitude_dict()
+    out["steady_amplitude"] = amp
+    return out
+
+
+def run_case(payload: dict) -> dict:
+    """Run one case; never raises. ``payload``: id, mode, text (the case's config YAML), baseline."""
+    from ..analysis.pipeline import model_variant, run_analysis
+    from ..optimize.run import run_optimization
+
+    t0 = time.perf_counter()
+    ws = workspace()
+    built0 = ws.build_seconds
+    out = {"id": payload["id"], "worker": os.getpid()}
+    try:
+        source = f"case {payload['id']}"
+        loaded = LoadedConfig(validate(read_yaml(payload["text"], source), source), payload["id"], source, payload["text"])
+        if payload["mode"] == "optimize":
+            r = run_optimization(loaded, workspace=ws, baseline=payload.get("baseline", False))
+            metrics = _analysis_metrics(r.optimized)
+            metrics.update(objective=r.final.best.objective, verified=r.verified)
+            result = {
+                "metrics": metrics,
+                "predicted": r.final.metrics,
+                "design": r.final.design_dict(),
+                "active": dict(zip(r.design.names, r.final.active)),
+                "solver": {k: {kk: v for kk, v in s.solver_summary().items() if kk != "starts"} for k, s in r.solutions.items()},
+                "verification_differences": r.verification["differences"],
+            }
+            status, error = ("ok", None) if r.verified else ("failed", "the optimum failed its verification by simulation")
+        else:
+            model = ws.model(model_variant(loaded))
+            result = {"metrics": _analysis_metrics(run_analysis(loaded, model=model))}
+            status, error = "ok", None
+    except VsoptError as exc:
+        status, error, result = "failed", str(exc), None
+    except Exception as exc:  # noqa: BLE001 - one case's bug must not stop the study; recorded with its trace
+        status, result = "failed", None
+        error = f"internal error: {exc!r}\n{traceback.format_exc(limit=5)}"
+    out.update(
+        status=status, error=error, result=to_jsonable(result),
+        seconds=time.perf_counter() - t0, build_seconds=ws.build_seconds - built0,
+    )
+    return out

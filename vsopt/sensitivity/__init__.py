@@ -1,0 +1,1 @@
+"""Sensitivity reports: local, global and optimum sensitivities (issue 5)."""
