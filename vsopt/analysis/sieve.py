@@ -11,11 +11,14 @@ With e the excitation direction (sin beta, cos beta, 0) at equilibrium:
 * spread: (max - min) / mean of the along amplitude over the surface points.
 
 These expressions are written once with CasADi operations, so the reports
-(numeric) and the optimizer (symbolic) use the very same code.
+(numeric) and the optimizer (symbolic) use the very same code. The small Functions
+built from them are memoized (pure builders of immutable Functions), so evaluating one
+design after another does not rebuild them.
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import casadi as ca
@@ -128,6 +131,7 @@ PER_POINT = ("along", "transverse_ratio", "ellipticity", "direction_error")
 AGGREGATES = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max")
 
 
+@functools.lru_cache(maxsize=16)
 def build_metrics_function(n_points: int) -> ca.Function:
     """``sieve_metrics(a, b, e)`` -> per-point rows and surface aggregates."""
     a = ca.SX.sym("a", 3, n_points)
@@ -139,6 +143,7 @@ def build_metrics_function(n_points: int) -> ca.Function:
     return ca.Function("sieve_metrics", [a, b, e], outs, ["a", "b", "e"], list(PER_POINT + AGGREGATES))
 
 
+@functools.lru_cache(maxsize=8)
 def build_jacobian_function(model: SeparatorModel) -> ca.Function:
     """``sieve_jacobian(p, r) -> S``: linear map q -> displacement of point r at equilibrium."""
     q = ca.SX.sym("q", NQ)
@@ -199,9 +204,14 @@ def evaluate_metrics(points: np.ndarray, a: np.ndarray, b: np.ndarray, beta: flo
     return SieveMetrics(points=points, a=a, b=b, aggregates=agg, **per)
 
 
+@functools.lru_cache(maxsize=16)
+def _mapped_jacobian(model: SeparatorModel, n: int) -> ca.Function:
+    return build_jacobian_function(model).map(n)
+
+
 def sieve_from_harmonic(model: SeparatorModel, response: HarmonicResponse, params: Parameters, points) -> SieveMetrics:
     """Metrics of the linear steady state: a = S Xr, b = -S Xi for each point."""
-    J = build_jacobian_function(model).map(len(points))
+    J = _mapped_jacobian(model, len(points))
     S = np.array(J(params.vector(), np.asarray(points).T))  # 3 x 6n
     S = S.reshape(3, NQ, len(points), order="F").transpose(2, 0, 1)  # n x 3 x 6
     a = S @ response.X.real
