@@ -109,38 +109,56 @@ def _ok(run):
 
 
 def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
-    ok = sorted(_ok(run), key=lambda cr: cr[0].values.get(key) or 0)
-    if not ok:
+    """Metrics and design against the swept parameter; a failed case leaves a gap and a red cross."""
+    results = {r["id"]: (r["result"] if r["status"] == "ok" else None) for r in run.rows}
+    cases = sorted((c for c in run.study.cases if c.id in results), key=lambda c: c.values.get(key) or 0)
+    if not any(results[c.id] for c in cases):
         return []
-    x = [_display(key, c.values.get(key))[0] for c, _ in ok]
+    x = np.array([_display(key, c.values.get(key))[0] for c in cases], dtype=float)
+    failed = np.array([results[c.id] is None for c in cases])
     xl = f"{key} [{_display(key, 0.0)[1]}]"
-    m = [r["metrics"] for _, r in ok]
+
+    def series(get):
+        return np.array([get(results[c.id]) if results[c.id] else np.nan for c in cases], dtype=float)
+
+    def mark_failed(ax):
+        if failed.any():
+            ax.plot(x[failed], np.full(failed.sum(), ax.get_ylim()[0]), "x", color="C3", ms=9, label="failed case")
+
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    axes[0, 0].plot(x, [v["along_mean"] * 1e3 for v in m], "o-")
+    axes[0, 0].plot(x, series(lambda r: r["metrics"]["along_mean"] * 1e3), "o-")
     axes[0, 0].set_ylabel("mean along amplitude [mm]")
-    axes[0, 1].plot(x, [v["transverse_ratio_max"] for v in m], "o-", label="transverse ratio")
-    axes[0, 1].plot(x, [v["ellipticity_max"] for v in m], "s-", label="ellipticity")
-    axes[0, 1].plot(x, [v["along_spread"] for v in m], "^-", label="along spread")
-    axes[0, 1].legend(fontsize=8)
+    for k, mk, label in (("transverse_ratio_max", "o-", "transverse ratio"), ("ellipticity_max", "s-", "ellipticity"),
+                         ("along_spread", "^-", "along spread")):
+        axes[0, 1].plot(x, series(lambda r, k=k: r["metrics"][k]), mk, label=label)
     axes[0, 1].set_ylabel("largest over the surface")
-    axes[1, 0].plot(x, [v["nearest_mode_relative"] * 100 for v in m], "o-")
+    axes[1, 0].plot(x, series(lambda r: r["metrics"]["nearest_mode_relative"] * 100), "o-")
     axes[1, 0].set_ylabel("nearest mode from the drive [%]")
-    axes[1, 1].plot(x, [v["direction_error_max_deg"] for v in m], "o-")
+    axes[1, 1].plot(x, series(lambda r: r["metrics"]["direction_error_max_deg"]), "o-")
     axes[1, 1].set_ylabel("largest direction error [deg]")
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
+        mark_failed(ax)
+    axes[0, 1].legend(fontsize=8)
     for ax in axes[1]:
         ax.set_xlabel(xl)
     fig.suptitle(f"{run.study.name}: sieve motion of each case against {key}")
     names = [_save(fig, folder / "metrics_vs_sweep.png")]
-    design = sorted({n for _, r in ok for n in r.get("design", {})})
+    design = sorted({n for r in results.values() if r for n in r.get("design", {})})
     if design:
         fig, axes = plt.subplots(1, len(design), figsize=(3.2 * len(design), 3.6), squeeze=False)
         for ax, n in zip(axes[0], design):
-            ax.plot(x, [_display(n, r["design"].get(n))[0] for _, r in ok], "o-")
+            v = series(lambda r, n=n: _display(n, r["design"].get(n))[0])
+            ax.plot(x, v, "o-")
+            ax.ticklabel_format(axis="y", useOffset=False, style="plain")
+            span = np.nanmax(v) - np.nanmin(v)
+            if span <= 1e-6 * np.nanmax(np.abs(v)):  # a bound held in every case: no offset noise
+                mid = np.nanmean(v)
+                ax.set_ylim(mid - 0.05 * abs(mid), mid + 0.05 * abs(mid))
             ax.set_title(f"{n} [{_display(n, 0.0)[1]}]", fontsize=10)
             ax.set_xlabel(xl)
             ax.grid(alpha=0.3)
+            mark_failed(ax)
         fig.suptitle(f"{run.study.name}: optimal design against {key}")
         names.append(_save(fig, folder / "design_vs_sweep.png"))
     return names
