@@ -34,9 +34,6 @@ class Workspace:
     def model(self, variant: ModelVariant) -> SeparatorModel:
         return self.get(("model", variant), lambda: SeparatorModel.build(variant))
 
-    def __len__(self) -> int:
-        return len(self._built)
-
 
 def structure_key(*parts) -> str:
     """A hashable key from JSON-able parts (settings dumps, names, points)."""

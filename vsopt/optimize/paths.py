@@ -13,8 +13,6 @@ are written once (:mod:`vsopt.optimize.problem`).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
-
 import casadi as ca
 import numpy as np
 
@@ -34,7 +32,6 @@ class Response:
     a: ca.SX  # (3, n) cos coefficient of each surface point's displacement, m
     b: ca.SX  # (3, n) sin coefficient
     amplitude: ca.SX  # (6,) first-harmonic amplitude of each coordinate
-    nodes: Optional[ca.SX] = None  # (12, N) orbit states (periodic path)
 
 
 class HarmonicPath:
@@ -156,7 +153,7 @@ class PeriodicPath:
             nlp.add_variables("sieve_harmonics", AB, -np.inf, np.inf, lambda values, case: ab_of(values, case).ravel(order="F"))
             nlp.add_constraints("sieve_harmonics", AB - ab, 0.0, 0.0)
             a, b = AB[:, :npts] * ref, AB[:, npts:] * ref
-        return Response(a=a, b=b, amplitude=ca.sqrt(qa**2 + qb**2 + 1e-300), nodes=X)
+        return Response(a=a, b=b, amplitude=ca.sqrt(qa**2 + qb**2 + 1e-300))
 
     def add_amplitude_limit(self, nlp: NLPBuilder, i: int, limit: float, name: str) -> None:
         nlp.add_constraints(name, self._nodes[i, :] / limit, -1.0, 1.0)

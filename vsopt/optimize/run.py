@@ -60,6 +60,7 @@ def _require(solution: Solution) -> Solution:
         f"the optimization ({solution.path} path) {kind}{tried}: IPOPT status {b.status} - {b.reason}; "
         f"{b.iterations} iterations, objective {b.objective:.6g}, constraint violation {b.violation:.3g}; "
         f"last iterate (SI): {last}"
+        + ("; more starts may find a feasible region (optimize.solver.multistart)" if solution.infeasible and len(solution.attempts) == 1 else "")
     )
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from ..config.loader import LoadedConfig, read_yaml, validate
 from ..errors import VsoptError
 from ..report.output import to_jsonable
+from ..report.summary import resonance_margin
 from ..workspace import Workspace
 
 
@@ -25,15 +26,10 @@ def workspace() -> Workspace:
     return Workspace()
 
 
-def _margin(natural_hz, omega: float) -> float:
-    fe = omega / (2 * np.pi)
-    return float(np.min(np.abs(np.asarray(natural_hz) - fe)) / fe)
-
-
 def _analysis_metrics(result) -> dict:
     sieve = result.sieve if result.sieve is not None else result.sieve_harmonic
     f = result.modal.natural_frequencies_hz
-    out = {**sieve.as_dict(), "natural_frequencies_hz": list(f), "nearest_mode_relative": _margin(f, result.params.omega)}
+    out = {**sieve.as_dict(), "natural_frequencies_hz": list(f), "nearest_mode_relative": resonance_margin(f, result.params.omega / (2 * np.pi))["relative"]}
     amp = result.steady_amplitude or result.harmonic.amplitude_dict()
     out["steady_amplitude"] = amp
     return out
