@@ -10,7 +10,7 @@
   threshold, mirrored sieve points make active constraints dependent (LICQ fails), and the
   frequency margin at its band edge makes its Cholesky slack singular. A free design
   variable that neither the objective nor the constraints feel (zero gradient and
-  curvature) is reported as undetermined.
+  curvature) is reported as undetermined; one on an active bound has derivative zero.
 """
 
 from __future__ import annotations
@@ -122,4 +122,7 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
     interior = (z > 1e-6) & (z < 1 - 1e-6)
     flat = interior & (np.abs(gf[: design.size]) < 1e-10) & (np.abs(hd[: design.size]) < 1e-10)
     dv[flat] = np.nan
+    # a bound held with a non-negligible multiplier stays held under a small change (strict
+    # complementarity): exactly zero, where re-solves would show the interior point's offset
+    dv[np.array([a is not None for a in sol.active])] = 0.0
     return OptimumSensitivity(sol, fixed, dv, Lp[cols], undetermined=tuple(np.array(design.names)[flat]))
