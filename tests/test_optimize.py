@@ -165,3 +165,12 @@ def test_amplitude_and_foundation_force_limits_bind(tmp_path, optimize_variables
     # at least one of them binds (the optimum wants more amplitude, which needs more force)
     assert min(abs(Fq / (0.9 * force) - 1), abs(abs(X[1]) / (0.95 * y_amp) - 1)) < 1e-5
     assert bound.final.metrics["along_mean"] < free.final.metrics["along_mean"]
+
+
+def test_periodic_path_alone_finds_the_harmonic_optimum_up_to_nonlinear_terms(tmp_path, optimize_variables):
+    h = run_optimization(_reduced(tmp_path, optimize_variables, ["kz"], path="harmonic"))
+    p = run_optimization(_reduced(tmp_path, optimize_variables, ["kz"], path="periodic"))
+    assert list(p.solutions) == ["periodic"] and p.verified
+    angles = max(p.final.amplitude[c] for c in ("psi", "theta", "phi"))
+    assert abs(p.final.best.objective / h.final.best.objective - 1) < angles
+    assert abs(p.final.values[0] / h.final.values[0] - 1) < angles
