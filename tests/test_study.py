@@ -211,3 +211,13 @@ def test_bad_study_arguments_exit_2(tmp_path, capsys):
     assert e.value.code == 2 and "positive whole number" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="study file not found"):
         load_study(tmp_path / "nope.yaml")
+
+
+def test_cli_runs_on_a_dask_scheduler_address(tmp_path):
+    from distributed import LocalCluster
+
+    path = study_file(tmp_path, "viadask", grid={"parameters.beta": ["0 deg", "10 deg"]})
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
+        assert main(["study", str(path), "--out", str(tmp_path / "out"), "--scheduler", cluster.scheduler_address, "--quiet"]) == 0
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["executor"]["kind"] == "dask" and s["counts"]["ok"] == 2
