@@ -11,6 +11,9 @@ from .errors import VsoptError
 
 def _parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="vsopt", description="Design tool for vibration separators (CasADi).")
+    from . import __version__
+
+    ap.add_argument("--version", action="version", version=f"vsopt {__version__}")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     run = sub.add_parser("run", help="analyse the separator of a config file", description="Run the analyses of CONFIG.")
     run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
