@@ -113,3 +113,14 @@ def test_readme_starts_with_the_two_commands():
     assert "pytest" in commands[1] and "pip install" in commands[1]
     ci = (ROOT / ".ci" / "run").read_text()
     assert "pytest" in ci
+
+
+def test_a_new_run_keeps_the_sensitivity_report(tmp_path):
+    """`vsopt sensitivity` writes into results/<name>/sensitivity/; `vsopt run` replaces the rest only."""
+    out = tmp_path / "baseline"
+    (out / "sensitivity").mkdir(parents=True)
+    (out / "sensitivity" / "report.md").write_text("from vsopt sensitivity")
+    (out / "old.txt").write_text("from an earlier run")
+    assert main(["run", str(BASELINE), "--out", str(out), "--quiet"]) == 0
+    assert (out / "sensitivity" / "report.md").read_text() == "from vsopt sensitivity"
+    assert not (out / "old.txt").exists() and (out / "summary.json").exists()

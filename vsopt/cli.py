@@ -15,7 +15,7 @@ def _parser() -> argparse.ArgumentParser:
 
     ap.add_argument("--version", action="version", version=f"vsopt {__version__}")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    run = sub.add_parser("run", help="analyse the separator of a config file", description="Run the analyses of CONFIG.")
+    run = sub.add_parser("run", help="analyse (with an optimize: section, optimize) the separator of a config", description="Run the analyses of CONFIG; a config with an optimize: section is optimized, then verified.")
     run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
     run.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>)")
     run.add_argument("--quiet", action="store_true", help="no progress output")

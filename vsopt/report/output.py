@@ -34,12 +34,17 @@ def write_json(path: Path, data) -> None:
     path.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n", encoding="utf-8")
 
 
+#: Subfolders that other commands write inside a run's folder: a new run keeps them.
+OTHER_COMMANDS = ("sensitivity",)
+
+
 @contextmanager
-def atomic_directory(target: str | Path):
+def atomic_directory(target: str | Path, keep: tuple[str, ...] = OTHER_COMMANDS):
     """Yield a fresh temporary folder; on success it replaces ``target`` whole.
 
     On an exception the temporary folder is removed and ``target`` is left as it was,
-    so a failed run never leaves partial or mixed output.
+    so a failed run never leaves partial or mixed output. Entries of the old folder
+    named in ``keep`` (another command's output, e.g. ``sensitivity/``) move into the new one.
     """
     target = Path(target).resolve()
     target.parent.mkdir(parents=True, exist_ok=True)
@@ -51,6 +56,9 @@ def atomic_directory(target: str | Path):
         raise
     old = None
     if target.exists():
+        for name in keep:
+            if (target / name).exists() and not (tmp / name).exists():
+                (target / name).rename(tmp / name)
         old = target.with_name(f".{target.name}.old-{tmp.name.rsplit('-', 1)[-1]}")
         target.rename(old)
     tmp.rename(target)

@@ -225,7 +225,7 @@ def to_html(md_text: str, folder: Path) -> str:
 
 def write_sensitivity(r: SensitivityResult, out_dir: str | Path) -> Path:
     s = summary(r)
-    with atomic_directory(out_dir) as tmp:
+    with atomic_directory(out_dir, keep=()) as tmp:
         figures = [tornado_figure(r, o, tmp / f"tornado_{o}.png") for o in key_outputs(r)]
         figures += [heatmap_figure(r, tmp / "elasticities.png"), sobol_figure(r, tmp / "sobol.png"), morris_figure(r, tmp / "morris.png")]
         if r.optimum is not None:
