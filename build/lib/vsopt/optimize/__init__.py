@@ -1,1 +1,0 @@
-"""The design optimizer: design space, evaluation paths, NLP, IPOPT, verification (issue 3)."""

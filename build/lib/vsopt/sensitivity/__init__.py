@@ -1,1 +1,0 @@
-"""Sensitivity reports: local, global and optimum sensitivities (issue 5)."""
