@@ -12,7 +12,7 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from ..model.parameters import COORDINATES, PARAMETERS
+from ..model.parameters import COORDINATES, PARAMETER_UNITS
 from .units import to_si
 
 
@@ -211,9 +211,6 @@ class Config(Strict):
 
 
 # -- the design problem (issue 3) ------------------------------------------------
-
-PARAMETER_UNITS = {q.name: q.unit for q in PARAMETERS}
-
 
 class DesignVariable(Strict):
     """One model parameter set free between bounds (SI after loading)."""

@@ -55,6 +55,8 @@ PARAMETERS: tuple[ParameterInfo, ...] = (
 )
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
+#: SI unit of each parameter, by name.
+PARAMETER_UNITS: dict[str, str] = {p.name: p.unit for p in PARAMETERS}
 PARAMETER_INDEX: dict[str, int] = {n: i for i, n in enumerate(PARAMETER_NAMES)}
 N_PARAMETERS = len(PARAMETERS)
 

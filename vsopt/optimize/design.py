@@ -12,10 +12,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX, PARAMETERS, Parameters
-
-UNITS = {q.name: q.unit for q in PARAMETERS}
-
+from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX, Parameters
 
 @dataclass(frozen=True)
 class DesignSpace:

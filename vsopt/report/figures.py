@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 
 import matplotlib
@@ -13,15 +14,19 @@ import numpy as np  # noqa: E402
 from ..analysis.pipeline import AnalysisResult, Spectrum  # noqa: E402
 from ..analysis.simulate import TimeSeries  # noqa: E402
 from ..model.parameters import COORDINATES  # noqa: E402
+from .output import write_atomic  # noqa: E402
 from .units import DISPLAY_UNIT, SCALE, SYMBOL  # noqa: E402
 
 LABELS = {c: f"{SYMBOL[c]} [{DISPLAY_UNIT[c]}]" for c in COORDINATES}
 
 
-def _save(fig, path: Path) -> str:
+def save_figure(fig, path: Path) -> str:
+    """Save as PNG (written whole or not at all, for folders that are not swapped in atomically)."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    buf = io.BytesIO()
+    fig.savefig(buf, dpi=110, format="png")
     plt.close(fig)
+    write_atomic(path, buf.getvalue())
     return path.name
 
 
@@ -35,7 +40,7 @@ def _six_panels(title: str, xlabel: str, draw, path: Path) -> str:
     for ax in axes[-1]:
         ax.set_xlabel(xlabel)
     fig.suptitle(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def time_histories(ts: TimeSeries, title: str, path: Path) -> str:
@@ -84,7 +89,7 @@ def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> s
         f"{label}: along {g['along_mean'] * 1e3:.3f} mm, spread {g['along_spread']:.3f}, "
         f"transverse ratio <= {g['transverse_ratio_max']:.3f}, ellipticity <= {g['ellipticity_max']:.3f}"
     )
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def mode_shapes(r: AnalysisResult, path: Path) -> str:
@@ -97,7 +102,7 @@ def mode_shapes(r: AnalysisResult, path: Path) -> str:
     axes[0, 0].set_ylabel("kinetic-energy share")
     axes[1, 0].set_ylabel("kinetic-energy share")
     fig.suptitle("mode shapes (share of each coordinate in the mode's kinetic energy)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def frequency_response(r: AnalysisResult, path: Path) -> str:
@@ -116,7 +121,7 @@ def frequency_response(r: AnalysisResult, path: Path) -> str:
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3, which="both")
     fig.suptitle("frequency response, unbalance drive F = m_d e ω² (dashed: natural frequencies)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def analysis_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:

@@ -10,9 +10,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..optimize.design import UNITS  # noqa: E402
+from ..model.parameters import PARAMETER_UNITS  # noqa: E402
 from ..optimize.run import OptimizationResult, margin_check, paths_difference  # noqa: E402
-from .figures import _save, sieve_trajectories  # noqa: E402
+from .figures import save_figure, sieve_trajectories  # noqa: E402
 from .output import atomic_directory, write_json  # noqa: E402
 from .summary import analysis_summary, meta  # noqa: E402
 
@@ -21,7 +21,7 @@ def design_block(r: OptimizationResult) -> dict:
     d, sol = r.design, r.final
     active = sol.active
     return {
-        n: {"value": float(v), "unit": UNITS[n], "start": float(s), "lower": float(lo), "upper": float(hi), "active_bound": a}
+        n: {"value": float(v), "unit": PARAMETER_UNITS[n], "start": float(s), "lower": float(lo), "upper": float(hi), "active_bound": a}
         for n, v, s, lo, hi, a in zip(d.names, sol.values, d.start, d.lower, d.upper, active)
     }
 
@@ -69,7 +69,7 @@ def convergence(r: OptimizationResult, path: Path) -> str:
     for ax in axes:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def frequencies(r: OptimizationResult, path: Path) -> str:
@@ -90,7 +90,7 @@ def frequencies(r: OptimizationResult, path: Path) -> str:
     ax.grid(alpha=0.3, axis="x")
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title("natural frequencies before and after, against the excitation frequency")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def optimization_report(s: dict, figures: dict[str, str]) -> str:

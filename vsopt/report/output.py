@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
 import tempfile
 from contextlib import contextmanager
@@ -32,6 +33,14 @@ def to_jsonable(obj):
 
 def write_json(path: Path, data) -> None:
     path.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write a file beside its target, then rename it over: readers see the old or the new file whole."""
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+    with os.fdopen(fd, "wb") as f:
+        f.write(data)
+    os.replace(tmp, path)
 
 
 #: Subfolders that other commands write inside a run's folder: a new run keeps them.

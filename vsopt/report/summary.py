@@ -9,7 +9,7 @@ import numpy as np
 
 from .. import __version__
 from ..analysis.pipeline import AnalysisResult
-from ..model.parameters import PARAMETERS
+from ..model.parameters import PARAMETER_UNITS
 
 
 def meta(config_hash: str, source: str) -> dict:
@@ -31,7 +31,7 @@ def analysis_summary(r: AnalysisResult) -> dict:
         "name": r.loaded.name,
         "model": r.loaded.config.model.model_dump(),
         "parameters": p.as_dict(),
-        "parameter_units": {q.name: q.unit for q in PARAMETERS},
+        "parameter_units": dict(PARAMETER_UNITS),
         "coupling_point": dict(zip(("x5", "y5", "z5"), p.coupling_point)),
         "excitation": {
             "force_amplitude_N": p.force_amplitude,

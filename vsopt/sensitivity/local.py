@@ -19,6 +19,14 @@ from .outputs import OutputModel
 PER_UNIT = {"beta": ("deg", np.pi / 180), "x5": ("mm", 1e-3), "y5": ("mm", 1e-3), "z5": ("mm", 1e-3), "r_c": ("mm", 1e-3)}
 
 
+def normalization(name: str, value: float) -> tuple[str, float]:
+    """(label, factor): d ln y / d ln p = dy/dp * factor / y, or per unit for angles, coordinates and zeros."""
+    if name in PER_UNIT or value == 0:
+        unit, size = PER_UNIT.get(name, ("SI unit", 1.0))
+        return f"1/{unit}", size
+    return "elasticity", value
+
+
 @dataclass(frozen=True)
 class LocalSensitivity:
     outputs: tuple[str, ...]
@@ -51,11 +59,7 @@ def local_sensitivity(outputs: OutputModel, params: Parameters) -> LocalSensitiv
     norm = np.zeros_like(J)
     units = []
     for k, name in enumerate(PARAMETER_NAMES):
-        if name in PER_UNIT or p[k] == 0:
-            unit, size = PER_UNIT.get(name, ("SI unit", 1.0))
-            norm[:, k] = J[:, k] * size / np.where(y != 0, y, np.nan)
-            units.append(f"1/{unit}")
-        else:
-            norm[:, k] = J[:, k] * p[k] / np.where(y != 0, y, np.nan)
-            units.append("elasticity")
+        label, factor = normalization(name, p[k])
+        norm[:, k] = J[:, k] * factor / np.where(y != 0, y, np.nan)
+        units.append(label)
     return LocalSensitivity(outputs.names, y, PARAMETER_NAMES, p, J, norm, tuple(units))

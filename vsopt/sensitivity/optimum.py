@@ -27,7 +27,7 @@ from ..optimize.design import DesignSpace
 from ..optimize.paths import HarmonicPath
 from ..optimize.problem import SUCCESS, DesignProblem, Solution
 from ..optimize.run import _require
-from .local import PER_UNIT
+from .local import normalization
 
 #: Relative step of the re-optimizations (per unit for angles and coordinates).
 STEP = 1e-4
@@ -71,9 +71,7 @@ class OptimumSensitivity:
 def _norm(d, p, y, name):
     if not np.isfinite(d) or y == 0:
         return None
-    if name in PER_UNIT or p == 0:
-        return float(d * PER_UNIT.get(name, ("", 1.0))[1] / y)
-    return float(d * p / y)
+    return float(d * normalization(name, p)[1] / y)
 
 
 def optimum_sensitivity(loaded: LoadedConfig, model) -> OptimumSensitivity:
@@ -107,7 +105,7 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
     })
     dv = np.full((design.size, len(fixed)), np.nan)
     for k, (n, c) in enumerate(zip(fixed, cols)):
-        h = STEP * (PER_UNIT[n][1] if n in PER_UNIT or Pv[c] == 0 else abs(Pv[c]))
+        h = STEP * abs(normalization(n, Pv[c])[1])
         ends = []
         for sign in (1.0, -1.0):
             Pk = Pv.copy()

@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..report.figures import save_figure  # noqa: E402
 from ..report.output import atomic_directory, to_jsonable, write_json  # noqa: E402
 from ..report.summary import meta  # noqa: E402
 from .run import SensitivityResult  # noqa: E402
@@ -48,13 +49,6 @@ def findings(r: SensitivityResult) -> list[str]:
     return out
 
 
-def _save(fig, path: Path) -> str:
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path.name
-
-
 def tornado_figure(r: SensitivityResult, output: str, path: Path, top: int = 10) -> str:
     t = r.tornado[output]
     y0 = t["nominal"]
@@ -70,7 +64,7 @@ def tornado_figure(r: SensitivityResult, output: str, path: Path, top: int = 10)
     ax.set_xlabel(f"change of the {LABEL[output]} [%]" if y0 else f"change of the {LABEL[output]}")
     ax.set_title(f"tornado: {LABEL[output]} (nominal {y0:.4g})")
     ax.legend(fontsize=8)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def heatmap_figure(r: SensitivityResult, path: Path) -> str:
@@ -90,7 +84,7 @@ def heatmap_figure(r: SensitivityResult, path: Path) -> str:
                 ax.text(j, i, f"{E[i, j]:.2f}", ha="center", va="center", fontsize=6)
     fig.colorbar(im, ax=ax, label="elasticity d ln y / d ln p")
     ax.set_title("local elasticities at the config's design")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def sobol_figure(r: SensitivityResult, path: Path) -> str:
@@ -108,7 +102,7 @@ def sobol_figure(r: SensitivityResult, path: Path) -> str:
     axes[0, 0].legend(fontsize=8)
     axes[0, 0].set_title(f"Sobol' indices with {100 * r.settings.confidence:.0f} % bootstrap intervals "
                          f"({r.sobol['samples']} evaluations)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def morris_figure(r: SensitivityResult, path: Path) -> str:
@@ -123,7 +117,7 @@ def morris_figure(r: SensitivityResult, path: Path) -> str:
         ax.set(xlabel="mu*", ylabel="sigma", title=o)
         ax.grid(alpha=0.3)
     fig.suptitle(f"Morris screening ({r.morris['trajectories']} trajectories)")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def optimum_figure(r: SensitivityResult, path: Path) -> str:
@@ -142,7 +136,7 @@ def optimum_figure(r: SensitivityResult, path: Path) -> str:
             ax.text(j, i, "undet." if not np.isfinite(v) else (f"{v:.2f}" if abs(v) >= 0.005 else ""), ha="center", va="center", fontsize=6)
     fig.colorbar(im, ax=ax, label="elasticity of the optimum")
     ax.set_title("how the optimum moves with the fixed parameters")
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def _csv(path: Path, header: list[str], rows: list[list]) -> None:

@@ -5,8 +5,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -15,28 +13,21 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..model.parameters import PARAMETERS  # noqa: E402
-from ..report.output import to_jsonable  # noqa: E402
+from ..model.parameters import PARAMETER_UNITS  # noqa: E402
+from ..report.figures import save_figure  # noqa: E402
+from ..report.output import to_jsonable, write_atomic  # noqa: E402
 from .runner import StudyRun  # noqa: E402
 
 METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
            "nearest_mode_relative", "objective", "verified")
-_UNIT = {q.name: q.unit for q in PARAMETERS}
-
-
-def _write_atomic(path: Path, data: bytes) -> None:
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
-    with os.fdopen(fd, "wb") as f:
-        f.write(data)
-    os.replace(tmp, path)
 
 
 def _display(key: str, value):
     """Angles in degrees for plots and tables; everything else SI."""
     name = key.rsplit(".", 1)[-1]
-    if value is not None and _UNIT.get(name) == "rad":
+    if value is not None and PARAMETER_UNITS.get(name) == "rad":
         return float(np.degrees(value)), "deg"
-    return value, _UNIT.get(name, "")
+    return value, PARAMETER_UNITS.get(name, "")
 
 
 def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
@@ -143,7 +134,7 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
     for ax in axes[1]:
         ax.set_xlabel(xl)
     fig.suptitle(f"{run.study.name}: sieve motion of each case against {key}")
-    names = [_save(fig, folder / "metrics_vs_sweep.png")]
+    names = [save_figure(fig, folder / "metrics_vs_sweep.png")]
     design = sorted({n for r in results.values() if r for n in r.get("design", {})})
     if design:
         fig, axes = plt.subplots(1, len(design), figsize=(3.2 * len(design), 3.6), squeeze=False)
@@ -160,7 +151,7 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
             ax.grid(alpha=0.3)
             mark_failed(ax)
         fig.suptitle(f"{run.study.name}: optimal design against {key}")
-        names.append(_save(fig, folder / "design_vs_sweep.png"))
+        names.append(save_figure(fig, folder / "design_vs_sweep.png"))
     return names
 
 
@@ -181,16 +172,7 @@ def plot_histograms(run: StudyRun, folder: Path) -> list[str]:
             ax.legend(fontsize=8)
         ax.set_xlabel(label)
     fig.suptitle(f"{run.study.name}: {sum(1 for c, _ in ok if c.overrides)} sampled cases")
-    return [_save(fig, folder / "histograms.png")]
-
-
-def _save(fig, path: Path) -> str:
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, dpi=110, format="png")
-    plt.close(fig)
-    _write_atomic(path, buf.getvalue())
-    return path.name
+    return [save_figure(fig, folder / "histograms.png")]
 
 
 def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
@@ -247,8 +229,8 @@ def write_study(run: StudyRun) -> None:
     w = csv.DictWriter(buf, fieldnames=header, extrasaction="ignore")
     w.writeheader()
     w.writerows(rows)
-    _write_atomic(folder / "cases.csv", buf.getvalue().encode())
-    _write_atomic(folder / "summary.json", (json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n").encode())
+    write_atomic(folder / "cases.csv", buf.getvalue().encode())
+    write_atomic(folder / "summary.json", (json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n").encode())
     key = _swept_key(run)
     figures = plot_sweep(run, key, folder) if key else plot_histograms(run, folder) if run.study.study.samples else []
-    _write_atomic(folder / "report.md", study_report(run, summary, figures).encode())
+    write_atomic(folder / "report.md", study_report(run, summary, figures).encode())
