@@ -9,7 +9,7 @@ from vsopt.analysis.sieve import sieve_from_harmonic, surface_points
 from vsopt.config import load_config
 from vsopt.errors import OptimizationError
 from vsopt.optimize.design import DesignSpace
-from vsopt.optimize.margin import band, margin_matrix
+from vsopt.optimize.margin import band, scaled_band, scaled_pencil, side_bounds
 from vsopt.optimize.run import run_optimization
 
 from conftest import OPTIMIZE, write_config
@@ -21,29 +21,35 @@ def _reduced(tmp_path, optimize_variables, names, **optimize):
     return load_config(path)
 
 
-def test_margin_matrix_eigenvalues_are_the_closed_form(model):
-    """Pencil (B, M) has eigenvalues (lambda_i - c)^2 - d^2: PSD exactly when no mode lies in the band."""
-    loaded = load_config(OPTIMIZE)
-    design = DesignSpace.from_config(loaded.config.optimize, loaded.parameters())
+def test_margin_unknowns_are_the_modes_and_their_bounds_the_band(model):
+    """The margin's unknowns at their start are the modal analysis's modes (mu c = omega_i^2), the 42
+    equations vanish there, and the side bounds admit them exactly when no mode lies in the band."""
     import casadi as ca
     from scipy.linalg import eigh
 
+    loaded = load_config(OPTIMIZE)
+    design = DesignSpace.from_config(loaded.config.optimize, loaded.parameters())
+    m = 0.2
+    lo_s, hi_s = scaled_band(m)  # closed form: 2 (1 -+ m)^2 / ((1 - m)^2 + (1 + m)^2)
+    assert lo_s == pytest.approx(2 * 0.8**2 / (0.8**2 + 1.2**2), rel=1e-15)
+    assert hi_s == pytest.approx(2 * 1.2**2 / (0.8**2 + 1.2**2), rel=1e-15)
     p = ca.SX.sym("p", 26)
-    B_fn = ca.Function("B", [p], [margin_matrix(model, p, 0.2)])
+    pencil = ca.Function("pencil", [p], [ca.horzcat(*scaled_pencil(model, p, m))])
     checked = clear = 0
     for z in design.samples(40, seed=3):
         params = design.parameters(design.from_scaled(z))
-        M, _C, K, _f = model.linearize(params)
-        lam = np.sort(eigh(K, M, eigvals_only=True))
-        lo, hi = band(params.omega, 0.2)
-        c, d = (lo + hi) / 2, (hi - lo) / 2
-        B = np.array(B_fn(params.vector()))
-        D = np.diag(1 / np.sqrt(np.diag(M)))
-        mu = np.sort(eigh(B, D @ M @ D, eigvals_only=True))  # B is scaled by D (.) D / c^2
-        expected = np.sort(((lam - c) ** 2 - d**2) / c**2)
-        np.testing.assert_allclose(mu, expected, rtol=1e-7, atol=1e-9 * np.abs(expected).max())
+        lam = (2 * np.pi * np.asarray(modal_analysis(model, params).natural_frequencies_hz)) ** 2
+        lo, hi = band(params.omega, m)
+        c = (lo + hi) / 2
+        MK = np.array(pencil(params.vector()))
+        Mt, Kt = MK[:, :6], MK[:, 6:]
+        mu, W = eigh(Kt, Mt)
+        np.testing.assert_allclose(mu * c, np.sort(lam), rtol=1e-9)
+        np.testing.assert_allclose(W.T @ Mt @ W, np.eye(6), atol=1e-10)
+        np.testing.assert_allclose(W.T @ Kt @ W, np.diag(mu), atol=1e-10 * mu.max())
+        lb, ub = side_bounds(mu, m)
         outside = bool(np.all((lam <= lo) | (lam >= hi)))
-        assert (np.linalg.eigvalsh(B).min() >= -1e-12) == outside
+        assert bool(np.all((lb <= mu) & (mu <= ub))) == outside
         checked += 1
         clear += outside
     assert checked == 40 and 0 < clear < 40  # both kinds of design were sampled
@@ -74,9 +80,22 @@ def test_one_variable_optimum_matches_a_fine_scan(tmp_path, optimize_variables, 
     step = grid[1] - grid[0]
     assert abs(kz_opt - best_kz) <= step, f"optimizer kz = {kz_opt:.1f}, scan {best_kz:.1f} (step {step:.1f})"
     assert result.final.metrics["along_mean"] >= best * (1 - 1e-9)
-    # the active constraint in closed form: one natural frequency at (1 + 0.2) f_drive
+    # the active constraint in closed form: one natural frequency at (1 + 0.2) f_drive, up to the interior
+    # point's offset on the feasible side: IPOPT stops when every bound's multiplier x slack is <= tol, so
+    # the active mode's scaled eigenvalue mu lies at most tol / |multiplier| above its bound mu_hi, and
+    # f / f_drive = (1 + m) sqrt(mu / mu_hi) at most (1 + m) tol / (2 mu_hi |multiplier|) above 1 + m
+    from vsopt.optimize.paths import HarmonicPath
+    from vsopt.optimize.problem import DesignProblem
+
+    nlp = DesignProblem(model, result.design, opt, HarmonicPath(model, points)).nlp  # same structure, same slices
+    sl = nlp.slices(nlp.variables)["mode_eigenvalues"]
+    a = result.final.best
+    k = int(np.argmax(np.abs(a.lam_x[sl])))
+    mu_hi = scaled_band(0.2)[1]
+    assert a.bounds["lbx"][sl][k] == mu_hi  # the binding mode is held above the band
+    offset = 1.2 * opt.solver.tol / (2 * mu_hi * abs(a.lam_x[sl][k]))
     rel = np.array(result.verification["frequency_margin"]["relative_distance"])
-    assert np.min(np.abs(rel - 0.2)) < 1e-6
+    assert 0 <= rel[np.argmin(np.abs(rel - 0.2))] - 0.2 <= offset, (rel, offset)
     assert result.verified
 
 
@@ -111,11 +130,41 @@ def test_periodic_optima_agree_with_time_simulation_and_the_harmonic_optimum(two
         assert abs(p.metrics["along_mean"] / h.metrics["along_mean"] - 1) < angles
 
 
-def test_infeasible_bounds_are_reported_infeasible(tmp_path, optimize_variables):
-    """kz within +-5 % of the paper's value cannot lift the z mode (17.5 Hz) out of the 20 % band."""
+def test_infeasible_bounds_are_a_result_confirmed_by_20_starts(tmp_path, optimize_variables, model):
+    """kz within +-5 % of the paper's value cannot lift the z mode (17.5 Hz) out of the 20 % band: not an
+    error but an infeasible result, after the one configured start was joined by 19 seeded ones, all
+    infeasible; the closest design and the limits it misses are evaluated on the design alone."""
     loaded = _reduced(tmp_path, {"kz": {"lower": "180000 N/m", "upper": "200000 N/m"}}, ["kz"], path="harmonic")
-    with pytest.raises(OptimizationError, match="is infeasible.*Infeasible_Problem_Detected"):
-        run_optimization(loaded)
+    r = run_optimization(loaded, baseline=False)
+    assert r.status == "infeasible" and r.infeasible and not r.verified
+    assert r.optimized is None and r.verification is None
+    sol = r.final
+    assert sol.status == "infeasible"
+    assert len(sol.attempts) == loaded.config.optimize.solver.confirm_infeasible == 20
+    assert all(a.infeasible for a in sol.attempts)
+    assert 180e3 * (1 - 1e-8) <= sol.values[0] <= 200e3 * (1 + 1e-8)
+    # the misses by a second method: the modal analysis and the harmonic sieve of that design
+    p = sol.parameters()
+    f = np.asarray(modal_analysis(model, p).natural_frequencies_hz)
+    fe = p.omega / (2 * np.pi)
+    rel = np.min(np.abs(f - fe) / fe)
+    fm = sol.misses["frequency_margin"]
+    assert fm["missed"] and fm["value"] == pytest.approx(rel, rel=1e-9)
+    assert fm["excess"] == pytest.approx(1 - rel / 0.2, rel=1e-9)
+    from vsopt.analysis.harmonic import build_harmonic_function
+
+    s = sieve_from_harmonic(model, harmonic_response(build_harmonic_function(model), p), p,
+                            surface_points(p, (5, 5))).aggregates
+    tr = sol.misses["transverse_ratio"]
+    assert tr["value"] == pytest.approx(s["transverse_ratio_max"], rel=1e-9)
+    assert tr["missed"] == (s["transverse_ratio_max"] > 0.05)
+    # no start's design comes closer than the reported one (the least worst excess)
+    from vsopt.optimize.limits import limit_misses, worst_excess
+
+    points = surface_points(p, (5, 5))
+    worst = [worst_excess(limit_misses(model, a.design.parameters(a.design.from_scaled(a.x[:1])),
+                                       points, loaded.config.optimize.limits)) for a in sol.attempts]
+    assert worst_excess(sol.misses) == pytest.approx(min(worst), rel=1e-12)
 
 
 def test_iteration_limit_is_a_failure_with_the_last_iterate(tmp_path, optimize_variables):

@@ -300,6 +300,8 @@ class Solver(Strict):
     multistart: Annotated[int, Field(ge=0, le=1000)] = Field(0, description="extra starts sampled in the bounds")
     seed: int = 0
     print_level: Annotated[int, Field(ge=0, le=12)] = 0
+    confirm_infeasible: Annotated[int, Field(ge=1, le=1000)] = Field(
+        20, description="starts (seeded, in all) that must all be infeasible before a case is reported infeasible")
 
 
 class Verification(Strict):

@@ -1,28 +1,41 @@
-"""Every natural frequency at least a margin away from the excitation: one smooth matrix inequality.
+"""Every natural frequency at least a margin away from the excitation: the modes as unknowns, one bound each.
 
 With lambda_i = omega_i^2 the eigenvalues of the pencil (K, M), the band
 |omega_i - omega| < m omega is lambda in (lambda_lo, lambda_hi), lambda_lo = ((1-m) omega)^2,
-lambda_hi = ((1+m) omega)^2. With centre c and half-width d of that interval, every
-eigenvalue lies outside it iff (lambda_i - c)^2 >= d^2 for all i, iff
+lambda_hi = ((1+m) omega)^2, centre c = (lambda_lo + lambda_hi) / 2. The NLP carries the
+generalized eigen-decomposition as unknowns, W (6 x 6) and mu (6):
 
-    B = (K - c M) M^-1 (K - c M) - d^2 M  is positive semidefinite,
+    W^T M~ W = I,   W^T K~ W = diag(mu),   M~ = D M D,  K~ = D K D / c,  D = diag(M)^-1/2
 
-whose pencil (B, M) has the eigenvalues (lambda_i - c)^2 - d^2. B is scaled by
-D = diag(M)^-1/2 and 1/c^2 (a congruence: same inertia) and imposed as B = L L^T with
-L lower triangular, a slack of the NLP. No eigenvalue is differentiated, so the
-constraint stays smooth when modes cross; the result is checked by an eigen-analysis.
+(order-one entries; mu_i = lambda_i / c). These are 42 equations in 42 unknowns whose
+Jacobian is regular wherever the natural frequencies are distinct. Each mode then gets
+one bound, mu_i <= lambda_lo / c (below the band) or mu_i >= lambda_hi / c (above); both are
+constants of the margin alone, 2 (1 -+ m)^2 / ((1 - m)^2 + (1 + m)^2). A mode's side is
+chosen per solve from the start design: the side its frequency is nearer to (in lambda).
+
+Why not a matrix inequality: "no mode in the band" is also B = (K - c M) M^-1 (K - c M) - d^2 M
+positive semidefinite, imposed as B = L L^T with a Cholesky slack L (the formulation before
+issue 9). At a design with a mode near a band edge B is nearly singular, the slack's pivot
+for that mode is small and the entries below it are large and ill-determined; IPOPT then
+stalled at its iteration limit with the objective converged (the 3-variable case of
+``test_one_built_problem_serves_other_cases``), or needed hundreds of iterations. Here a
+mode on the band edge is one active bound on one variable whose value the regular
+equations above fix: the constraint qualification holds there. A single solve cannot carry
+a mode across the band (while feasible no path can); the multi-start's other starts put
+modes on the other side. No eigenvalue function is differentiated, so crossing modes on the
+same side cost nothing but conditioning near the crossing; the result is checked by an
+eigen-analysis (:func:`vsopt.optimize.run.margin_check`).
 """
 
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
+from scipy.linalg import eigh
 
 from ..model.parameters import PARAMETER_INDEX
 from ..model.separator import NQ, SeparatorModel
 from .nlp import NLPBuilder
-
-_NL = NQ * (NQ + 1) // 2
 
 
 def band(omega, margin: float):
@@ -30,44 +43,50 @@ def band(omega, margin: float):
     return ((1 - margin) * omega) ** 2, ((1 + margin) * omega) ** 2
 
 
-def margin_matrix(model: SeparatorModel, p, margin: float):
-    """The scaled matrix B~ (6 x 6, symbolic in p): PSD iff the band is clear."""
+def scaled_band(margin: float) -> tuple[float, float]:
+    """The band's edges over its centre c: the bounds of mu = lambda / c (independent of omega)."""
+    lo, hi = band(1.0, margin)
+    c = (lo + hi) / 2
+    return lo / c, hi / c
+
+
+def scaled_pencil(model: SeparatorModel, p, margin: float):
+    """(M~, K~) of the module docstring, symbolic in p: the pencil whose eigenvalues are lambda_i / c."""
     M, _C, K, _f = model.linear(p)
     lo, hi = band(p[PARAMETER_INDEX["omega"]], margin)
-    c, d = (lo + hi) / 2, (hi - lo) / 2
-    A = K - c * M
-    B = A @ ca.solve(M, A) - d**2 * M
+    c = (lo + hi) / 2
     D = ca.diag(1 / ca.sqrt(ca.diag(M)))
-    B = D @ B @ D / c**2
-    return 0.5 * (B + B.T)
+    Mt, Kt = D @ M @ D, D @ K @ D / c
+    return 0.5 * (Mt + Mt.T), 0.5 * (Kt + Kt.T)
 
 
-def _lower(v):
-    """Lower-triangular 6 x 6 matrix from its 21 entries, row by row (SX or MX)."""
-    rows, k = [], 0
-    for i in range(NQ):
-        rows.append(ca.horzcat(v[k : k + i + 1].T, ca.DM.zeros(1, NQ - i - 1)))
-        k += i + 1
-    return ca.vertcat(*rows)
+def mode_sides(mu: np.ndarray) -> np.ndarray:
+    """True where a mode goes above the band: its scaled eigenvalue is at or beyond the band's centre (1)."""
+    return np.asarray(mu, dtype=float) >= 1.0
+
+
+def side_bounds(mu: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the scaled eigenvalues that keep each mode on the side of the band it starts nearer to."""
+    lo, hi = scaled_band(margin)
+    above = mode_sides(mu)
+    return np.where(above, hi, -np.inf), np.where(above, np.inf, lo)
 
 
 def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: float) -> None:
-    """Add the slack L and the constraint B~(p) = L L^T (lower triangle)."""
-    Bs = margin_matrix(model, p, margin)
-    B_of = nlp.evaluator(Bs)
-    v = type(p).sym("chol", _NL)
-    L = _lower(v)
-    R = Bs - L @ L.T
-    tril = [R[i, j] for i in range(NQ) for j in range(i + 1)]
-    diag_idx = [i * (i + 1) // 2 + i for i in range(NQ)]
-    lb = np.full(_NL, -np.inf)
-    lb[diag_idx] = 0.0
+    """Add the mode unknowns (W, mu), their 42 equations and the per-solve side bounds of mu."""
+    Mt, Kt = scaled_pencil(model, p, margin)
+    pencil_of = nlp.evaluator(ca.horzcat(Mt, Kt))
+    W = type(p).sym("mode_shapes", NQ, NQ)
+    mu = type(p).sym("mode_eigenvalues", NQ)
+    G, H = W.T @ Mt @ W, W.T @ Kt @ W
+    orthonormal = [G[i, j] - (1.0 if i == j else 0.0) for i in range(NQ) for j in range(i + 1)]
+    diagonal = [H[i, j] for i in range(NQ) for j in range(i)] + [H[i, i] - mu[i] for i in range(NQ)]
 
-    def guess(values, design):
-        B0 = B_of(values, design)
-        shift = max(0.0, -np.linalg.eigvalsh(B0).min()) + 1e-6 * max(1.0, np.abs(B0).max())
-        L0 = np.linalg.cholesky(B0 + shift * np.eye(NQ))
-        return np.concatenate([L0[i, : i + 1] for i in range(NQ)])
+    def decomposition(values, case):
+        MK = pencil_of(values, case)
+        return eigh(MK[:, NQ:], MK[:, :NQ])  # ascending eigenvalues, W^T M~ W = I
 
-    nlp.add_variables("frequency_margin_slack", v, lb, np.inf, guess)
-    nlp.add_constraints("frequency_margin", ca.vertcat(*tril), 0.0, 0.0)
+    nlp.add_variables("mode_shapes", W, -np.inf, np.inf, lambda values, case: decomposition(values, case)[1].ravel(order="F"))
+    nlp.add_variables("mode_eigenvalues", mu, -np.inf, np.inf, lambda values, case: decomposition(values, case)[0],
+                      bounds=lambda start: side_bounds(start, margin))
+    nlp.add_constraints("frequency_margin", ca.vertcat(*orthonormal, *diagonal), 0.0, 0.0)

@@ -10,6 +10,8 @@ import numpy as np
 
 #: (initial values of the blocks added before, the case's DesignSpace) -> this block's initial values
 Guess = Callable[[dict, object], np.ndarray]
+#: this block's initial values -> its (lb, ub) for that solve (bounds that depend on the start)
+StartBounds = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
 
 
 @dataclass
@@ -19,6 +21,7 @@ class VariableBlock:
     lb: np.ndarray
     ub: np.ndarray
     guess: Guess
+    start_bounds: StartBounds | None = None
 
 
 @dataclass
@@ -39,9 +42,10 @@ class NLPBuilder:
     variables: list[VariableBlock] = field(default_factory=list)
     constraints: list[ConstraintBlock] = field(default_factory=list)
 
-    def add_variables(self, name: str, sym, lb, ub, guess: Guess) -> None:
+    def add_variables(self, name: str, sym, lb, ub, guess: Guess, bounds: StartBounds | None = None) -> None:
+        """A block of unknowns; ``bounds`` (optional) replaces lb, ub per solve from the block's start values."""
         n = sym.numel()
-        self.variables.append(VariableBlock(name, ca.vec(sym), _full(lb, n), _full(ub, n), guess))
+        self.variables.append(VariableBlock(name, ca.vec(sym), _full(lb, n), _full(ub, n), guess, bounds))
 
     def add_constraints(self, name: str, expr, lb, ub) -> None:
         expr = ca.vec(expr)
@@ -57,14 +61,20 @@ class NLPBuilder:
     def g(self):
         return ca.vertcat(*(b.expr for b in self.constraints))
 
-    def bounds(self) -> dict[str, np.ndarray]:
+    def bounds(self, x0: np.ndarray | None = None) -> dict[str, np.ndarray]:
+        """lbx, ubx, lbg, ubg; with the start ``x0``, the blocks' start-dependent bounds applied."""
         cat = lambda blocks, key: np.concatenate([getattr(b, key) for b in blocks]) if blocks else np.zeros(0)  # noqa: E731
-        return {
+        out = {
             "lbx": cat(self.variables, "lb"),
             "ubx": cat(self.variables, "ub"),
             "lbg": cat(self.constraints, "lb"),
             "ubg": cat(self.constraints, "ub"),
         }
+        if x0 is not None:
+            for b, sl in zip(self.variables, self.slices(self.variables).values()):
+                if b.start_bounds is not None:
+                    out["lbx"][sl], out["ubx"][sl] = b.start_bounds(np.asarray(x0, dtype=float)[sl])
+        return out
 
     def guess(self, case, **given: np.ndarray) -> np.ndarray:
         """Initial iterate for ``case`` (a DesignSpace): blocks named in ``given`` as given, the others from their guess."""

@@ -21,10 +21,12 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
+from ..analysis.harmonic import build_harmonic_function
 from ..analysis.sieve import AGGREGATES, excitation_direction, point_metrics, surface_metrics
 from ..model.parameters import COORDINATES, PARAMETER_INDEX
 from ..model.separator import SeparatorModel
 from .design import DesignSpace
+from .limits import limit_misses, worst_excess
 from .margin import add_frequency_margin
 from .nlp import NLPBuilder
 
@@ -64,6 +66,7 @@ class Attempt:
     g: np.ndarray
     violation: float
     history: dict = field(repr=False, default_factory=dict)
+    bounds: dict = field(repr=False, default_factory=dict)  # lbx, ubx, lbg, ubg of this solve (start-dependent)
 
     @property
     def infeasible(self) -> bool:
@@ -76,7 +79,8 @@ class Attempt:
 
 @dataclass(frozen=True)
 class Solution:
-    """The best converged attempt (or the last one, if none converged) of one path."""
+    """The best converged attempt of one path; if none converged, the closest design found
+    (least limit excess, :mod:`vsopt.optimize.limits`) when every start was infeasible, else the last attempt."""
 
     path: str
     design: DesignSpace
@@ -87,6 +91,7 @@ class Solution:
     amplitude: dict  # predicted first-harmonic amplitude per coordinate
     constraints: dict  # name -> max violation
     active: tuple  # per variable: "lower", "upper" or None, from the bound multipliers
+    misses: dict | None = None  # infeasible: the limits the closest design misses (limits.limit_misses)
 
     @property
     def success(self) -> bool:
@@ -95,6 +100,11 @@ class Solution:
     @property
     def infeasible(self) -> bool:
         return not self.success and all(a.infeasible for a in self.attempts)
+
+    @property
+    def status(self) -> str:
+        """"optimal" (converged), "infeasible" (every start reported local infeasibility) or "failed"."""
+        return "optimal" if self.success else "infeasible" if self.infeasible else "failed"
 
     def design_dict(self) -> dict[str, float]:
         return self.design.as_dict(self.values)
@@ -106,12 +116,14 @@ class Solution:
         b = self.best
         return {
             "path": self.path,
+            "result": self.status,
             "status": b.status,
             "success": b.success,
             "iterations": b.iterations,
             "time_s": b.seconds,
             "time_s_all_starts": sum(a.seconds for a in self.attempts),
             "objective": b.objective,
+            "starts_tried": len(self.attempts),
             "starts": [{"status": a.status, "objective": a.objective, "iterations": a.iterations} for a in self.attempts],
             "max_constraint_violation": b.violation,
         }
@@ -198,9 +210,9 @@ class DesignProblem:
         self.nlp_dict = {"x": x, "f": J, "g": nlp.g, "p": P}
         self.options = opts
         self.solver = ca.nlpsol(f"design_{path.name}", "ipopt", self.nlp_dict, opts)
-        self.bounds = nlp.bounds()
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
+        self._harmonic = None  # built on first use (limit_misses of an infeasible case)
 
     def start(self, case: DesignSpace | None = None) -> np.ndarray:
         case = case or self.design
@@ -212,13 +224,14 @@ class DesignProblem:
         if case.names != self.design.names:
             raise ValueError(f"case variables {case.names} differ from the problem's {self.design.names}")
         x0 = self.nlp.guess(case, design=np.asarray(z0, dtype=float)) if x0 is None else x0
+        bounds = self.nlp.bounds(x0)  # the frequency margin's side of each mode follows the start
         t0 = time.perf_counter()
-        sol = self.solver(x0=x0, p=case.nlp_parameters(), **self.bounds)
+        sol = self.solver(x0=x0, p=case.nlp_parameters(), **bounds)
         seconds = time.perf_counter() - t0
         st = self.solver.stats()
         x = np.array(sol["x"]).ravel()
         g = np.array(sol["g"]).ravel()
-        viol = float(max(np.max(self.bounds["lbg"] - g, initial=0.0), np.max(g - self.bounds["ubg"], initial=0.0)))
+        viol = float(max(np.max(bounds["lbg"] - g, initial=0.0), np.max(g - bounds["ubg"], initial=0.0)))
         it = st.get("iterations", {})
         history = {k: list(map(float, it.get(k, []))) for k in ("obj", "inf_pr", "inf_du")}
         return Attempt(
@@ -226,31 +239,56 @@ class DesignProblem:
             success=bool(st["success"]) and st["return_status"] in SUCCESS,
             iterations=int(st["iter_count"]), seconds=seconds, objective=float(sol["f"]), x=x,
             lam_x=np.array(sol["lam_x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(), g=g, violation=viol, history=history,
+            bounds=bounds,
         )
 
     def run(self, case: DesignSpace | None = None, solver=None) -> Solution:
-        """Solve from the case's start and the multi-start samples (``solver``: multistart, seed); keep the best."""
+        """Solve from the case's start and the multi-start samples (``solver``: multistart, seed); keep the best.
+
+        When no start converged and every one reported local infeasibility, more seeded starts are
+        tried, up to ``solver.confirm_infeasible`` in all: a single start calls some feasible cases
+        infeasible (issue 9). Only if all of them are infeasible is the case infeasible; the
+        solution then holds the closest design found (least limit excess).
+        """
         case = case or self.design
         s = solver or self.settings.solver
-        starts = [self.start(case), *case.samples(s.multistart, s.seed)]
-        attempts = tuple(self.solve(z, case=case) for z in starts)
+        confirm = s.confirm_infeasible
+        samples = case.samples(max(s.multistart, confirm - 1), s.seed)  # the first rows do not depend on the count
+        attempts = [self.solve(z, case=case) for z in [self.start(case), *samples[: s.multistart]]]
+        k = s.multistart
+        while all(a.infeasible for a in attempts) and len(attempts) < confirm:
+            attempts.append(self.solve(samples[k], case=case))
+            k += 1
         ok = [a for a in attempts if a.success]
-        best = min(ok, key=lambda a: a.objective) if ok else attempts[-1]
-        return self.solution(best, attempts)
+        if ok:
+            return self.solution(min(ok, key=lambda a: a.objective), tuple(attempts))
+        if all(a.infeasible for a in attempts):
+            scored = [(worst_excess(m), i, m) for i, m in enumerate(self.misses(a) for a in attempts)]
+            _, i, misses = min(scored, key=lambda t: (t[0], t[1]))
+            return self.solution(attempts[i], tuple(attempts), misses=misses)
+        return self.solution(attempts[-1], tuple(attempts))
+
+    def misses(self, attempt: Attempt) -> dict:
+        """The limits the attempt's design misses, evaluated on the design alone (harmonic steady state, eigen-analysis)."""
+        case = attempt.design
+        values = case.from_scaled(attempt.x[self._design_slice])  # as Solution.values reports them
+        if self._harmonic is None:
+            self._harmonic = build_harmonic_function(self.model)
+        return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic)
 
     def refine(self, previous: Solution) -> Solution:
         """Solve from another path's optimum (same case)."""
         a = self.solve(previous.design.to_scaled(previous.values), case=previous.design)
         return self.solution(a, (a,))
 
-    def solution(self, best: Attempt, attempts: tuple[Attempt, ...]) -> Solution:
+    def solution(self, best: Attempt, attempts: tuple[Attempt, ...], misses: dict | None = None) -> Solution:
         case = best.design
         agg, amp, g = (np.array(v).ravel() for v in self._report(best.x, case.nlp_parameters()))
         values = case.from_scaled(best.x[self._design_slice])
         return Solution(
             path=self.path.name, design=case, best=best, attempts=attempts, values=values,
             metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
-            constraints=self.violations(g), active=self.active_bounds(best),
+            constraints=self.violations(g), active=self.active_bounds(best), misses=misses,
         )
 
     def active_bounds(self, attempt: Attempt) -> tuple:

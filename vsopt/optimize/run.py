@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from collections import Counter
 from dataclasses import dataclass
 from typing import Callable, Optional
 
@@ -16,6 +17,7 @@ from ..model.separator import SeparatorModel
 from ..workspace import Workspace, structure_key
 from .design import DesignSpace
 from .export import optimized_config
+from .limits import METHOD, missed
 from .paths import HarmonicPath, PeriodicPath, make_transcription
 from .problem import DesignProblem, Solution
 
@@ -28,19 +30,28 @@ MARGIN_RTOL = 1e-6
 
 @dataclass(frozen=True)
 class OptimizationResult:
+    """An optimization's outcome: ``status`` "optimal" (converged; verified or flagged) or
+    "infeasible" (every start, at least ``optimize.solver.confirm_infeasible``, was infeasible; ``final``
+    is then the closest design found and ``final.misses`` the limits it misses; nothing is verified)."""
+
     loaded: LoadedConfig
     design: DesignSpace
     baseline: Optional[AnalysisResult]  # None when skipped (studies)
     solutions: dict  # path name -> Solution, in solve order
     final: Solution
-    optimized_loaded: LoadedConfig
-    optimized: AnalysisResult  # the re-simulated optimum (verification)
-    verification: dict
+    optimized_loaded: Optional[LoadedConfig]  # None when infeasible
+    optimized: Optional[AnalysisResult]  # the re-simulated optimum (verification); None when infeasible
+    verification: Optional[dict]
     seconds: dict  # stage -> wall time
+    status: str = "optimal"
+
+    @property
+    def infeasible(self) -> bool:
+        return self.status == "infeasible"
 
     @property
     def verified(self) -> bool:
-        return bool(self.verification["passed"])
+        return not self.infeasible and bool(self.verification["passed"])
 
 
 def stage_count(config) -> int:
@@ -56,12 +67,24 @@ def _require(solution: Solution) -> Solution:
     last = ", ".join(f"{k} = {v:.6g}" for k, v in solution.design_dict().items())
     kind = "is infeasible" if solution.infeasible else "did not converge"
     tried = f" from {len(solution.attempts)} starts" if len(solution.attempts) > 1 else ""
+    statuses = Counter(a.status for a in solution.attempts)
     raise OptimizationError(
         f"the optimization ({solution.path} path) {kind}{tried}: IPOPT status {b.status} - {b.reason}; "
         f"{b.iterations} iterations, objective {b.objective:.6g}, constraint violation {b.violation:.3g}; "
         f"last iterate (SI): {last}"
-        + ("; more starts may find a feasible region (optimize.solver.multistart)" if solution.infeasible and len(solution.attempts) == 1 else "")
+        + (f"; statuses of the starts: {', '.join(f'{k} x {n}' for k, n in statuses.items())}" if len(solution.attempts) > 1 else "")
     )
+
+
+def _closest(solution: Solution) -> Solution:
+    """An infeasible first path: its closest design must miss a limit, or the verdict is not believable."""
+    if not missed(solution.misses):
+        last = ", ".join(f"{k} = {v:.6g}" for k, v in solution.design_dict().items())
+        raise OptimizationError(
+            f"every one of {len(solution.attempts)} starts reported local infeasibility ({solution.path} path), yet the "
+            f"closest design meets every limit ({METHOD}): the solver failed, not the limits; design (SI): {last}"
+        )
+    return solution
 
 
 def margin_check(modal, omega: float, margin: Optional[float]) -> dict:
@@ -126,7 +149,7 @@ def build_path(name: str, model: SeparatorModel, points, settings):
 
 def problem_for(workspace: Workspace, model: SeparatorModel, design: DesignSpace, opt, path: str, points, warm: bool) -> DesignProblem:
     """The built NLP for this structure (variables, limits, objective, path, surface points)."""
-    settings = opt.model_dump(mode="json", exclude={"variables": True, "solver": {"multistart", "seed"}, "verification": True})
+    settings = opt.model_dump(mode="json", exclude={"variables": True, "solver": {"multistart", "seed", "confirm_infeasible"}, "verification": True})
     key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm)
     return workspace.get(key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm))
 
@@ -162,9 +185,15 @@ def run_optimization(
         t = time.perf_counter()
         problem = problem_for(ws, model, design, opt, name, points, warm=previous is not None)
         sol = problem.run(design, opt.solver) if previous is None else problem.refine(previous)
-        solutions[name] = _require(sol)
-        previous = sol
         seconds[name] = time.perf_counter() - t
+        if previous is None and sol.status == "infeasible":  # a result: no design meets the limits
+            solutions[name] = _closest(sol)
+            return OptimizationResult(
+                loaded=loaded, design=design, baseline=base, solutions=solutions, final=sol, optimized_loaded=None,
+                optimized=None, verification=None, seconds=seconds, status="infeasible",
+            )
+        solutions[name] = _require(sol)  # a refinement from a converged optimum must converge too
+        previous = sol
     final = previous
 
     step("verifying the optimum by simulation")

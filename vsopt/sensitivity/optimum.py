@@ -8,7 +8,7 @@
   with re-optimization on this NLP: IPOPT's interior-point multipliers on inactive
   constraints (1e-8 to 1e-6 here) blur the active set even with a ``min_lam``-like
   threshold, mirrored sieve points make active constraints dependent (LICQ fails), and the
-  frequency margin at its band edge makes its Cholesky slack singular. A free design
+  frequency margin at its band edge made its former Cholesky slack singular. A free design
   variable that neither the objective nor the constraints feel (zero gradient and
   curvature) is reported as undetermined; one on an active bound has derivative zero.
 """
@@ -110,7 +110,7 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
         for sign in (1.0, -1.0):
             Pk = Pv.copy()
             Pk[c] += sign * h
-            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=Pk, **problem.bounds)
+            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=Pk, **a.bounds)  # the solve's own (start-dependent) bounds
             if warm.stats()["return_status"] not in SUCCESS:
                 break
             ends.append(np.array(r["x"]).ravel()[: design.size])

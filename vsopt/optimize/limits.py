@@ -1,0 +1,87 @@
+"""How far a design is from the limits of an ``optimize.limits`` section, limit by limit.
+
+Used for an infeasible case: of the designs its starts ended at, the one with the smallest
+worst excess is the closest design found, reported with the limits it misses. Evaluated on
+the design alone, with the methods the optimizer's harmonic path uses: the linear model's
+harmonic steady state (sieve metrics, coordinate amplitudes, foundation force) and the
+eigen-analysis (natural frequencies), so the numbers do not depend on the NLP's auxiliary
+unknowns, which an infeasible solve leaves unconverged.
+
+Each limit's ``excess`` is relative and positive when the limit is missed: value / limit - 1
+for an upper limit, 1 - value / limit for a lower one (the along amplitude's minimum, the
+nearest mode's distance from the drive).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..analysis.harmonic import build_harmonic_function, harmonic_response
+from ..analysis.modal import modal_analysis
+from ..analysis.sieve import sieve_from_harmonic
+from ..model.parameters import COORDINATES, Parameters
+from ..model.separator import SeparatorModel
+
+#: An excess above this counts as a miss: the NLP's own feasibility tolerance is ~1e-8 on
+#: the scaled constraints, the margin's eigen-analysis check allows 1e-6 (run.MARGIN_RTOL).
+MISS_TOLERANCE = 1e-6
+
+METHOD = "harmonic steady state of the linear model and eigen-analysis of the design"
+
+
+def _entry(value: float, limit: float, upper: bool, unit: str) -> dict:
+    excess = value / limit - 1.0 if upper else 1.0 - value / limit
+    return {"value": float(value), "limit": float(limit), "kind": "max" if upper else "min", "unit": unit,
+            "excess": float(excess), "missed": bool(excess > MISS_TOLERANCE)}
+
+
+def _peak_force(model: SeparatorModel, params: Parameters, X: np.ndarray) -> float:
+    """Peak of the resultant spring and coupling force on the foundation, K q + C dq (translations), over a period."""
+    _M, C, K, _f = model.linearize(params)
+    w = params.omega
+    u = (K @ X.real - w * (C @ X.imag))[:3]
+    v = -(K @ X.imag + w * (C @ X.real))[:3]
+    G = np.array([[u @ u, u @ v], [u @ v, v @ v]])
+    return float(np.sqrt(np.linalg.eigvalsh(G).max()))
+
+
+def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None) -> dict:
+    """{limit name: value, limit, kind (max/min), unit, excess, missed} for every limit that is set."""
+    hf = harmonic if harmonic is not None else build_harmonic_function(model)
+    h = harmonic_response(hf, params)
+    sieve = sieve_from_harmonic(model, h, params, points)
+    agg = sieve.aggregates
+    amp = h.amplitude_dict()
+    out = {}
+    for name, key in (("transverse_ratio", "transverse_ratio_max"), ("ellipticity", "ellipticity_max"),
+                      ("along_spread", "along_spread")):
+        limit = getattr(limits, name)
+        if limit is not None:
+            out[name] = _entry(agg[key], limit, True, "1")
+    if limits.along_min is not None:
+        out["along_min"] = _entry(float(np.min(sieve.along)), limits.along_min, False, "m")
+    if limits.frequency_margin is not None:
+        f = np.asarray(modal_analysis(model, params).natural_frequencies_hz)
+        fe = params.omega / (2 * np.pi)
+        rel = np.abs(f - fe) / fe
+        k = int(np.argmin(rel))
+        out["frequency_margin"] = {**_entry(rel[k], limits.frequency_margin, False, "1"),
+                                   "nearest_mode_hz": float(f[k]), "excitation_hz": float(fe)}
+    if limits.max_angle is not None:
+        c = max(("psi", "theta", "phi"), key=lambda c: amp[c])
+        out["max_angle"] = {**_entry(amp[c], limits.max_angle, True, "rad"), "coordinate": c}
+    for c, v in limits.amplitude.items():
+        out[f"amplitude_{c}"] = _entry(amp[c], v, True, "m" if COORDINATES.index(c) < 3 else "rad")
+    if limits.foundation_force is not None:
+        out["foundation_force"] = _entry(_peak_force(model, params, h.X), limits.foundation_force, True, "N")
+    return out
+
+
+def worst_excess(misses: dict) -> float:
+    """The largest excess over the limits (negative when every limit is met with room to spare)."""
+    return max((m["excess"] for m in misses.values()), default=-np.inf)
+
+
+def missed(misses: dict) -> dict:
+    """Only the limits that are missed."""
+    return {k: m for k, m in misses.items() if m["missed"]}
