@@ -64,14 +64,31 @@ def test_optimized_config_round_trips_through_vsopt_run(run_dir, summary, tmp_pa
     assert again["sieve"]["along_mean"] == pytest.approx(summary["optimized"]["sieve"]["along_mean"], rel=1e-9)
 
 
-def test_infeasible_exits_1_and_writes_nothing(tmp_path, capsys):
+def test_infeasible_run_reports_the_closest_design_and_exits_1(tmp_path, capsys):
+    """No design meets the limits: a report that says so, with the closest design and the limits it misses
+    (by name, by how much), nothing exported as optimized, exit code 1, no traceback."""
     cfg = write_config(tmp_path, "infeasible", optimize={"variables": {"kz": {"lower": "180 kN/m", "upper": "200 kN/m"}},
                                                           "path": "harmonic", "solver": {"multistart": 0}})
     out = tmp_path / "out"
     assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 1
     err = capsys.readouterr().err
-    assert "is infeasible" in err and "Traceback" not in err
-    assert not out.exists()
+    assert "no design within the bounds meets every limit (20 starts, all infeasible)" in err
+    assert "frequency_margin by" in err and "Traceback" not in err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["status"] == "infeasible" and s["starts_tried"] == 20
+    assert s["start_statuses"] == {"Infeasible_Problem_Detected": 20}
+    kz = s["closest_design"]["kz"]
+    assert kz["unit"] == "N/m" and 180e3 * (1 - 1e-8) <= kz["value"] <= 200e3 * (1 + 1e-8)
+    assert "frequency_margin" in s["missed"] and set(s["missed"]) <= set(s["limits"])
+    for name, m in s["limits"].items():
+        upper = m["kind"] == "max"
+        assert m["excess"] == pytest.approx(m["value"] / m["limit"] - 1 if upper else 1 - m["value"] / m["limit"], abs=1e-12)
+        assert m["missed"] == (name in s["missed"])
+    report = (out / "report.md").read_text()
+    assert "INFEASIBLE" in report and "No design within the bounds meets every limit" in report
+    for name in s["missed"]:
+        assert f"**{name}** by" in report
+    assert not (out / "optimized.yaml").exists()  # nothing is exported as optimized
 
 
 def test_failed_verification_is_flagged(tmp_path, capsys):

@@ -1,5 +1,7 @@
 """Batch studies: case ids, executors agree, nothing lost on SIGKILL, failures isolated, bad files."""
 
+import csv
+import io
 import json
 import os
 import signal
@@ -142,18 +144,62 @@ def test_a_failing_case_is_isolated_and_retried_only_on_request(tmp_path, capsys
     s = json.loads((out / "summary.json").read_text())
     by = {json.dumps(c["overrides"], sort_keys=True): c for c in s["cases"]}
     assert by[json.dumps(cases[0])]["status"] == "ok"
+    assert by[json.dumps(cases[1])]["status"] == "failed"
     assert "parameters.M: must be > 0" in by[json.dumps(cases[1])]["error"]
-    assert "infeasible" in by[json.dumps(cases[2], sort_keys=True)]["error"]
-    assert "2 of 3 cases failed" in capsys.readouterr().err
+    infeasible = by[json.dumps(cases[2], sort_keys=True)]
+    assert infeasible["status"] == "infeasible" and infeasible["error"] is None  # a result, not a failure
+    assert "frequency_margin" in infeasible["missed"] and infeasible["starts"] == 20
+    assert s["counts"]["ok"] == 1 and s["counts"]["infeasible"] == 1 and s["counts"]["failed"] == 1
+    assert "1 of 3 cases failed" in capsys.readouterr().err
     csv_text = (out / "cases.csv").read_text()
-    assert csv_text.count("\n") == 4 and "failed" in csv_text
-    # a rerun skips everything; --retry-failed runs the two failed cases again
+    assert csv_text.count("\n") == 4 and "failed" in csv_text and "infeasible" in csv_text
+    # a rerun skips everything; --retry-failed runs the failed case again (the infeasible one is finished)
     assert main(["study", str(path), "--out", str(out), "--quiet"]) == 1
     assert json.loads((out / "summary.json").read_text())["counts"]["ran_this_session"] == 0
     assert main(["study", str(path), "--out", str(out), "--quiet", "--retry-failed"]) == 1
     s = json.loads((out / "summary.json").read_text())
-    assert s["counts"]["ran_this_session"] == 1  # the invalid config is recorded without a worker
-    assert sorted(c["attempts"] for c in s["cases"]) == [1, 2, 2]
+    assert s["counts"]["ran_this_session"] == 0  # the invalid config is recorded without a worker
+    assert sorted(c["attempts"] for c in s["cases"]) == [1, 1, 2]
+
+
+def test_a_study_of_ok_and_infeasible_cases_succeeds(tmp_path, capsys):
+    """An infeasible case (no design meets the limits, every start infeasible) is recorded apart from
+    failures, shown in cases.csv and report.md, and does not fail the study (exit 0)."""
+    path = study_file(tmp_path, "mixed", grid={"optimize.variables.kz.upper": ["200 kN/m", "757841.2 N/m"]},
+                      overrides={**FAST, "optimize.variables": {"kz": {"lower": "180 kN/m", "upper": "200 kN/m"}}})
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--workers", "1"]) == 0
+    printed = capsys.readouterr()
+    assert "2 cases: 1 ok, 1 infeasible, 0 failed" in printed.out and "error" not in printed.err
+    s = json.loads((out / "summary.json").read_text())
+    assert s["counts"]["ok"] == 1 and s["counts"]["infeasible"] == 1 and s["counts"]["failed"] == 0
+    rows = {r["status"]: r for r in csv.DictReader(io.StringIO((out / "cases.csv").read_text()))}
+    assert set(rows) == {"ok", "infeasible"} and "frequency_margin" in rows["infeasible"]["missed"]
+    assert rows["ok"]["missed"] == "" and rows["infeasible"]["error"] == ""
+    report = (out / "report.md").read_text()
+    assert "1 ok, 1 infeasible (no design meets the limits), 0 failed" in report
+    assert "## Infeasible cases" in report and "## Failed cases" not in report
+
+
+def test_a_store_from_before_the_infeasible_status_admits_it(tmp_path):
+    """An existing study.sqlite whose CHECK constraint knew only ok and failed keeps its rows and takes 'infeasible'."""
+    from vsopt.study.store import SCHEMA, Store
+
+    path = tmp_path / "study.sqlite"
+    old = sqlite3.connect(path)
+    old.execute(SCHEMA.replace("('ok', 'infeasible', 'failed')", "('ok', 'failed')"))
+    old.execute("INSERT INTO cases (id, study, mode, overrides, status, session, finished_at) VALUES "
+                "('a', 's', 'optimize', '{}', 'ok', 'x', 1.0)")
+    old.commit()
+    with pytest.raises(sqlite3.IntegrityError):
+        old.execute("INSERT INTO cases (id, study, mode, overrides, status, session, finished_at) VALUES "
+                    "('b', 's', 'optimize', '{}', 'infeasible', 'x', 2.0)")
+    old.close()
+    with Store(path) as store:
+        store.record("b", "s", "optimize", {}, {"status": "infeasible", "result": {"missed": {}}}, "y")
+        assert store.statuses() == {"a": "ok", "b": "infeasible"}
+    with Store(path) as store:  # opening a current store again changes nothing
+        assert [r["id"] for r in store.rows()] == ["a", "b"]
 
 
 def test_an_edited_study_reports_cases_that_no_longer_belong(tmp_path):

@@ -96,15 +96,25 @@ def _run(args) -> int:
 
 def _optimize(loaded, out: Path, quiet: bool) -> int:
     from .optimize.run import run_optimization, stage_count
+    from .report.infeasible import write_infeasible
     from .report.optimization import write_optimization
 
     progress = _Progress(stage_count(loaded.config) + 1, quiet)
     try:
         result = run_optimization(loaded, progress)
         progress("writing results")
-        write_optimization(result, out)
+        (write_infeasible if result.infeasible else write_optimization)(result, out)
     finally:
         progress.close()
+    if result.infeasible:
+        sol = result.final
+        misses = ", ".join(f"{k} by {100 * m['excess']:.3g} %" for k, m in sol.misses.items() if m["missed"])
+        if not quiet:
+            print("closest design: " + ", ".join(f"{k} = {val:.6g}" for k, val in sol.design_dict().items()))
+            print(f"results written to {out}/")
+        print(f"vsopt: error: no design within the bounds meets every limit ({len(sol.attempts)} starts, all infeasible); "
+              f"the closest design misses {misses} (see {out}/report.md)", file=sys.stderr)
+        return 1
     v = result.verification
     if not quiet:
         g0, g1 = result.baseline.sieve.as_dict(), result.optimized.sieve.as_dict()
@@ -158,7 +168,8 @@ def _study(args) -> int:
             bar.close()
     write_study(run)
     if not args.quiet:
-        print(f"{len(ls.cases)} cases: {len(run.rows) - len(run.failed)} ok, {len(run.failed)} failed; "
+        print(f"{len(ls.cases)} cases: {len(run.rows) - len(run.failed) - len(run.infeasible)} ok, "
+              f"{len(run.infeasible)} infeasible, {len(run.failed)} failed; "
               f"this run: {run.ran} run, {run.skipped} skipped as finished ({run.seconds:.1f} s, {executor.name}, "
               f"{executor.workers} workers)")
         if run.stale:

@@ -30,6 +30,7 @@ def optimization_summary(r: OptimizationResult) -> dict:
     opt = r.loaded.config.optimize
     out = {
         "name": r.loaded.name,
+        "status": r.status,
         "formulation": {
             "objective": opt.objective.model_dump(),
             "limits": opt.limits.model_dump(),

@@ -35,7 +35,7 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
     keys = sorted({k for c in run.study.cases for k in c.overrides})
     design = sorted({n for r in run.rows if r["result"] for n in r["result"].get("design", {})})
     header = ["id", "status", "overrides", *keys, *METRICS, *[f"f{i + 1}_hz" for i in range(6)],
-              *[f"design.{n}" for n in design], "seconds", "session", "error"]
+              *[f"design.{n}" for n in design], "seconds", "session", "missed", "error"]
     rows = []
     for r in run.rows:
         res = r["result"] or {}
@@ -46,6 +46,8 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
         row.update({k: m.get(k) for k in METRICS})
         row.update({f"f{i + 1}_hz": f for i, f in enumerate(m.get("natural_frequencies_hz", []))})
         row.update({f"design.{n}": v for n, v in res.get("design", {}).items()})
+        # an infeasible case: the limits its closest design misses, relative excess
+        row["missed"] = "; ".join(f"{k} {v:.4g}" for k, v in res.get("missed", {}).items())
         rows.append(row)
     return header, rows
 
@@ -60,7 +62,8 @@ def study_summary(run: StudyRun) -> dict:
         "base": run.study.base.source,
         "mode": run.study.cases[0].mode if run.study.cases else None,
         "counts": {"cases": len(run.study.cases), "stored": len(rows), "ok": sum(r["status"] == "ok" for r in rows),
-                   "failed": len(run.failed), "ran_this_session": run.ran, "skipped_this_session": run.skipped},
+                   "infeasible": len(run.infeasible), "failed": len(run.failed), "ran_this_session": run.ran,
+                   "skipped_this_session": run.skipped},
         "stale_ids": run.stale,
         "session": run.session,
         "executor": {"kind": run.executor, "workers": run.workers},
@@ -100,13 +103,16 @@ def _ok(run):
 
 
 def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
-    """Metrics and design against the swept parameter; a failed case leaves a gap and a red cross."""
+    """Metrics and design against the swept parameter; a failed case leaves a gap and a red cross, an
+    infeasible one (no design meets the limits) a gap and a grey square."""
     results = {r["id"]: (r["result"] if r["status"] == "ok" else None) for r in run.rows}
     cases = sorted((c for c in run.study.cases if c.id in results), key=lambda c: c.values.get(key) or 0)
     if not any(results[c.id] for c in cases):
         return []
     x = np.array([_display(key, c.values.get(key))[0] for c in cases], dtype=float)
-    failed = np.array([results[c.id] is None for c in cases])
+    status = {r["id"]: r["status"] for r in run.rows}
+    failed = np.array([status[c.id] == "failed" for c in cases])
+    infeasible = np.array([status[c.id] == "infeasible" for c in cases])
     xl = f"{key} [{_display(key, 0.0)[1]}]"
 
     def series(get):
@@ -115,6 +121,9 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
     def mark_failed(ax):
         if failed.any():
             ax.plot(x[failed], np.full(failed.sum(), ax.get_ylim()[0]), "x", color="C3", ms=9, label="failed case")
+        if infeasible.any():
+            ax.plot(x[infeasible], np.full(infeasible.sum(), ax.get_ylim()[0]), "s", color="0.45", ms=7,
+                    label="infeasible case")
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     axes[0, 0].plot(x, series(lambda r: r["metrics"]["along_mean"] * 1e3), "o-")
@@ -182,6 +191,7 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
         f"# vsopt study: {summary['name']}",
         "",
         f"Base config `{summary['base']}`, mode `{summary['mode']}`, {c['cases']} cases: {c['ok']} ok, "
+        f"{c['infeasible']} infeasible (no design meets the limits), "
         f"{c['failed']} failed, {c['cases'] - c['stored']} not finished. This session ran {c['ran_this_session']} "
         f"(skipped {c['skipped_this_session']} finished earlier) on a {summary['executor']['kind']} with "
         f"{summary['executor']['workers']} workers in {t['wall_s']:.1f} s"
@@ -212,6 +222,15 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
                     v = _display(k, v)[0]
                 cells.append(f"{v:.5g}" if isinstance(v, float) else ("-" if v is None else str(v)))
             lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    if run.infeasible:
+        lines += ["## Infeasible cases", "",
+                  "No design within the bounds meets every limit: every start of the case ended at a point of local "
+                  "infeasibility. The closest design found (smallest worst excess) misses:", ""]
+        for r in run.infeasible:
+            res = r["result"] or {}
+            miss = ", ".join(f"{k} by {100 * v:.3g} %" for k, v in res.get("missed", {}).items())
+            lines.append(f"- `{r['id']}` {json.dumps(r['overrides'])}: {miss} ({res.get('starts')} starts)")
         lines.append("")
     if run.failed:
         lines += ["## Failed cases", ""]

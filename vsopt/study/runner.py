@@ -25,7 +25,7 @@ class StudyRun:
     out_dir: Path
     session: str
     ran: int  # cases run in this session
-    skipped: int  # finished earlier (ok, or failed without --retry-failed)
+    skipped: int  # finished earlier (ok, infeasible, or failed without --retry-failed)
     rows: list  # stored rows of the study's current cases, in case order
     stale: list  # stored ids that no longer belong to the study
     seconds: float
@@ -34,7 +34,12 @@ class StudyRun:
 
     @property
     def failed(self) -> list:
-        return [r for r in self.rows if r["status"] != "ok"]
+        return [r for r in self.rows if r["status"] == "failed"]
+
+    @property
+    def infeasible(self) -> list:
+        """Cases whose limits no design meets (a result, confirmed by the case's starts; not a failure)."""
+        return [r for r in self.rows if r["status"] == "infeasible"]
 
     @property
     def complete(self) -> bool:
@@ -55,7 +60,7 @@ def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_fa
         todo, skipped = [], 0
         for case in ls.cases:
             st = stored.get(case.id)
-            if st == "ok" or (st == "failed" and not retry_failed):
+            if st in ("ok", "infeasible") or (st == "failed" and not retry_failed):
                 skipped += 1
             elif case.error is not None:  # invalid config: fails without a worker
                 store.record(case.id, ls.name, case.mode, case.overrides,
@@ -71,7 +76,7 @@ def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_fa
             case = by_id[payload["id"]]
             store.record(case.id, ls.name, case.mode, case.overrides, outcome, session)
             done += 1
-            failed += outcome["status"] != "ok"
+            failed += outcome["status"] == "failed"
             if progress:
                 progress(done, len(payloads), failed)
         rows = {r["id"]: r for r in store.rows()}

@@ -18,7 +18,7 @@ CREATE TABLE IF NOT EXISTS cases (
     study TEXT NOT NULL,
     mode TEXT NOT NULL,
     overrides TEXT NOT NULL,
-    status TEXT NOT NULL CHECK (status IN ('ok', 'failed')),
+    status TEXT NOT NULL CHECK (status IN ('ok', 'infeasible', 'failed')),
     result TEXT,
     error TEXT,
     seconds REAL,
@@ -41,6 +41,7 @@ class Store:
         self.conn.execute("PRAGMA synchronous=FULL")
         with self.conn:
             self.conn.execute(SCHEMA)
+            _admit_infeasible(self.conn)
 
     def close(self) -> None:
         self.conn.close()
@@ -79,3 +80,15 @@ class Store:
             r["result"] = json.loads(r["result"]) if r["result"] else None
             out.append(r)
         return out
+
+
+def _admit_infeasible(conn: sqlite3.Connection) -> None:
+    """A store written before the status 'infeasible' existed (its CHECK admits only ok and failed):
+    rebuild the table with the current schema, rows unchanged, in the caller's transaction."""
+    (sql,) = conn.execute("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'cases'").fetchone()
+    if "'infeasible'" in sql:
+        return
+    conn.execute("ALTER TABLE cases RENAME TO cases_before_infeasible")
+    conn.execute(SCHEMA)
+    conn.execute("INSERT INTO cases SELECT * FROM cases_before_infeasible")
+    conn.execute("DROP TABLE cases_before_infeasible")

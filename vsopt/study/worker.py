@@ -35,6 +35,35 @@ def _analysis_metrics(result) -> dict:
     return out
 
 
+def _solver(r) -> dict:
+    return {k: {kk: v for kk, v in s.solver_summary().items() if kk != "starts"} for k, s in r.solutions.items()}
+
+
+def _optimization_outcome(r) -> tuple[str, str | None, dict]:
+    """(status, error, result) of an optimization: ok, infeasible (a result, issue 9) or failed (flagged)."""
+    if r.infeasible:
+        sol = r.final
+        result = {
+            "closest_design": sol.design_dict(),
+            "limits": sol.misses,
+            "missed": {k: m["excess"] for k, m in sol.misses.items() if m["missed"]},
+            "starts": len(sol.attempts),
+            "solver": _solver(r),
+        }
+        return "infeasible", None, result
+    metrics = _analysis_metrics(r.optimized)
+    metrics.update(objective=r.final.best.objective, verified=r.verified)
+    result = {
+        "metrics": metrics,
+        "predicted": r.final.metrics,
+        "design": r.final.design_dict(),
+        "active": dict(zip(r.design.names, r.final.active)),
+        "solver": _solver(r),
+        "verification_differences": r.verification["differences"],
+    }
+    return ("ok", None, result) if r.verified else ("failed", "the optimum failed its verification by simulation", result)
+
+
 def run_case(payload: dict) -> dict:
     """Run one case; never raises. ``payload``: id, mode, text (the case's config YAML), baseline."""
     from ..analysis.pipeline import model_variant, run_analysis
@@ -49,17 +78,7 @@ def run_case(payload: dict) -> dict:
         loaded = LoadedConfig(validate(read_yaml(payload["text"], source), source), payload["id"], source, payload["text"])
         if payload["mode"] == "optimize":
             r = run_optimization(loaded, workspace=ws, baseline=payload.get("baseline", False))
-            metrics = _analysis_metrics(r.optimized)
-            metrics.update(objective=r.final.best.objective, verified=r.verified)
-            result = {
-                "metrics": metrics,
-                "predicted": r.final.metrics,
-                "design": r.final.design_dict(),
-                "active": dict(zip(r.design.names, r.final.active)),
-                "solver": {k: {kk: v for kk, v in s.solver_summary().items() if kk != "starts"} for k, s in r.solutions.items()},
-                "verification_differences": r.verification["differences"],
-            }
-            status, error = ("ok", None) if r.verified else ("failed", "the optimum failed its verification by simulation")
+            status, error, result = _optimization_outcome(r)
         else:
             model = ws.model(model_variant(loaded))
             result = {"metrics": _analysis_metrics(run_analysis(loaded, model=model))}
