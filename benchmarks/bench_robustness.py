@@ -4,16 +4,18 @@ Problems are drawn, seeded, from configs/optimize.yaml: a random non-empty subse
 six variables (the others fixed at a random value in their range), each variable's bounds shrunk (to 30-100 % of the range, in log scale for
 the stiffnesses) and shifted inside the original range, beta fixed at a random angle in
 0-90 deg when it is not a variable, M x U(0.8, 1.2), omega x U(0.85, 1.15); harmonic path,
-the config's start clipped to the bounds, no multi-start. Each problem's single IPOPT
-solve is classified:
+the config's start clipped to the bounds, ``multistart: 0``. Two columns: the single IPOPT
+solve from the config's start (what the formulation does alone), and the optimizer's result
+(``DesignProblem.run``, which tries more seeded starts before it calls a case infeasible,
+``optimize.solver.confirm_infeasible``). Outcomes:
 
 * converged - IPOPT succeeded and the design passes the checks below;
 * wrong - IPOPT succeeded but the eigen-analysis puts a mode inside the band, or the
   re-simulated design (the analysis pipeline: cvodes, first harmonic fitted on the steady
   window) breaks a sieve or angle limit by more than the config's verification tolerance;
-* infeasible - IPOPT reported local infeasibility; then a multi-start of ``--confirm``
-  seeded starts is run, and the case counts as *confirmed* only if none of them finds a
-  feasible design;
+* reported infeasible - IPOPT reported local infeasibility (optimizer: from every start); a
+  verdict counts as *confirmed* only if the optimizer found no design either and a separate
+  multi-start of ``--confirm`` starts (another seed) finds none;
 * iteration limit - Maximum_Iterations_Exceeded;
 * other failure - any other IPOPT status.
 
@@ -101,6 +103,8 @@ def limits_broken(loaded: LoadedConfig, solution, model) -> list[str]:
 
 
 def classify(loaded: LoadedConfig, ws: Workspace, confirm: int) -> dict:
+    """The single IPOPT solve from the config's start ("raw") and the optimizer's result with ``multistart: 0``
+    (DesignProblem.run: where it tries more starts before calling a case infeasible, they count)."""
     cfg = loaded.config
     opt = cfg.optimize
     params = loaded.parameters()
@@ -108,23 +112,30 @@ def classify(loaded: LoadedConfig, ws: Workspace, confirm: int) -> dict:
     design = DesignSpace.from_config(opt, params)
     points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
     problem = problem_for(ws, model, design, opt, "harmonic", points, warm=False)
-    attempt = problem.solve(problem.start(design), case=design)
-    row = {"variables": "+".join(design.names), "status": attempt.status, "iterations": attempt.iterations,
-           "seconds": attempt.seconds, "objective": attempt.objective}
-    if attempt.success:
-        broken = limits_broken(loaded, problem.solution(attempt, (attempt,)), model)
-        row["outcome"] = "wrong" if broken else "converged"
+    raw = problem.solve(problem.start(design), case=design)
+    sol = problem.run(design, opt.solver)
+    row = {"variables": "+".join(design.names), "status": raw.status, "iterations": raw.iterations,
+           "seconds": raw.seconds, "objective": raw.objective, "starts": len(sol.attempts),
+           "optimizer_objective": sol.best.objective, "optimizer_seconds": sum(a.seconds for a in sol.attempts)}
+    if sol.success:
+        broken = limits_broken(loaded, sol, model)
+        row["optimizer"] = "wrong" if broken else "converged"
         row["broken"] = broken
-    elif attempt.infeasible:
-        row["outcome"] = "infeasible"
-        starts = design.samples(confirm, seed=12345)
+    elif sol.infeasible:
+        row["optimizer"] = "infeasible"
+        starts = design.samples(confirm, seed=12345)  # independent of the optimizer's own seeded starts
         found = [a for a in (problem.solve(z, case=design) for z in starts) if a.success]
-        row["confirmed"] = not found
         row["feasible_found"] = len(found)
-    elif attempt.status == "Maximum_Iterations_Exceeded":
-        row["outcome"] = "iteration limit"
     else:
-        row["outcome"] = "other failure"
+        row["optimizer"] = "iteration limit" if sol.best.status == "Maximum_Iterations_Exceeded" else "other failure"
+    if raw.success:
+        row["outcome"] = row["optimizer"]  # the same solve: the optimizer's first start
+    elif raw.infeasible:
+        row["outcome"] = "infeasible"
+    else:
+        row["outcome"] = "iteration limit" if raw.status == "Maximum_Iterations_Exceeded" else "other failure"
+    # an infeasible verdict stands if neither the optimizer's starts nor the independent ones found a design
+    row["confirmed"] = row["optimizer"] == "infeasible" and not row["feasible_found"]
     return row
 
 
@@ -156,24 +167,30 @@ def main(argv=None) -> None:
 
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
-    counts = Counter(r["outcome"] for r in rows)
-    inf = [r for r in rows if r["outcome"] == "infeasible"]
-    iters = sorted(r["iterations"] for r in rows if r["outcome"] == "converged")
-    print(f"{args.problems} problems (seed {args.seed}), harmonic path, single start; {wall:.1f} s "
+    print(f"{args.problems} problems (seed {args.seed}), harmonic path, multistart 0; {wall:.1f} s "
           f"(NLP builds {ws.build_seconds:.1f} s)\n")
-    print("| outcome | problems |")
-    print("|---|---|")
+    print("| outcome | single IPOPT solve from the config's start | optimizer (`multistart: 0`) |")
+    print("|---|---|---|")
     for k in OUTCOMES:
-        extra = ""
-        if k == "infeasible" and inf and args.confirm:
-            extra = f" ({sum(r['confirmed'] for r in inf)} confirmed by {args.confirm} starts)"
-        print(f"| {k} | {counts.get(k, 0)}{extra} |")
+        cells = []
+        for col in ("outcome", "optimizer"):
+            n = sum(r[col] == k for r in rows)
+            if k == "infeasible" and n:
+                ok = sum(r["confirmed"] for r in rows if r[col] == k)
+                cells.append(f"{n} ({ok} confirmed by {args.confirm} other starts)")
+            else:
+                cells.append(str(n))
+        print(f"| {'reported infeasible' if k == 'infeasible' else k} | {cells[0]} | {cells[1]} |")
+    iters = sorted(r["iterations"] for r in rows if r["outcome"] == "converged")
     if iters:
-        print(f"\nIPOPT iterations of the converged solves: median {int(np.median(iters))}, max {iters[-1]}")
-    for r in rows:
-        if r["outcome"] != "converged" and not (r["outcome"] == "infeasible" and (r["confirmed"] or not args.confirm)):
-            print(f"- {r['outcome']}: {r['variables']} status {r['status']} {r.get('broken', '')}"
-                  f"{' feasible designs found by multi-start: %d' % r['feasible_found'] if 'feasible_found' in r else ''}")
+        print(f"\nSingle solves that converged: IPOPT iterations median {int(np.median(iters))}, max {iters[-1]}; "
+              f"all {len(rows)} single solves: {sum(r['iterations'] for r in rows)} iterations, "
+              f"{sum(r['seconds'] for r in rows):.1f} s. Optimizer: {sum(r['starts'] for r in rows)} starts, "
+              f"{sum(r['optimizer_seconds'] for r in rows):.1f} s.")
+    for i, r in enumerate(rows):
+        if r["optimizer"] != "converged" and not r["confirmed"]:
+            print(f"- problem {i} ({r['variables']}): optimizer {r['optimizer']}, single solve {r['status']} "
+                  f"{r.get('broken', '')}{' feasible designs found by the other starts: %d' % r['feasible_found'] if 'feasible_found' in r else ''}")
     print(f"\nload average: {' '.join(f'{x:.2f}' for x in os.getloadavg())} ({os.cpu_count()} cores)")
 
 

@@ -11,7 +11,9 @@ generalized eigen-decomposition as unknowns, W (6 x 6) and mu (6):
 Jacobian is regular wherever the natural frequencies are distinct. Each mode then gets
 one bound, mu_i <= lambda_lo / c (below the band) or mu_i >= lambda_hi / c (above); both are
 constants of the margin alone, 2 (1 -+ m)^2 / ((1 - m)^2 + (1 + m)^2). A mode's side is
-chosen per solve from the start design: the side its frequency is nearer to (in lambda).
+chosen per solve from the start design: the side its frequency is nearer to (in lambda); a start
+that ends infeasible is solved again with the other sides for the modes that started inside the band
+(:func:`side_choices`, a continuation over the sides).
 
 Why not a matrix inequality: "no mode in the band" is also B = (K - c M) M^-1 (K - c M) - d^2 M
 positive semidefinite, imposed as B = L L^T with a Cholesky slack L (the formulation before
@@ -28,6 +30,8 @@ eigen-analysis (:func:`vsopt.optimize.run.margin_check`).
 """
 
 from __future__ import annotations
+
+import itertools
 
 import casadi as ca
 import numpy as np
@@ -65,11 +69,43 @@ def mode_sides(mu: np.ndarray) -> np.ndarray:
     return np.asarray(mu, dtype=float) >= 1.0
 
 
+#: Modes inside the band at a start whose every side combination is tried (2^k solves at most);
+#: beyond this only "all below" and "all above".
+MAX_COMBINED = 3
+
+
+def _bounds_of(above: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = scaled_band(margin)
+    return np.where(above, hi, -np.inf), np.where(above, np.inf, lo)
+
+
 def side_bounds(mu: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
     """Bounds of the scaled eigenvalues that keep each mode on the side of the band it starts nearer to."""
+    return _bounds_of(mode_sides(mu), margin)
+
+
+def side_choices(mu: np.ndarray, margin: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """Side bounds to try from a start, in order: each mode on its nearer side first; then, for the modes
+    inside the band at the start, all below, all above and (up to MAX_COMBINED of them) the mixed choices.
+
+    The continuation of a start that ends infeasible: on the 40 benchmark problems the nearer side
+    was wrong where two modes started in the band, and the ones that converged put both on one side.
+    """
+    mu = np.asarray(mu, dtype=float)
     lo, hi = scaled_band(margin)
-    above = mode_sides(mu)
-    return np.where(above, hi, -np.inf), np.where(above, np.inf, lo)
+    nearer = mode_sides(mu)
+    inside = np.flatnonzero((mu > lo) & (mu < hi))
+    combos = [np.zeros(len(inside), bool), np.ones(len(inside), bool)]
+    if len(inside) <= MAX_COMBINED:
+        combos += [np.array(c) for c in itertools.product([False, True], repeat=len(inside))]
+    out, seen = [_bounds_of(nearer, margin)], {tuple(nearer)}
+    for c in combos:
+        above = nearer.copy()
+        above[inside] = c
+        if tuple(above) not in seen:
+            seen.add(tuple(above))
+            out.append(_bounds_of(above, margin))
+    return out
 
 
 def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: float) -> None:
@@ -88,5 +124,5 @@ def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: floa
 
     nlp.add_variables("mode_shapes", W, -np.inf, np.inf, lambda values, case: decomposition(values, case)[1].ravel(order="F"))
     nlp.add_variables("mode_eigenvalues", mu, -np.inf, np.inf, lambda values, case: decomposition(values, case)[0],
-                      bounds=lambda start: side_bounds(start, margin))
+                      bounds=lambda start: side_choices(start, margin))
     nlp.add_constraints("frequency_margin", ca.vertcat(*orthonormal, *diagonal), 0.0, 0.0)

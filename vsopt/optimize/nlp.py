@@ -10,8 +10,8 @@ import numpy as np
 
 #: (initial values of the blocks added before, the case's DesignSpace) -> this block's initial values
 Guess = Callable[[dict, object], np.ndarray]
-#: this block's initial values -> its (lb, ub) for that solve (bounds that depend on the start)
-StartBounds = Callable[[np.ndarray], tuple[np.ndarray, np.ndarray]]
+#: this block's initial values -> the (lb, ub) to try for that solve, in order (bounds that depend on the start)
+StartBounds = Callable[[np.ndarray], list[tuple[np.ndarray, np.ndarray]]]
 
 
 @dataclass
@@ -43,7 +43,8 @@ class NLPBuilder:
     constraints: list[ConstraintBlock] = field(default_factory=list)
 
     def add_variables(self, name: str, sym, lb, ub, guess: Guess, bounds: StartBounds | None = None) -> None:
-        """A block of unknowns; ``bounds`` (optional) replaces lb, ub per solve from the block's start values."""
+        """A block of unknowns; ``bounds`` (optional) replaces lb, ub per solve from the block's start values
+        (a list of choices, the first the default; see :meth:`bound_choices`)."""
         n = sym.numel()
         self.variables.append(VariableBlock(name, ca.vec(sym), _full(lb, n), _full(ub, n), guess, bounds))
 
@@ -62,19 +63,32 @@ class NLPBuilder:
         return ca.vertcat(*(b.expr for b in self.constraints))
 
     def bounds(self, x0: np.ndarray | None = None) -> dict[str, np.ndarray]:
-        """lbx, ubx, lbg, ubg; with the start ``x0``, the blocks' start-dependent bounds applied."""
+        """lbx, ubx, lbg, ubg; with the start ``x0``, the blocks' default start-dependent bounds applied."""
+        return self.bound_choices(x0)[0] if x0 is not None else self._static_bounds()
+
+    def bound_choices(self, x0: np.ndarray) -> list[dict[str, np.ndarray]]:
+        """The bounds to try from the start ``x0``, default first: one entry per choice of the (at most one)
+        block with start-dependent bounds."""
+        base = self._static_bounds()
+        out = [base]
+        for b, sl in zip(self.variables, self.slices(self.variables).values()):
+            if b.start_bounds is not None:
+                out = []
+                for lb, ub in b.start_bounds(np.asarray(x0, dtype=float)[sl]):
+                    d = {k: v.copy() for k, v in base.items()}
+                    d["lbx"][sl], d["ubx"][sl] = lb, ub
+                    out.append(d)
+                break
+        return out
+
+    def _static_bounds(self) -> dict[str, np.ndarray]:
         cat = lambda blocks, key: np.concatenate([getattr(b, key) for b in blocks]) if blocks else np.zeros(0)  # noqa: E731
-        out = {
+        return {
             "lbx": cat(self.variables, "lb"),
             "ubx": cat(self.variables, "ub"),
             "lbg": cat(self.constraints, "lb"),
             "ubg": cat(self.constraints, "ub"),
         }
-        if x0 is not None:
-            for b, sl in zip(self.variables, self.slices(self.variables).values()):
-                if b.start_bounds is not None:
-                    out["lbx"][sl], out["ubx"][sl] = b.start_bounds(np.asarray(x0, dtype=float)[sl])
-        return out
 
     def guess(self, case, **given: np.ndarray) -> np.ndarray:
         """Initial iterate for ``case`` (a DesignSpace): blocks named in ``given`` as given, the others from their guess."""

@@ -16,7 +16,7 @@ of the evaluation paths (:mod:`vsopt.optimize.paths`).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -67,6 +67,7 @@ class Attempt:
     violation: float
     history: dict = field(repr=False, default_factory=dict)
     bounds: dict = field(repr=False, default_factory=dict)  # lbx, ubx, lbg, ubg of this solve (start-dependent)
+    side_choices: int = 1  # solves from this start (the margin's side choices tried, see solve)
 
     @property
     def infeasible(self) -> bool:
@@ -124,7 +125,8 @@ class Solution:
             "time_s_all_starts": sum(a.seconds for a in self.attempts),
             "objective": b.objective,
             "starts_tried": len(self.attempts),
-            "starts": [{"status": a.status, "objective": a.objective, "iterations": a.iterations} for a in self.attempts],
+            "starts": [{"status": a.status, "objective": a.objective, "iterations": a.iterations, "side_choices": a.side_choices}
+                       for a in self.attempts],
             "max_constraint_violation": b.violation,
         }
 
@@ -219,12 +221,30 @@ class DesignProblem:
         return case.to_scaled(case.start)
 
     def solve(self, z0: np.ndarray, x0: np.ndarray | None = None, case: DesignSpace | None = None) -> Attempt:
-        """Solve ``case`` (default: the config's) from the scaled design ``z0`` (or the full iterate ``x0``)."""
+        """Solve ``case`` (default: the config's) from the scaled design ``z0`` (or the full iterate ``x0``).
+
+        The frequency margin's side of each mode follows the start; if the solve ends infeasible, it is
+        repeated from the same start with the other side choices of the modes that started inside the band
+        (:func:`vsopt.optimize.margin.side_choices`) until one is not infeasible. The attempt reports
+        the last solve, with the iterations and time of all of them.
+        """
         case = case or self.design
         if case.names != self.design.names:
             raise ValueError(f"case variables {case.names} differ from the problem's {self.design.names}")
         x0 = self.nlp.guess(case, design=np.asarray(z0, dtype=float)) if x0 is None else x0
-        bounds = self.nlp.bounds(x0)  # the frequency margin's side of each mode follows the start
+        iterations = seconds = 0
+        first = None
+        for k, bounds in enumerate(self.nlp.bound_choices(x0)):
+            a = self._solve_once(np.asarray(z0, dtype=float), x0, case, bounds)
+            iterations, seconds = iterations + a.iterations, seconds + a.seconds
+            first = first or a
+            if not a.infeasible:
+                break
+        else:
+            a = first  # every side choice infeasible: the default one's end point stands for this start
+        return replace(a, iterations=iterations, seconds=seconds, side_choices=k + 1)
+
+    def _solve_once(self, z0, x0, case: DesignSpace, bounds: dict) -> Attempt:
         t0 = time.perf_counter()
         sol = self.solver(x0=x0, p=case.nlp_parameters(), **bounds)
         seconds = time.perf_counter() - t0
@@ -235,7 +255,7 @@ class DesignProblem:
         it = st.get("iterations", {})
         history = {k: list(map(float, it.get(k, []))) for k in ("obj", "inf_pr", "inf_du")}
         return Attempt(
-            design=case, start=np.asarray(z0, dtype=float), status=st["return_status"],
+            design=case, start=z0, status=st["return_status"],
             success=bool(st["success"]) and st["return_status"] in SUCCESS,
             iterations=int(st["iter_count"]), seconds=seconds, objective=float(sol["f"]), x=x,
             lam_x=np.array(sol["lam_x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(), g=g, violation=viol, history=history,
