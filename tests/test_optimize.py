@@ -9,7 +9,7 @@ from vsopt.analysis.sieve import sieve_from_harmonic, surface_points
 from vsopt.config import load_config
 from vsopt.errors import OptimizationError
 from vsopt.optimize.design import DesignSpace
-from vsopt.optimize.margin import band, scaled_band, scaled_pencil, side_bounds
+from vsopt.optimize.margin import band, scaled_band, scaled_pencil, side_bounds, side_choices
 from vsopt.optimize.run import run_optimization
 
 from conftest import OPTIMIZE, write_config
@@ -53,6 +53,21 @@ def test_margin_unknowns_are_the_modes_and_their_bounds_the_band(model):
         checked += 1
         clear += outside
     assert checked == 40 and 0 < clear < 40  # both kinds of design were sampled
+
+
+def test_side_choices_put_the_modes_in_the_band_on_each_side():
+    """Nearer sides first; then, for the modes inside the band, all below, all above, the mixed choices;
+    no choice twice, and the modes outside the band keep their side in every choice."""
+    lo, hi = scaled_band(0.2)
+    mu = np.array([0.1, 0.9, 1.1, 3.0])  # modes 1 and 2 inside the band (lo 0.615, hi 1.385)
+    choices = side_choices(mu, 0.2)
+    above = [np.isfinite(lb) for lb, _ub in choices]
+    assert [tuple(a) for a in above] == [(False, False, True, True), (False, False, False, True),
+                                         (False, True, True, True), (False, True, False, True)]
+    for (lb, ub), a in zip(choices, above):
+        np.testing.assert_array_equal(lb, np.where(a, hi, -np.inf))
+        np.testing.assert_array_equal(ub, np.where(a, np.inf, lo))
+    assert len(side_choices(np.array([0.1, 0.5, 2.0]), 0.2)) == 1  # none in the band: one choice
 
 
 def test_one_variable_optimum_matches_a_fine_scan(tmp_path, optimize_variables, model):
@@ -165,6 +180,29 @@ def test_infeasible_bounds_are_a_result_confirmed_by_20_starts(tmp_path, optimiz
     worst = [worst_excess(limit_misses(model, a.design.parameters(a.design.from_scaled(a.x[:1])),
                                        points, loaded.config.optimize.limits)) for a in sol.attempts]
     assert worst_excess(sol.misses) == pytest.approx(min(worst), rel=1e-12)
+
+
+def test_a_single_infeasible_start_is_not_a_verdict(tmp_path):
+    """Issue 9: one start calls some feasible cases infeasible. In this case (problem 13 of
+    benchmarks/bench_robustness.py) the config's start ends at a point of local infeasibility, side
+    choices included, while other starts find designs: the optimizer tries more seeded starts before
+    it concludes anything, and the result is the verified optimum. (With the Cholesky form of the
+    margin this start stopped at Maximum_Iterations_Exceeded, an OptimizationError.)"""
+    cfg = write_config(
+        tmp_path, "one_start",
+        parameters={"M": "69.3659 kg", "ky": "4043.99 N/m", "z5": "-0.334884 m", "beta": "82.2109 deg"},
+        drive={"omega": "89.7203 rad/s"},
+        optimize={"variables": {"kz": {"lower": "68084.1 N/m", "upper": "622093 N/m"},
+                                "ky5": {"lower": "5287.95 N/m", "upper": "38722.3 N/m"},
+                                "kz5": {"lower": "50396.2 N/m", "upper": "171466 N/m"},
+                                "beta": {"lower": "0.323875 rad", "upper": "1.34181 rad"}},
+                  "path": "harmonic", "solver": {"multistart": 0}},
+    )
+    r = run_optimization(load_config(cfg), baseline=False)
+    attempts = r.final.attempts
+    assert attempts[0].infeasible  # the single start alone would have called the case infeasible
+    assert r.status == "optimal" and r.verified
+    assert 1 < len(attempts) <= 20 and attempts[-1].success and all(a.infeasible for a in attempts[:-1])
 
 
 def test_iteration_limit_is_a_failure_with_the_last_iterate(tmp_path, optimize_variables):
