@@ -110,7 +110,17 @@ def test_optimum_sensitivity_matches_the_band_edge_closed_form(tmp_path, model, 
     fe = params.omega / (2 * np.pi)
     f = y[-6:]
     mode = int(np.argmin(np.abs(f - 1.2 * fe)))
-    assert abs(f[mode] / fe - 1.2) < 1e-6  # the margin is the active constraint
+    # the margin is the active constraint: the mode on the band edge, up to the interior point's offset on the
+    # feasible side (IPOPT stops when multiplier x slack <= tol: the scaled eigenvalue mu lies at most
+    # tol / |multiplier| above its bound mu_hi, f / f_drive at most 1.2 tol / (2 mu_hi |multiplier|) above 1.2)
+    from vsopt.optimize.margin import scaled_band
+
+    a = sens.solution.best
+    mu_hi = scaled_band(0.2)[1]
+    held = np.flatnonzero(a.bounds["lbx"] == mu_hi)  # the modes held above the band
+    lam = np.abs(a.lam_x[held]).max()
+    offset = 1.2 * loaded.config.optimize.solver.tol / (2 * mu_hi * lam)
+    assert 0 <= f[mode] / fe - 1.2 <= offset, (f[mode] / fe - 1.2, offset)
     dfd = J[-6 + mode]
     expected = -dfd[PARAMETER_INDEX["M"]] / dfd[PARAMETER_INDEX["kz"]]
     got = sens.d_design[0, sens.parameters.index("M")]
@@ -145,7 +155,7 @@ def test_optimum_objective_sensitivity_matches_reoptimization(model):
         for s in (1, -1):
             P = sol.design.nlp_parameters()
             P[k] += s * h
-            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=P, **pr.bounds)
+            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=P, **a.bounds)  # the solve's own side bounds
             assert warm.stats()["success"]
             J.append(float(r["f"]))
         fd = (J[0] - J[1]) / (2 * h)
