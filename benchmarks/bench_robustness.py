@@ -1,8 +1,8 @@
 """Benchmark: how often the optimizer converges on varied design problems (single start).
 
 Problems are drawn, seeded, from configs/optimize.yaml: a random non-empty subset of its
-six variables (the others fixed at a random value in their range), each variable's bounds shrunk (to 30-100 % of the range, in log scale for
-the stiffnesses) and shifted inside the original range, beta fixed at a random angle in
+six variables (the others fixed at a random value in their range), each variable's bounds
+shrunk (to 30-100 % of the range, in log scale for the stiffnesses) and shifted inside the original range, beta fixed at a random angle in
 0-90 deg when it is not a variable, M x U(0.8, 1.2), omega x U(0.85, 1.15); harmonic path,
 the config's start clipped to the bounds, ``multistart: 0``. Two columns: the single IPOPT
 solve from the config's start (what the formulation does alone), and the optimizer's result
@@ -189,8 +189,9 @@ def main(argv=None) -> None:
               f"{sum(r['optimizer_seconds'] for r in rows):.1f} s.")
     for i, r in enumerate(rows):
         if r["optimizer"] != "converged" and not r["confirmed"]:
+            found = f" feasible designs found by the other starts: {r['feasible_found']}" if "feasible_found" in r else ""
             print(f"- problem {i} ({r['variables']}): optimizer {r['optimizer']}, single solve {r['status']} "
-                  f"{r.get('broken', '')}{' feasible designs found by the other starts: %d' % r['feasible_found'] if 'feasible_found' in r else ''}")
+                  f"{r.get('broken', '')}{found}")
     print(f"\nload average: {' '.join(f'{x:.2f}' for x in os.getloadavg())} ({os.cpu_count()} cores)")
 
 

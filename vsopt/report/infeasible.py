@@ -31,7 +31,8 @@ def infeasible_summary(r: OptimizationResult) -> dict:
         "starts_tried": len(sol.attempts),
         "start_statuses": dict(statuses),
         "closest_design": {
-            n: {"value": float(v), "unit": PARAMETER_UNITS[n], "start": float(s), "lower": float(lo), "upper": float(hi)}
+            n: {"value": float(v), "unit": PARAMETER_UNITS[n], "start": float(s),
+                "lower": float(lo), "upper": float(hi)}
             for n, v, s, lo, hi in zip(r.design.names, sol.values, r.design.start, r.design.lower, r.design.upper)
         },
         "closest_design_method": METHOD,
@@ -86,7 +87,8 @@ def infeasible_report(s: dict) -> str:
         lines.append(f"| {k} | {_value(m)}{extra} | {_limit(m)} | {by} |")
     lines += ["", "## Closest design", "", "| variable | start | closest | lower | upper |", "|---|---|---|---|---|"]
     for n, d in s["closest_design"].items():
-        lines.append(f"| {n} [{d['unit']}] | {d['start']:.6g} | {d['value']:.6g} | {d['lower']:.6g} | {d['upper']:.6g} |")
+        cells = " | ".join(f"{d[k]:.6g}" for k in ("start", "value", "lower", "upper"))
+        lines.append(f"| {n} [{d['unit']}] | {cells} |")
     lines += ["", "Wider bounds, more design variables or looser limits may admit a design; the limits missed above "
               "say which to try first.", ""]
     return "\n".join(lines)
