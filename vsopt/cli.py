@@ -84,12 +84,16 @@ def _run(args) -> int:
         write_analysis(result, out)
     finally:
         progress.close()
+    for warning in result.warnings:
+        print(f"vsopt: warning: {warning}", file=sys.stderr)
     if not args.quiet:
+        from .report.units import DISPLAY_UNIT, SCALE
+
         fn = ", ".join(f"{f:.3f}" for f in result.modal.natural_frequencies_hz)
         print(f"natural frequencies [Hz]: {fn}")
-        if result.steady_amplitude is not None:
-            a = result.steady_amplitude
-            print(f"steady amplitude: y = {a['y'] * 1e3:.4f} mm, psi = {a['psi'] * 1e3:.4f} mrad")
+        a = result.steady()[0]
+        print(f"steady amplitude ({result.steady_method}): "
+              + ", ".join(f"{c} = {a[c] * SCALE:.4f} {DISPLAY_UNIT[c]}" for c in result.dominant_coordinates()))
         print(f"results written to {out}/")
     return 0
 

@@ -102,6 +102,7 @@ class Simulator:
         differenced); ``accelerations=False`` skips them (ddq is then NaN).
         """
         x0 = np.zeros(NX) if x0 is None else np.asarray(x0, dtype=float).ravel()
+        self._check_start(x0)
         F = self.integrator(duration, step)
         try:
             xf = np.array(F(x0=x0, p=params.vector())["xf"])
@@ -120,6 +121,17 @@ class Simulator:
             ddq = np.full((len(t), NQ), np.nan)
         return TimeSeries(t=t, q=X[:, :NQ], dq=X[:, NQ:], ddq=ddq)
 
+    def _check_start(self, x0: np.ndarray) -> None:
+        """An initial angle beyond max_angle is bad input, not a divergence."""
+        angles = np.abs(x0[3:NQ])
+        if angles.max() > self.settings.max_angle:
+            j = int(np.argmax(angles))
+            raise SimulationError(
+                f"initial condition beyond max_angle: {COORDINATES[3 + j]} = {angles[j]:.4g} rad "
+                f"({np.degrees(angles[j]):.3g} deg) at t = 0 exceeds simulation.max_angle = {self.settings.max_angle:.4g} rad "
+                f"({np.degrees(self.settings.max_angle):.3g} deg); start within it, or raise max_angle"
+            )
+
     def _check(self, t: np.ndarray, X: np.ndarray) -> None:
         bad = ~np.isfinite(X).all(axis=1)
         if bad.any():
@@ -128,7 +140,8 @@ class Simulator:
         over = angles.max(axis=1) > self.settings.max_angle
         if over.any():
             k = int(np.argmax(over))
+            j = int(np.argmax(angles[k]))
             raise SimulationError(
-                f"the motion diverged: an angle reached {angles[k].max():.3g} rad at t = {t[k]:.4g} s, beyond "
+                f"the motion diverged: {COORDINATES[3 + j]} reached {angles[k, j]:.3g} rad at t = {t[k]:.4g} s, beyond "
                 f"max_angle = {self.settings.max_angle} rad (the model holds for small oscillations)"
             )

@@ -48,6 +48,7 @@ def time_histories(ts: TimeSeries, title: str, path: Path) -> str:
 
 
 def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 80.0) -> str:
+    """Six spectra; the title says which record, window and resolution they come from."""
     keep = spec.frequency_hz <= f_max
 
     def draw(ax, i, c):
@@ -58,12 +59,12 @@ def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 8
             if f <= f_max:
                 ax.annotate(f"{f:.2f}", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points")
 
-    return _six_panels(title, "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
+    return _six_panels(f"{title}\n{spec.description()}", "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
     """Point trajectories over one period in the plane of the excitation, enlarged about each point."""
-    m = r.sieve if r.sieve is not None else r.sieve_harmonic
+    m = r.steady()[1]
     beta = r.params.beta
     e = np.array([np.sin(beta), np.cos(beta), 0.0])
     tau = np.linspace(0, 2 * np.pi, 121)
@@ -128,7 +129,7 @@ def analysis_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
     figs = {
         "mode_shapes": mode_shapes(r, folder / "mode_shapes.png"),
         "frequency_response": frequency_response(r, folder / "frequency_response.png"),
-        "sieve_trajectories": sieve_trajectories(r, folder / "sieve_trajectories.png"),
+        "sieve_trajectories": sieve_trajectories(r, folder / "sieve_trajectories.png", f"sieve ({r.steady_method})"),
     }
     fn = r.modal.natural_frequencies_hz
     if r.free is not None:
@@ -137,6 +138,6 @@ def analysis_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
     if r.forced is not None:
         figs["forced_time"] = time_histories(r.forced, "forced vibration (paper fig. 10)", folder / "forced_time.png")
         figs["forced_spectrum"] = spectra(
-            r.forced_spectrum, fn, "forced vibration spectrum (paper fig. 11)", folder / "forced_spectrum.png"
+            r.forced_spectrum, fn, "forced vibration spectrum of the steady motion (paper fig. 11)", folder / "forced_spectrum.png"
         )
     return figs

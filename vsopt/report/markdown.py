@@ -4,13 +4,22 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..model.parameters import COORDINATES
+from ..analysis.pipeline import DOMINANT_MOTION, METHODS, motion_at_springs
+from ..model.parameters import COORDINATES, Parameters
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
 from .units import DISPLAY_UNIT, SCALE
 
 
 def _fmt(v: float, digits: int = 4) -> str:
     return f"{v:.{digits}g}"
+
+
+def _rel(value: float, reference: float) -> str:
+    return f"relative difference {abs(value / reference - 1):.1e}" if reference > 0 else "reference zero"
+
+
+def _ratio(a: float, b: float) -> str:
+    return f"{a / b:.3g}" if b > 0 else "-"
 
 
 def analysis_report(summary: dict, figures: dict[str, str]) -> str:
@@ -24,16 +33,23 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         f"omega = {p['omega']:g} rad/s ({s['excitation']['frequency_hz']:.3f} Hz), "
         f"F = {s['excitation']['force_amplitude_N']:.1f} N. Config hash `{s['meta']['config_hash']}`.",
         "",
+    ]
+    if s["warnings"]:
+        lines += ["## Warnings", ""] + [f"- {w}" for w in s["warnings"]] + [""]
+    ref_f = s["reference_applies"]["frequencies"]
+    lines += [
         "## Natural frequencies",
         "",
-        "| mode | undamped [Hz] | reference [Hz] | damped [Hz] | damping ratio | dominant |",
-        "|---|---|---|---|---|---|",
+        f"By {METHODS['modal']}" + (" (the reference is the paper's, for its machine at beta = 0)." if ref_f else
+                                    "; the paper's reference values are for its own machine, not this one, and are not shown."),
+        "",
+        "| mode | undamped [Hz] |" + (" reference [Hz] |" if ref_f else "") + " damped [Hz] | damping ratio | dominant |",
+        "|---|---|" + ("---|" if ref_f else "") + "---|---|---|",
     ]
-    beta0 = abs(p["beta"]) < 1e-12
     for i, m in enumerate(s["modes"]):
-        ref = NATURAL_FREQUENCIES_HZ[i] if beta0 else "-"
+        ref = f" {NATURAL_FREQUENCIES_HZ[i]} |" if ref_f else ""
         lines.append(
-            f"| {i + 1} | {m['frequency_hz']:.4f} | {ref} | {m['damped_frequency_hz']:.4f} | "
+            f"| {i + 1} | {m['frequency_hz']:.4f} |{ref} {m['damped_frequency_hz']:.4f} | "
             f"{m['damping_ratio']:.4f} | {', '.join(m['dominant'])} |"
         )
     rm = s["resonance_margin"]
@@ -53,45 +69,81 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
             "",
             f"![free spectrum]({figures['free_spectrum']})",
             "",
-            "Spectral peaks beside the modal analysis (a mode shows only if the initial displacement excites it):",
+            f"Spectrum: {s['spectrum_windows']['free']['record']}, {s['spectrum_windows']['free']['window']} window, "
+            f"resolution {s['spectrum_windows']['free']['resolution_hz']:.4g} Hz.",
             "",
-            "| mode [Hz] | damped [Hz] | excited | spectrum peak [Hz] | in | difference [Hz] |",
-            "|---|---|---|---|---|---|",
+            "The damped frequencies of the modal analysis beside the spectral peaks (FFT; a peak is off by up to half "
+            "a bin and by the decay's own line width) and beside a matrix-pencil fit of damped sinusoids to the decay "
+            "itself (all coordinates at once). A mode shows only if the initial displacement excites it.",
+            "",
+            "| mode [Hz] | damped [Hz] | damping ratio | excited | FFT peak [Hz] | in | difference [Hz] "
+            "| matrix pencil [Hz] | difference [Hz] | pencil damping ratio |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for row in s["free_peaks_vs_modal"]:
-            if "peak_hz" in row:
-                lines.append(
-                    f"| {row['mode_hz']:.3f} | {row['damped_hz']:.3f} | yes | {row['peak_hz']:.3f} | "
-                    f"{row['coordinate']} | {row['difference_hz']:+.3f} |"
-                )
-            else:
-                lines.append(f"| {row['mode_hz']:.3f} | {row['damped_hz']:.3f} | {'yes' if row['excited'] else 'no'} | - | - | - |")
+            cells = [f"{row['mode_hz']:.3f}", f"{row['damped_hz']:.5f}", f"{row['damping_ratio']:.5f}",
+                     "yes" if row["excited"] else "no"]
+            cells += ([f"{row['peak_hz']:.3f}", row["coordinate"], f"{row['difference_hz']:+.3f}"] if "peak_hz" in row
+                      else ["-"] * 3)
+            cells += ([f"{row['pencil_hz']:.5f}", f"{row['pencil_difference_hz']:+.2e}", f"{row['pencil_damping_ratio']:.5f}"]
+                      if "pencil_hz" in row else ["-"] * 3)
+            lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
-    lines += ["## Forced vibration (paper section 6.2, figures 10 and 11)", ""]
-    if "forced_time" in figures:
-        lines += [f"![forced vibration]({figures['forced_time']})", "", f"![forced spectrum]({figures['forced_spectrum']})", ""]
+    method = s["methods"]["steady_amplitude"]
     amp = s["steady_amplitude"]
     harm = s["steady_amplitude_harmonic"]
-    lines += [
-        "Steady amplitude (first harmonic) of each coordinate: time simulation of the nonlinear model after the "
-        "transient, and the harmonic solution of the linearized model:",
-        "",
-        "| coordinate | simulation | harmonic | reference |",
-        "|---|---|---|---|",
-    ]
+    simulated = method == "simulated"
+    ref_a = s["reference_applies"]["amplitudes"]
+    if simulated:
+        w = s["spectrum_windows"]["forced"]
+        line = s["spectrum_drive_amplitude"]
+        lines += [
+            "## Forced vibration (paper section 6.2, figures 10 and 11)",
+            "",
+            f"![forced vibration]({figures['forced_time']})",
+            "",
+            f"![forced spectrum]({figures['forced_spectrum']})",
+            "",
+            f"Spectrum of the steady motion: {w['record']}, {w['window']} window, resolution {w['resolution_hz']:.4g} Hz. "
+            f"Its line at the drive reads y = {_fmt(line['y'] * SCALE, 7)} mm against the steady amplitude "
+            f"{_fmt(amp['y'] * SCALE, 7)} mm ({_rel(line['y'], amp['y'])}).",
+            "",
+            "Steady amplitude (first harmonic) of each coordinate: the time simulation of the nonlinear model after the "
+            "transient (least-squares fit over the steady window), and the harmonic solution of the linearized model:",
+            "",
+            "| coordinate | simulated | harmonic |" + (" reference |" if ref_a else ""),
+            "|---|---|---|" + ("---|" if ref_a else ""),
+        ]
+    else:
+        lines += [
+            "## Steady forced response (harmonic solution)",
+            "",
+            f"The config has no `forced:` section, so nothing was simulated: the steady amplitudes and the sieve metrics "
+            f"below are the {METHODS['harmonic']}.",
+            "",
+            "| coordinate | harmonic |" + (" reference |" if ref_a else ""),
+            "|---|---|" + ("---|" if ref_a else ""),
+        ]
     for c in COORDINATES:
         unit = DISPLAY_UNIT[c]
-        ref = " ".join(STEADY_AMPLITUDE[c]) if (c in STEADY_AMPLITUDE and beta0) else "-"
-        lines.append(f"| {c} | {_fmt(amp[c] * SCALE)} {unit} | {_fmt(harm[c] * SCALE)} {unit} | {ref} |")
-    # rotations as the displacement they cause at the spring attachment (z1 away from O1)
-    as_length = {c: amp[c] * (1.0 if c in ("x", "y", "z") else p["z1"]) for c in COORDINATES}
-    top = max(as_length, key=as_length.get)
-    second = max((c for c in COORDINATES if c != top), key=as_length.get)
+        cells = ([f"{_fmt(amp[c] * SCALE)} {unit}"] if simulated else []) + [f"{_fmt(harm[c] * SCALE)} {unit}"]
+        if ref_a:
+            cells.append(" ".join(STEADY_AMPLITUDE[c]) if c in STEADY_AMPLITUDE else "-")
+        lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    if not ref_a:
+        lines += ["", "The paper's reference amplitudes are for its own machine and drive, not this one, and are not shown."]
+    params = Parameters.from_mapping(p)
+    size = motion_at_springs(amp, params)
+    order = sorted(size, key=size.get, reverse=True)
+    top, second = order[0], order[1]
+    length = max(p["y1"], p["z1"])
+    verdict = "as the paper finds" if top == "y" else "not y, as the paper finds for its machine"
     lines += [
         "",
-        f"Paper: *considerable forced oscillations are available only by GC y*. Here the largest motion is "
-        f"{top}; next is {second}, whose motion at the spring attachments (rotations times z1) is "
-        f"{as_length[second] / as_length[top]:.3g} of it.",
+        f"Paper: *considerable forced oscillations are available only by GC y*. Here ({method}) the largest motion is "
+        f"{top}, {verdict}; next is {second}, whose motion at the spring attachments (rotations times "
+        f"max(y1, z1) = {length:g} m) is {_ratio(size[second], size[top])} of it. Coordinates moving at least "
+        f"{100 * DOMINANT_MOTION:.0f} % of the largest: {', '.join(s['dominant_coordinates'])}.",
         "",
         "## Sifting surface",
         "",
@@ -100,6 +152,8 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
     ]
     g = s["sieve"]
     lines += [
+        f"From the {METHODS[s['methods']['sieve']]}:",
+        "",
         "| metric | value |",
         "|---|---|",
         f"| mean amplitude along the excitation | {g['along_mean'] * 1e3:.4f} mm |",
@@ -108,10 +162,12 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         f"| largest ellipticity (minor/major) | {g['ellipticity_max']:.4f} |",
         f"| largest direction error | {g['direction_error_max_deg']:.3f} deg |",
         "",
-        "Paper: *the trajectory of the sifting surface is steady and rectilinear*. The ellipticity stays "
-        f"{'below 0.1, so the paths are nearly straight lines' if g['ellipticity_max'] < 0.1 else 'above 0.1: the paths are visibly elliptic'}, and "
-        f"the rotations of the frame make the along amplitude vary by {100 * g['along_spread']:.0f} % across the "
-        f"surface and tilt the paths by up to {g['direction_error_max_deg']:.1f} deg, which is what the optimizer addresses.",
+        "Paper: *the trajectory of the sifting surface is steady and rectilinear*. Here the largest ellipticity is "
+        f"{g['ellipticity_max']:.3g}: "
+        f"{'below 0.1, so the paths are nearly straight lines' if g['ellipticity_max'] < 0.1 else 'above 0.1, so the paths are visibly elliptic, not rectilinear'}. "
+        f"The frame's rotations (a translation moves every point alike) make the along amplitude vary by "
+        f"{100 * g['along_spread']:.3g} % across the surface and turn the paths by up to "
+        f"{g['direction_error_max_deg']:.3g} deg from the excitation direction.",
         "",
         "## Frequency response",
         "",

@@ -1,15 +1,29 @@
-"""The `summary.json` content of an analysis run."""
+"""The `summary.json` content of an analysis run.
+
+The summary is assembled from sections (:data:`SECTIONS`): each is a function of the
+:class:`~vsopt.analysis.pipeline.AnalysisResult` that returns ``{key: (value, method)}``;
+``method`` (a key of :data:`~vsopt.analysis.pipeline.METHODS`, a {field: key} map for a
+block that mixes methods, or None for inputs) lands
+in the summary's ``methods`` table, so every number says what produced it. A new
+quantity is one more section.
+"""
 
 from __future__ import annotations
 
 import platform
+from typing import Callable, Optional
 
 import casadi
 import numpy as np
 
 from .. import __version__
-from ..analysis.pipeline import AnalysisResult
+from ..analysis.pipeline import METHODS, AnalysisResult
 from ..model.parameters import PARAMETER_UNITS
+from ..reference import reference_applies
+
+#: A method label: one key of METHODS, or {field: key} for a block whose fields come from several.
+Method = Optional[str | dict[str, str]]
+Section = Callable[[AnalysisResult], dict[str, tuple[object, Method]]]
 
 
 def meta(config_hash: str, source: str) -> dict:
@@ -23,54 +37,103 @@ def meta(config_hash: str, source: str) -> dict:
     }
 
 
-def analysis_summary(r: AnalysisResult) -> dict:
-    """Every number the report shows, SI units (m, rad, Hz, s)."""
-    p = r.params
-    harm_amp = r.harmonic.amplitude_dict()
-    out = {
-        "name": r.loaded.name,
-        "model": r.loaded.config.model.model_dump(),
-        "parameters": p.as_dict(),
-        "parameter_units": dict(PARAMETER_UNITS),
-        "coupling_point": dict(zip(("x5", "y5", "z5"), p.coupling_point)),
-        "excitation": {
-            "force_amplitude_N": p.force_amplitude,
-            "frequency_hz": p.omega / (2 * np.pi),
-            "direction": [float(np.sin(p.beta)), float(np.cos(p.beta)), 0.0],
-        },
-        "natural_frequencies_hz": r.modal.natural_frequencies_hz,
-        "damped_frequencies_hz": r.modal.damped_frequencies_hz,
-        "damping_ratios": r.modal.damping_ratios,
-        "modes": [m.as_dict() for m in r.modal.modes],
-        "resonance_margin": resonance_margin(r.modal.natural_frequencies_hz, p.omega / (2 * np.pi)),
-        "steady_amplitude_harmonic": harm_amp,
-        "sieve_harmonic": r.sieve_harmonic.as_dict(),
-    }
-    if r.free_spectrum is not None:
-        out["spectrum_peaks_hz"] = {
-            "free": r.free_spectrum.all_peaks_hz(),
-            "forced": r.forced_spectrum.all_peaks_hz() if r.forced_spectrum is not None else [],
-            "free_by_coordinate": {c: [f for f, _ in pk] for c, pk in r.free_spectrum.peaks.items()},
-        }
-        out["free_peaks_vs_modal"] = r.free_peaks_vs_modal
-    if r.steady_amplitude is not None:
-        out["steady_amplitude"] = r.steady_amplitude
-        out["sieve"] = r.sieve.as_dict()
-        out["harmonic_vs_simulation"] = {
-            "steady_amplitude_rel_diff": {
-                k: abs(r.steady_amplitude[k] - v) / v if v > 0 else None for k, v in harm_amp.items()
-            },
-            "sieve_along_mean_rel_diff": abs(r.sieve.aggregates["along_mean"] / r.sieve_harmonic.aggregates["along_mean"] - 1),
-        }
-    else:
-        out["steady_amplitude"] = harm_amp
-        out["sieve"] = r.sieve_harmonic.as_dict()
-    out["meta"] = meta(r.loaded.hash, r.loaded.source)
-    return out
-
-
 def resonance_margin(natural_hz, excitation_hz: float) -> dict:
     """Relative distance |f_n - f| / f of the nearest natural frequency to the excitation."""
     rel = np.abs(np.asarray(natural_hz) - excitation_hz) / excitation_hz
     k = int(np.argmin(rel))
     return {"nearest_mode_hz": float(natural_hz[k]), "relative": float(rel[k])}
+
+
+def _inputs(r: AnalysisResult) -> dict:
+    p = r.params
+    return {
+        "name": (r.loaded.name, None),
+        "model": (r.loaded.config.model.model_dump(), None),
+        "parameters": (p.as_dict(), None),
+        "parameter_units": (dict(PARAMETER_UNITS), None),
+        "coupling_point": (dict(zip(("x5", "y5", "z5"), p.coupling_point)), None),
+        "excitation": ({
+            "force_amplitude_N": p.force_amplitude,
+            "frequency_hz": p.omega / (2 * np.pi),
+            "direction": [float(np.sin(p.beta)), float(np.cos(p.beta)), 0.0],
+        }, None),
+        "reference_applies": (reference_applies(p.as_dict()), None),
+    }
+
+
+def _modal(r: AnalysisResult) -> dict:
+    m = r.modal
+    return {
+        "natural_frequencies_hz": (m.natural_frequencies_hz, "modal"),
+        "damped_frequencies_hz": (m.damped_frequencies_hz, "modal"),
+        "damping_ratios": (m.damping_ratios, "modal"),
+        "modes": ([mode.as_dict() for mode in m.modes], "modal"),
+        "resonance_margin": (resonance_margin(m.natural_frequencies_hz, r.params.omega / (2 * np.pi)), "modal"),
+    }
+
+
+def _steady(r: AnalysisResult) -> dict:
+    harm_amp = r.harmonic.amplitude_dict()
+    amp, sieve = r.steady()
+    out = {
+        "steady_amplitude_harmonic": (harm_amp, "harmonic"),
+        "sieve_harmonic": (r.sieve_harmonic.as_dict(), "harmonic"),
+        "steady_amplitude": (amp, r.steady_method),
+        "sieve": (sieve.as_dict(), r.steady_method),
+        "dominant_coordinates": (r.dominant_coordinates(), r.steady_method),
+    }
+    if r.steady_amplitude is not None:
+        out["harmonic_vs_simulation"] = ({
+            "steady_amplitude_rel_diff": {
+                k: abs(r.steady_amplitude[k] - v) / v if v > 0 else None for k, v in harm_amp.items()
+            },
+            "sieve_along_mean_rel_diff": abs(r.sieve.aggregates["along_mean"] / r.sieve_harmonic.aggregates["along_mean"] - 1),
+        }, "simulated")
+    return out
+
+
+def _spectra(r: AnalysisResult) -> dict:
+    out = {}
+    if r.free_spectrum is not None or r.forced_spectrum is not None:
+        out["spectrum_peaks_hz"] = ({
+            "free": r.free_spectrum.all_peaks_hz() if r.free_spectrum is not None else [],
+            "forced": r.forced_spectrum.all_peaks_hz() if r.forced_spectrum is not None else [],
+            "free_by_coordinate": {c: [f for f, _ in pk] for c, pk in r.free_spectrum.peaks.items()}
+            if r.free_spectrum is not None else {},
+        }, "fft")
+        out["spectrum_windows"] = ({
+            name: {"window": s.window, "resolution_hz": s.resolution_hz, "record": s.record}
+            for name, s in (("free", r.free_spectrum), ("forced", r.forced_spectrum)) if s is not None
+        }, None)
+    if r.free_peaks_vs_modal is not None:
+        out["free_peaks_vs_modal"] = (r.free_peaks_vs_modal, {
+            "mode_hz": "modal", "damped_hz": "modal", "damping_ratio": "modal", "excited": "modal",
+            "peak_hz": "fft", "coordinate": "fft", "difference_hz": "fft",
+            "pencil_hz": "matrix pencil", "pencil_damping_ratio": "matrix pencil", "pencil_difference_hz": "matrix pencil",
+        })
+        out["free_decay_modes"] = (r.free_decay, "matrix pencil")
+    line = r.drive_line()
+    if line is not None:
+        out["spectrum_drive_amplitude"] = (line, "fft")
+    return out
+
+
+#: The summary's sections, in order.
+SECTIONS: tuple[Section, ...] = (_inputs, _modal, _steady, _spectra)
+
+
+def analysis_summary(r: AnalysisResult) -> dict:
+    """Every number the report shows, SI units (m, rad, Hz, s), each labelled with its method in ``methods``."""
+    out: dict = {}
+    methods: dict[str, str | dict[str, str]] = {}
+    for section in SECTIONS:
+        for key, (value, method) in section(r).items():
+            out[key] = value
+            if method is not None:
+                methods[key] = method
+    out["methods"] = methods
+    used = {m for v in methods.values() for m in (v.values() if isinstance(v, dict) else [v])}
+    out["method_descriptions"] = {m: METHODS[m] for m in sorted(used)}
+    out["warnings"] = list(r.warnings)
+    out["meta"] = meta(r.loaded.hash, r.loaded.source)
+    return out
