@@ -79,8 +79,9 @@ class Spectrum:
         k = int(round(frequency_hz / self.resolution_hz))
         return dict(zip(COORDINATES, map(float, self.amplitude[k])))
 
-    def description(self) -> str:
-        return f"{self.record}; {self.window} window, resolution {self.resolution_hz:.4g} Hz"
+    def description(self, sep: str = "; ") -> str:
+        """Which samples, which window, which resolution."""
+        return f"{self.record}{sep}{self.window} window, resolution {self.resolution_hz:.4g} Hz"
 
 
 def spectrum_of(

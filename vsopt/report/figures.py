@@ -59,7 +59,8 @@ def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 8
             if f <= f_max:
                 ax.annotate(f"{f:.2f}", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points")
 
-    return _six_panels(f"{title}\n{spec.description()}", "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
+    title = title + "\n" + spec.description(sep="\n")
+    return _six_panels(title, "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
