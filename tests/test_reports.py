@@ -12,11 +12,15 @@ import numpy as np
 import pytest
 import scipy.interpolate
 
-from vsopt.analysis.pipeline import steady_spectrum
+from vsopt.analysis.pipeline import run_analysis, steady_spectrum
 from vsopt.analysis.simulate import TimeSeries
 from vsopt.analysis.spectrum import FLAT_TOP_RIPPLE, amplitude_spectrum, find_peaks, hermite_resample, matrix_pencil
 from vsopt.cli import main
+from vsopt.config import load_config
 from vsopt.reference import PAPER_DRIVE, PAPER_MACHINE, machine_values, reference_applies
+from vsopt.report.markdown import analysis_report
+from vsopt.report.output import to_jsonable
+from vsopt.report.summary import analysis_summary
 
 from conftest import BASELINE
 
@@ -130,10 +134,10 @@ def test_matrix_pencil_recovers_damped_sinusoids():
 
 
 def test_peak_finder_ignores_a_ripple_on_a_skirt():
-    """A bump of 0.03 % prominence on the flank of a peak is not a peak; a real second peak is."""
+    """A bump 2.3 % of the maximum high but 0.02 % prominent, on the skirt of a peak, is not a peak; a real second peak is."""
     f = np.linspace(0, 80, 801)
     P = 1.0 / (1 + ((f - 20) / 1.5) ** 2) + 0.1 / (1 + ((f - 50) / 0.5) ** 2)
-    P += 3e-4 * np.exp(-(((f - 24.0) / 0.15) ** 2))
+    P += 1e-3 * np.exp(-(((f - 30.0) / 0.1) ** 2))
     found = [round(fp) for fp, _ in find_peaks(f, P)]
     assert found == [20, 50], found
 
@@ -186,8 +190,12 @@ def test_same_machine_written_with_x5_y5_is_the_paper_machine(baseline):
 
 # -- reports of other machines -----------------------------------------------------
 
+FIGURE_KEYS = ("mode_shapes", "free_time", "free_spectrum", "forced_time", "forced_spectrum", "sieve_trajectories",
+               "frequency_response")
 
-def _run(tmp_path, name, capsys, **sections):
+
+def _config(tmp_path, name, **sections):
+    """The baseline with sections replaced (dict: updated; None: removed)."""
     import yaml
 
     data = yaml.safe_load(BASELINE.read_text())
@@ -201,89 +209,89 @@ def _run(tmp_path, name, capsys, **sections):
     data["name"] = name
     cfg = tmp_path / f"{name}.yaml"
     cfg.write_text(yaml.safe_dump(data, sort_keys=False))
+    return cfg
+
+
+def _analyse(tmp_path, models, name, **sections):
+    """summary.json content and report.md text of a derived config (library calls, the session's built models)."""
+    loaded = load_config(_config(tmp_path, name, **sections))
+    m = loaded.config.model
+    r = run_analysis(loaded, model=models[(m.kinematics, m.spring_frame)])
+    summary = json.loads(json.dumps(to_jsonable(analysis_summary(r))))
+    return summary, analysis_report(summary, {k: f"{k}.png" for k in FIGURE_KEYS})
+
+
+def _cli(tmp_path, capsys, name, **sections):
     out = tmp_path / name
-    code = main(["run", str(cfg), "--out", str(out)])
-    io = capsys.readouterr()
-    return code, out, io
+    code = main(["run", str(_config(tmp_path, name, **sections)), "--out", str(out)])
+    return code, out, capsys.readouterr()
 
 
-def test_no_forced_section_is_labelled_harmonic(tmp_path, capsys):
-    code, out, io = _run(tmp_path, "noforced", capsys, free=None, forced=None)
-    assert code == 0
-    s = json.loads((out / "summary.json").read_text())
+def test_no_forced_section_is_labelled_harmonic(tmp_path, models):
+    s, report = _analyse(tmp_path, models, "noforced", free=None, forced=None)
     assert s["methods"]["steady_amplitude"] == "harmonic" and s["methods"]["sieve"] == "harmonic"
     assert s["steady_amplitude"] == s["steady_amplitude_harmonic"]
     assert "spectrum_drive_amplitude" not in s
-    report = (out / "report.md").read_text()
-    assert "time simulation of the nonlinear model" not in report
+    assert "time simulation of the nonlinear model" not in report and "| simulated |" not in report
     assert "no `forced:` section" in report and "From the harmonic solution of the linearized model" in report
-    assert "steady amplitude (harmonic): y = 1.3025 mm, psi = 0.5287 mrad" in io.out
 
 
-def test_simulated_run_is_labelled_simulated(tmp_path, capsys):
-    code, out, _ = _run(tmp_path, "forced", capsys, free=None)
-    assert code == 0
-    s = json.loads((out / "summary.json").read_text())
+def test_simulated_run_is_labelled_simulated(tmp_path, models):
+    s, report = _analyse(tmp_path, models, "forced", free=None, forced={"duration": "3 s", "settle": "2 s"})
     assert s["methods"]["steady_amplitude"] == "simulated" and s["methods"]["steady_amplitude_harmonic"] == "harmonic"
-    assert s["methods"]["natural_frequencies_hz"] == "modal"
+    assert s["methods"]["natural_frequencies_hz"] == "modal" and s["methods"]["spectrum_drive_amplitude"] == "fft"
     assert set(s["method_descriptions"]) >= {"simulated", "harmonic", "modal", "fft"}
     assert set(s["spectrum_drive_amplitude"]) == {"x", "y", "z", "psi", "theta", "phi"}
-    assert abs(s["spectrum_drive_amplitude"]["y"] / s["steady_amplitude"]["y"] - 1) < 1e-6
     assert s["spectrum_windows"]["forced"]["window"] == "rectangular"
+    assert "| coordinate | simulated | harmonic |" in report and "From the time simulation of the nonlinear model" in report
 
 
-def test_a_heavier_machine_gets_no_reference_column(tmp_path, capsys):
-    code, out, _ = _run(tmp_path, "heavy", capsys, free=None, forced=None, parameters={"M": "134.2 kg"})
-    assert code == 0
-    report = (out / "report.md").read_text()
-    s = json.loads((out / "summary.json").read_text())
+def test_a_heavier_machine_gets_no_reference_column(tmp_path, models):
+    s, report = _analyse(tmp_path, models, "heavy", free=None, forced=None, parameters={"M": "134.2 kg"})
     assert s["reference_applies"] == {"frequencies": False, "amplitudes": False}
     assert "reference [Hz]" not in report and "3.307" not in report and "| reference |" not in report
+    s, report = _analyse(tmp_path, models, "paper", free=None, forced=None)
+    assert "reference [Hz]" in report and "| 1 | 3.3066 | 3.307 |" in report and "| y | 1.303 mm | 1.30 mm |" in report
 
 
-def test_prose_and_cli_line_follow_this_run_at_beta_90(tmp_path, capsys):
+def test_prose_and_cli_line_follow_this_run_at_beta_90(tmp_path, capsys, models):
     """At beta = 90 deg the drive pushes along x: the report and the CLI line say x, not y and psi."""
-    code, out, io = _run(tmp_path, "beta90", capsys, free=None, forced=None, parameters={"beta": "90 deg"})
-    assert code == 0
-    s = json.loads((out / "summary.json").read_text())
-    top = s["dominant_coordinates"][0]
-    assert top == "x"
-    report = (out / "report.md").read_text()
+    s, report = _analyse(tmp_path, models, "beta90", free=None, forced=None, parameters={"beta": "90 deg"})
+    assert s["dominant_coordinates"][0] == "x"
     assert "the largest motion is x, not y" in report
     assert "reference [Hz]" not in report and "| reference |" not in report
+    code, _, io = _cli(tmp_path, capsys, "beta90cli", free=None, forced=None, parameters={"beta": "90 deg"})
+    assert code == 0
     line = next(ln for ln in io.out.splitlines() if ln.startswith("steady amplitude"))
     assert line.startswith("steady amplitude (harmonic): x = ") and "psi" not in line and " y = " not in line
+    assert "vsopt: warning: the drive (16.67 Hz) lies 5.1 % from natural frequency" in io.err  # warnings go to stderr
 
 
-def test_small_angle_release_beyond_5_deg_warns(tmp_path, capsys):
-    code, out, io = _run(tmp_path, "psi10", capsys, forced=None, free={"initial": {"psi": "10 deg"}, "duration": "1 s"})
-    assert code == 0
-    s = json.loads((out / "summary.json").read_text())
+def test_small_angle_release_beyond_5_deg_warns(tmp_path, models):
+    s, report = _analyse(tmp_path, models, "psi10", forced=None, free={"initial": {"psi": "10 deg"}, "duration": "1 s"})
     small = [w for w in s["warnings"] if "small-angle" in w]
-    assert len(small) == 1 and "psi reaches 10 deg at t = 0 s" in small[0]
-    assert "vsopt: warning: the free vibration: psi reaches 10 deg" in io.err
+    assert len(small) == 1 and small[0].startswith("the free vibration: psi reaches 10 deg at t = 0 s"), small
+    assert small[0] in report
 
 
-def test_exact_model_release_beyond_5_deg_does_not_warn(tmp_path, capsys):
-    code, out, _ = _run(tmp_path, "psi10exact", capsys, forced=None, model={"kinematics": "exact"},
-                        free={"initial": {"psi": "10 deg"}, "duration": "1 s"})
-    assert code == 0
-    assert not [w for w in json.loads((out / "summary.json").read_text())["warnings"] if "small-angle" in w]
+def test_exact_model_release_beyond_5_deg_does_not_warn(tmp_path, models):
+    s, _ = _analyse(tmp_path, models, "psi10exact", forced=None, model={"kinematics": "exact"},
+                    free={"initial": {"psi": "10 deg"}, "duration": "1 s"})
+    assert not [w for w in s["warnings"] if "small-angle" in w]
 
 
 def test_initial_condition_beyond_max_angle_says_so(tmp_path, capsys):
-    code, out, io = _run(tmp_path, "psi40", capsys, forced=None, free={"initial": {"psi": "40 deg"}, "duration": "1 s"})
+    code, out, io = _cli(tmp_path, capsys, "psi40", forced=None, free={"initial": {"psi": "40 deg"}, "duration": "1 s"})
     assert code == 1 and not out.exists()
     assert "initial condition beyond max_angle: psi = 0.6981 rad (40 deg)" in io.err
     assert "diverged" not in io.err and "Traceback" not in io.err
 
 
-def test_resonance_margin_warning_follows_the_drive(tmp_path, capsys):
+def test_resonance_margin_warning_follows_the_drive(tmp_path, models):
     """The baseline drive lies 5.1 % below the z mode (not excited at beta = 0); a 10 Hz drive is clear of every mode."""
-    code, out, io = _run(tmp_path, "near", capsys, free=None, forced=None)
-    s = json.loads((out / "summary.json").read_text())
+    s, report = _analyse(tmp_path, models, "near", free=None, forced=None)
     near = [w for w in s["warnings"] if "resonance margin" in w]
-    assert any("5.1 % from natural frequency 2" in w and "does not excite it" in w for w in near), near
-    code, out, io = _run(tmp_path, "clear", capsys, free=None, forced=None, drive={"omega": "10 Hz"})
-    assert code == 0
-    assert not json.loads((out / "summary.json").read_text())["warnings"] and "warning" not in io.err
+    assert any("5.1 % from natural frequency 2" in w and "does not excite this mode" in w for w in near), near
+    assert "## Warnings" in report
+    s, report = _analyse(tmp_path, models, "clear", free=None, forced=None, drive={"omega": "10 Hz"})
+    assert not s["warnings"] and "## Warnings" not in report

@@ -14,6 +14,9 @@ from .modal import ModalResult
 
 ANGLES = COORDINATES[3:]
 
+#: A modal force below this fraction of the largest is rounding of an exact zero (a symmetry).
+NOT_EXCITED = 1e-9
+
 
 def small_angle_warnings(kinematics: str, motions: dict[str, tuple[np.ndarray, np.ndarray]]) -> list[str]:
     """The small-angle model (eq. 6-8) beyond the paper's +-5 deg.
@@ -47,8 +50,8 @@ def resonance_warnings(modal: ModalResult, omega: float, force: np.ndarray, marg
         if rel < margin:
             out.append(
                 f"the drive ({fe:.4g} Hz) lies {100 * rel:.1f} % from natural frequency {i + 1} ({mode.frequency_hz:.4g} Hz, "
-                f"{', '.join(mode.dominant)}), within the resonance margin of {100 * margin:.0f} %; the drive's modal force on "
-                f"this mode is {share[i]:.2g} of the largest"
-                + (" (the drive does not excite it)" if share[i] < 1e-9 else "")
+                f"{', '.join(mode.dominant)}), within the resonance margin of {100 * margin:.0f} %; "
+                + ("the drive does not excite this mode (its modal force vanishes)" if share[i] < NOT_EXCITED else
+                   f"the drive's modal force on this mode is {share[i]:.2g} of the largest")
             )
     return out
