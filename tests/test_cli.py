@@ -14,7 +14,8 @@ from conftest import BASELINE, ROOT
 
 SUMMARY_KEYS = {
     "parameters", "natural_frequencies_hz", "damped_frequencies_hz", "damping_ratios", "modes",
-    "spectrum_peaks_hz", "steady_amplitude", "sieve", "meta",
+    "spectrum_peaks_hz", "steady_amplitude", "sieve", "meta", "methods", "warnings", "spectrum_drive_amplitude",
+    "free_decay_modes", "dominant_coordinates",
 }
 SIEVE_KEYS = {"along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg"}
 FIGURES = ["free_time.png", "free_spectrum.png", "forced_time.png", "forced_spectrum.png", "sieve_trajectories.png",
@@ -38,6 +39,7 @@ def test_run_writes_summary(run_dir):
     assert SIEVE_KEYS <= set(s["sieve"])
     assert {"vsopt", "casadi", "numpy", "config_hash"} <= set(s["meta"])
     assert abs(s["steady_amplitude"]["y"] - 1.30e-3) < 0.005e-3
+    assert s["methods"]["steady_amplitude"] == "simulated" and s["dominant_coordinates"] == ["y", "psi"]
     assert all(len(m["dominant"]) >= 1 for m in s["modes"])
 
 
