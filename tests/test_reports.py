@@ -120,7 +120,7 @@ def test_hermite_resample_is_exact_for_quintics_and_matches_scipy():
 
 
 def test_matrix_pencil_recovers_damped_sinusoids():
-    """Three damped modes in two channels (one of them weak, one channel missing a mode): exact frequencies and damping."""
+    """Three damped modes in two channels (one weak, one channel missing a mode): exact frequencies and damping."""
     f = np.array([3.3, 19.4, 41.3])
     zeta = np.array([0.13, 0.07, 0.04])
     wn = 2 * np.pi * f / np.sqrt(1 - zeta**2)
@@ -134,7 +134,7 @@ def test_matrix_pencil_recovers_damped_sinusoids():
 
 
 def test_peak_finder_ignores_a_ripple_on_a_skirt():
-    """A bump 2.3 % of the maximum high but 0.02 % prominent, on the skirt of a peak, is not a peak; a real second peak is."""
+    """A bump 2.3 % of the maximum high but 0.02 % prominent, on a peak's skirt, is no peak; a real second peak is."""
     f = np.linspace(0, 80, 801)
     P = 1.0 / (1 + ((f - 20) / 1.5) ** 2) + 0.1 / (1 + ((f - 50) / 0.5) ** 2)
     P += 1e-3 * np.exp(-(((f - 30.0) / 0.1) ** 2))
@@ -151,7 +151,7 @@ def test_baseline_forced_spectrum_drive_line_is_the_steady_amplitude(baseline_re
     line = r.drive_line()
     for c in ("y", "psi", "phi"):
         rel = abs(line[c] / r.steady_amplitude[c] - 1)
-        assert rel < 1e-6, f"{c}: spectrum line {line[c]:.9e} vs steady amplitude {r.steady_amplitude[c]:.9e} ({rel:.1e})"
+        assert rel < 1e-6, f"{c}: spectrum line {line[c]:.9e} vs steady {r.steady_amplitude[c]:.9e} ({rel:.1e})"
 
 
 def test_baseline_free_phi_spectrum_has_no_ripple_peak(baseline_result):
@@ -160,7 +160,9 @@ def test_baseline_free_phi_spectrum_has_no_ripple_peak(baseline_result):
 
 
 def test_matrix_pencil_of_the_free_decay_recovers_the_modal_damped_frequencies(baseline_result):
-    """Nonlinear terms shift a frequency by O(angle^2) relative (largest angle 5.8e-3 rad: 3.4e-5); the FFT misses by 0.8 %."""
+    """Nonlinear terms shift a frequency by O(angle^2) relative (largest angle 5.8e-3 rad: 3.4e-5).
+
+    The FFT peaks miss by up to 0.8 % (a short, strongly damped record)."""
     r = baseline_result
     angle = np.abs(r.free.q[:, 3:]).max()
     rows = [row for row in r.free_peaks_vs_modal if row["excited"]]
@@ -243,7 +245,8 @@ def test_simulated_run_is_labelled_simulated(tmp_path, models):
     assert set(s["method_descriptions"]) >= {"simulated", "harmonic", "modal", "fft"}
     assert set(s["spectrum_drive_amplitude"]) == {"x", "y", "z", "psi", "theta", "phi"}
     assert s["spectrum_windows"]["forced"]["window"] == "rectangular"
-    assert "| coordinate | simulated | harmonic |" in report and "From the time simulation of the nonlinear model" in report
+    assert "| coordinate | simulated | harmonic |" in report
+    assert "From the time simulation of the nonlinear model" in report
 
 
 def test_a_heavier_machine_gets_no_reference_column(tmp_path, models):
@@ -288,7 +291,7 @@ def test_initial_condition_beyond_max_angle_says_so(tmp_path, capsys):
 
 
 def test_resonance_margin_warning_follows_the_drive(tmp_path, models):
-    """The baseline drive lies 5.1 % below the z mode (not excited at beta = 0); a 10 Hz drive is clear of every mode."""
+    """The baseline drive lies 5.1 % below the z mode (not excited at beta = 0); a 10 Hz drive clears every mode."""
     s, report = _analyse(tmp_path, models, "near", free=None, forced=None)
     near = [w for w in s["warnings"] if "resonance margin" in w]
     assert any("5.1 % from natural frequency 2" in w and "does not excite this mode" in w for w in near), near

@@ -75,9 +75,10 @@ class Spectrum:
         return sorted({round(f, 4) for pk in self.peaks.values() for f, _ in pk})
 
     def line_at(self, frequency_hz: float) -> dict[str, float]:
-        """Each coordinate's amplitude at the bin nearest ``frequency_hz`` (m, rad)."""
+        """Each coordinate's amplitude at the bin nearest ``frequency_hz`` (m, rad); NaN beyond the spectrum."""
         k = int(round(frequency_hz / self.resolution_hz))
-        return dict(zip(COORDINATES, map(float, self.amplitude[k])))
+        row = self.amplitude[k] if k < len(self.frequency_hz) else np.full(len(COORDINATES), np.nan)
+        return dict(zip(COORDINATES, map(float, row)))
 
     def description(self, sep: str = "; ") -> str:
         """Which samples, which window, which resolution."""
@@ -124,9 +125,12 @@ def steady_spectrum(steady: TimeSeries, omega: float, length: float) -> Spectrum
         record = (f"{periods} whole drive periods, {t_new[0]:.4g}-{steady.t[-1]:.4g} s, "
                   f"{per_period} samples a period (quintic Hermite resampling of q, dq, ddq)")
         return spectrum_of(TimeSeries(t_new, q, nan, nan), length, "rectangular", record)
-    why = ("under one drive period" if periods < 1 else
-           f"{period / dt:.3g} samples a drive period (< {MIN_SAMPLES_PER_PERIOD})" if period / dt < MIN_SAMPLES_PER_PERIOD
-           else "no accelerations to resample with")
+    if periods < 1:
+        why = "under one drive period"
+    elif period / dt < MIN_SAMPLES_PER_PERIOD:
+        why = f"{period / dt:.3g} samples a drive period (< {MIN_SAMPLES_PER_PERIOD})"
+    else:
+        why = "no accelerations to resample with"
     record = f"steady window {steady.t[0]:.4g}-{steady.t[-1]:.4g} s ({why}: whole periods impossible)"
     return spectrum_of(steady, length, "flat-top", record)
 
@@ -144,7 +148,7 @@ def free_decay_modes(ts: TimeSeries, length: float, highest_hz: float) -> list[d
     dt = float(np.mean(np.diff(ts.t)))
     step = max(1, int(np.floor(1.0 / (PENCIL_SAMPLES_PER_PERIOD * highest_hz * dt))))
     Y = decay_signals(ts, length)[::step][:PENCIL_MAX_SAMPLES]
-    if Y.shape[1] == 0:
+    if Y.shape[1] == 0 or Y.shape[0] < 6:  # nothing moved, or too few samples for a pencil
         return []
     f, zeta = matrix_pencil(Y, step * dt, PENCIL_REL_TOL)
     return [{"frequency_hz": float(a), "damping_ratio": float(b)} for a, b in zip(f, zeta)]
@@ -156,7 +160,9 @@ def excited_modes(modal: ModalResult, x0: np.ndarray) -> np.ndarray:
     return eta >= EXCITED_SHARE * eta.max() if eta.max() > 0 else np.zeros(len(eta), bool)
 
 
-def match_peaks(modal: ModalResult, spectrum: Spectrum, excited: np.ndarray, decay: list[dict] | None = None) -> list[dict]:
+def match_peaks(
+    modal: ModalResult, spectrum: Spectrum, excited: np.ndarray, decay: list[dict] | None = None
+) -> list[dict]:
     """Set each excited mode beside the nearest spectral peak of its dominant coordinates and the nearest
     damped mode of the free decay's matrix-pencil fit (``decay``, from :func:`free_decay_modes`)."""
     rows = []

@@ -128,8 +128,9 @@ class Simulator:
             j = int(np.argmax(angles))
             raise SimulationError(
                 f"initial condition beyond max_angle: {COORDINATES[3 + j]} = {angles[j]:.4g} rad "
-                f"({np.degrees(angles[j]):.3g} deg) at t = 0 exceeds simulation.max_angle = {self.settings.max_angle:.4g} rad "
-                f"({np.degrees(self.settings.max_angle):.3g} deg); start within it, or raise max_angle"
+                f"({np.degrees(angles[j]):.3g} deg) at t = 0 exceeds simulation.max_angle = "
+                f"{self.settings.max_angle:.4g} rad ({np.degrees(self.settings.max_angle):.3g} deg); "
+                "start within it, or raise max_angle"
             )
 
     def _check(self, t: np.ndarray, X: np.ndarray) -> None:

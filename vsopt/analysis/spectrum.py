@@ -35,7 +35,9 @@ def amplitude_spectrum(t: np.ndarray, signal: np.ndarray, window: str = "rectang
     return np.fft.rfftfreq(n, dt), P1
 
 
-def find_peaks(f: np.ndarray, P: np.ndarray, rel_prominence: float = 0.01, max_peaks: int = 8) -> list[tuple[float, float]]:
+def find_peaks(
+    f: np.ndarray, P: np.ndarray, rel_prominence: float = 0.01, max_peaks: int = 8
+) -> list[tuple[float, float]]:
     """Peaks of one spectrum whose prominence is at least ``rel_prominence`` of its maximum (DC excluded).
 
     A ripple on the skirt of a larger peak is high but not prominent, so it is not

@@ -33,8 +33,9 @@ def small_angle_warnings(kinematics: str, motions: dict[str, tuple[np.ndarray, n
         if a[k, j] > SMALL_ANGLE_LIMIT:
             when = "" if np.isnan(t[k]) else f" at t = {t[k]:.4g} s"
             out.append(
-                f"{what}: {ANGLES[j]} reaches {np.degrees(a[k, j]):.3g} deg{when}, beyond the +-{np.degrees(SMALL_ANGLE_LIMIT):.0f} deg "
-                "for which the small-angle model (eq. 6-8) holds (paper, section 3); model.kinematics: exact holds at any angle"
+                f"{what}: {ANGLES[j]} reaches {np.degrees(a[k, j]):.3g} deg{when}, beyond the "
+                f"+-{np.degrees(SMALL_ANGLE_LIMIT):.0f} deg for which the small-angle model (eq. 6-8) holds "
+                "(paper, section 3); model.kinematics: exact holds at any angle"
             )
     return out
 
@@ -49,8 +50,8 @@ def resonance_warnings(modal: ModalResult, omega: float, force: np.ndarray, marg
         rel = abs(mode.frequency_hz - fe) / fe
         if rel < margin:
             out.append(
-                f"the drive ({fe:.4g} Hz) lies {100 * rel:.1f} % from natural frequency {i + 1} ({mode.frequency_hz:.4g} Hz, "
-                f"{', '.join(mode.dominant)}), within the resonance margin of {100 * margin:.0f} %; "
+                f"the drive ({fe:.4g} Hz) lies {100 * rel:.1f} % from natural frequency {i + 1} "
+                f"({mode.frequency_hz:.4g} Hz, {', '.join(mode.dominant)}), within the resonance margin of {100 * margin:.0f} %; "
                 + ("the drive does not excite this mode (its modal force vanishes)" if share[i] < NOT_EXCITED else
                    f"the drive's modal force on this mode is {share[i]:.2g} of the largest")
             )

@@ -139,6 +139,7 @@ def analysis_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
     if r.forced is not None:
         figs["forced_time"] = time_histories(r.forced, "forced vibration (paper fig. 10)", folder / "forced_time.png")
         figs["forced_spectrum"] = spectra(
-            r.forced_spectrum, fn, "forced vibration spectrum of the steady motion (paper fig. 11)", folder / "forced_spectrum.png"
+            r.forced_spectrum, fn, "forced vibration spectrum of the steady motion (paper fig. 11)",
+            folder / "forced_spectrum.png",
         )
     return figs

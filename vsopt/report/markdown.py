@@ -40,8 +40,9 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
     lines += [
         "## Natural frequencies",
         "",
-        f"By {METHODS['modal']}" + (" (the reference is the paper's, for its machine at beta = 0)." if ref_f else
-                                    "; the paper's reference values are for its own machine, not this one, and are not shown."),
+        f"By {METHODS['modal']}"
+        + (" (the reference is the paper's, for its machine at beta = 0)." if ref_f
+           else "; the paper's reference values are for its own machine, not this one, and are not shown."),
         "",
         "| mode | undamped [Hz] |" + (" reference [Hz] |" if ref_f else "") + " damped [Hz] | damping ratio | dominant |",
         "|---|---|" + ("---|" if ref_f else "") + "---|---|---|",
@@ -85,8 +86,8 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
                      "yes" if row["excited"] else "no"]
             cells += ([f"{row['peak_hz']:.3f}", row["coordinate"], f"{row['difference_hz']:+.3f}"] if "peak_hz" in row
                       else ["-"] * 3)
-            cells += ([f"{row['pencil_hz']:.5f}", f"{row['pencil_difference_hz']:+.2e}", f"{row['pencil_damping_ratio']:.5f}"]
-                      if "pencil_hz" in row else ["-"] * 3)
+            pencil = ("pencil_hz", ".5f"), ("pencil_difference_hz", "+.2e"), ("pencil_damping_ratio", ".5f")
+            cells += [format(row[k], fmt) for k, fmt in pencil] if "pencil_hz" in row else ["-"] * 3
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
     method = s["methods"]["steady_amplitude"]
@@ -94,6 +95,7 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
     harm = s["steady_amplitude_harmonic"]
     simulated = method == "simulated"
     ref_a = s["reference_applies"]["amplitudes"]
+    top = s["dominant_coordinates"][0] if s["dominant_coordinates"] else "y"
     if simulated:
         w = s["spectrum_windows"]["forced"]
         line = s["spectrum_drive_amplitude"]
@@ -105,8 +107,9 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
             f"![forced spectrum]({figures['forced_spectrum']})",
             "",
             f"Spectrum of the steady motion: {w['record']}, {w['window']} window, resolution {w['resolution_hz']:.4g} Hz. "
-            f"Its line at the drive reads y = {_fmt(line['y'] * SCALE, 7)} mm against the steady amplitude "
-            f"{_fmt(amp['y'] * SCALE, 7)} mm ({_rel(line['y'], amp['y'])}).",
+            + (f"Its line at the drive reads {top} = {_fmt(line[top] * SCALE, 7)} {DISPLAY_UNIT[top]} against the steady "
+               f"amplitude {_fmt(amp[top] * SCALE, 7)} {DISPLAY_UNIT[top]} ({_rel(line[top], amp[top])})."
+               if line[top] is not None else "The drive lies above the spectrum's highest frequency."),
             "",
             "Steady amplitude (first harmonic) of each coordinate: the time simulation of the nonlinear model after the "
             "transient (least-squares fit over the steady window), and the harmonic solution of the linearized model:",
@@ -131,18 +134,18 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
             cells.append(" ".join(STEADY_AMPLITUDE[c]) if c in STEADY_AMPLITUDE else "-")
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
     if not ref_a:
-        lines += ["", "The paper's reference amplitudes are for its own machine and drive, not this one, and are not shown."]
+        lines += ["", "The paper's reference amplitudes are for its own machine and drive, not this one: not shown."]
     params = Parameters.from_mapping(p)
     size = motion_at_springs(amp, params)
     order = sorted(size, key=size.get, reverse=True)
-    top, second = order[0], order[1]
+    largest, second = order[0], order[1]
     length = max(p["y1"], p["z1"])
-    verdict = "as the paper finds" if top == "y" else "not y, as the paper finds for its machine"
+    verdict = "as the paper finds" if largest == "y" else "not y, as the paper finds for its machine"
     lines += [
         "",
         f"Paper: *considerable forced oscillations are available only by GC y*. Here ({method}) the largest motion is "
-        f"{top}, {verdict}; next is {second}, whose motion at the spring attachments (rotations times "
-        f"max(y1, z1) = {length:g} m) is {_ratio(size[second], size[top])} of it. Coordinates moving at least "
+        f"{largest}, {verdict}; next is {second}, whose motion at the spring attachments (rotations times "
+        f"max(y1, z1) = {length:g} m) is {_ratio(size[second], size[largest])} of it. Coordinates moving at least "
         f"{100 * DOMINANT_MOTION:.0f} % of the largest: {', '.join(s['dominant_coordinates'])}.",
         "",
         "## Sifting surface",
@@ -164,8 +167,9 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "",
         "Paper: *the trajectory of the sifting surface is steady and rectilinear*. Here the largest ellipticity is "
         f"{g['ellipticity_max']:.3g}: "
-        f"{'below 0.1, so the paths are nearly straight lines' if g['ellipticity_max'] < 0.1 else 'above 0.1, so the paths are visibly elliptic, not rectilinear'}. "
-        f"The frame's rotations (a translation moves every point alike) make the along amplitude vary by "
+        + ("below 0.1, so the paths are nearly straight lines. " if g["ellipticity_max"] < 0.1
+           else "above 0.1, so the paths are visibly elliptic, not rectilinear. ")
+        + "The frame's rotations (a translation moves every point alike) make the along amplitude vary by "
         f"{100 * g['along_spread']:.3g} % across the surface and turn the paths by up to "
         f"{g['direction_error_max_deg']:.3g} deg from the excitation direction.",
         "",

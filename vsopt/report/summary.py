@@ -109,7 +109,8 @@ def _spectra(r: AnalysisResult) -> dict:
         out["free_peaks_vs_modal"] = (r.free_peaks_vs_modal, {
             "mode_hz": "modal", "damped_hz": "modal", "damping_ratio": "modal", "excited": "modal",
             "peak_hz": "fft", "coordinate": "fft", "difference_hz": "fft",
-            "pencil_hz": "matrix pencil", "pencil_damping_ratio": "matrix pencil", "pencil_difference_hz": "matrix pencil",
+            "pencil_hz": "matrix pencil", "pencil_damping_ratio": "matrix pencil",
+            "pencil_difference_hz": "matrix pencil",
         })
         out["free_decay_modes"] = (r.free_decay, "matrix pencil")
     line = r.drive_line()
