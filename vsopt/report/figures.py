@@ -122,7 +122,7 @@ def frequency_response(r: AnalysisResult, path: Path) -> str:
         ax.set_ylim(bottom=max(ax.get_ylim()[1] * 1e-8, 1e-9))
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3, which="both")
-    fig.suptitle("frequency response, unbalance drive F = m_d e ω² (dashed: natural frequencies)")
+    fig.suptitle("frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)")
     return save_figure(fig, path)
 
 

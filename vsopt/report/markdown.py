@@ -175,6 +175,8 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "",
         "## Frequency response",
         "",
+        f"The steady amplitude over a band of drive frequencies, by the {METHODS['harmonic']}.",
+        "",
         f"![frequency response]({figures['frequency_response']})",
         "",
     ]
