@@ -10,6 +10,7 @@ import numpy as np
 from ..config.loader import LoadedConfig
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, ModelVariant, SeparatorModel
+from .foundation import FoundationForces, foundation_from_timeseries, foundation_harmonic
 from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_function, frequency_response, harmonic_response
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
@@ -88,6 +89,8 @@ class AnalysisResult:
     forced_spectrum: Optional[Spectrum] = None
     steady_amplitude: Optional[dict] = None
     sieve: Optional[SieveMetrics] = None
+    foundation: Optional[FoundationForces] = None  # harmonic support forces at the operating point
+    foundation_simulated: Optional[FoundationForces] = None  # the same from the simulated steady state
 
 
 def model_variant(loaded: LoadedConfig) -> ModelVariant:
@@ -141,6 +144,7 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
     modal = modal_analysis(model, params)
     harm = harmonic_response(harmonic_fn, params)
     sieve_h = sieve_from_harmonic(model, harm, params, points)
+    out: dict = {"foundation": foundation_harmonic(model, params)}
     step("frequency response")
     fr = cfg.frequency_response
     frf = frequency_response(harmonic_fn, params, fr.f_min, fr.f_max, fr.points)
@@ -148,7 +152,6 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
     length = max(params.y1, params.z1)
     sim = Simulator(model, integrator_settings(loaded))
     dt = cfg.simulation.output_step
-    out: dict = {}
     if cfg.free is not None:
         step("free vibration")
         x0 = np.zeros(NX)
@@ -169,5 +172,6 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
             forced_spectrum=spectrum_of(forced, length),
             steady_amplitude=steady_amplitudes(steady, params.omega),
             sieve=sieve_from_timeseries(model, steady, params, points),
+            foundation_simulated=foundation_from_timeseries(model, steady, params),
         )
     return AnalysisResult(loaded=loaded, params=params, modal=modal, harmonic=harm, sieve_harmonic=sieve_h, frf=frf, **out)

@@ -6,6 +6,7 @@ import numpy as np
 
 from ..model.parameters import COORDINATES
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
+from .machine_life import foundation_section
 from .units import DISPLAY_UNIT, SCALE
 
 
@@ -118,4 +119,5 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         f"![frequency response]({figures['frequency_response']})",
         "",
     ]
+    lines += foundation_section(s)
     return "\n".join(lines)

@@ -8,6 +8,7 @@ import casadi
 import numpy as np
 
 from .. import __version__
+from ..analysis.foundation import foundation_summary
 from ..analysis.pipeline import AnalysisResult
 from ..model.parameters import PARAMETER_UNITS
 
@@ -65,6 +66,8 @@ def analysis_summary(r: AnalysisResult) -> dict:
     else:
         out["steady_amplitude"] = harm_amp
         out["sieve"] = r.sieve_harmonic.as_dict()
+    if r.foundation is not None:
+        out["foundation"] = foundation_summary(r.foundation, r.modal.natural_frequencies_hz, r.foundation_simulated)
     out["meta"] = meta(r.loaded.hash, r.loaded.source)
     return out
 
