@@ -15,6 +15,8 @@ from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_functi
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
 from .simulate import IntegratorSettings, Simulator, TimeSeries
+from .springs import SpringReport, spring_report
+from .transient import TransientReport, run_transient
 from .spectrum import amplitude_spectrum, find_peaks, harmonic_fit
 
 Progress = Callable[[str], None]
@@ -91,6 +93,8 @@ class AnalysisResult:
     sieve: Optional[SieveMetrics] = None
     foundation: Optional[FoundationForces] = None  # harmonic support forces at the operating point
     foundation_simulated: Optional[FoundationForces] = None  # the same from the simulated steady state
+    transient: Optional[TransientReport] = None  # a transient: section's run
+    springs: Optional[SpringReport] = None  # a springs: section's stress and stiffness checks
 
 
 def model_variant(loaded: LoadedConfig) -> ModelVariant:
@@ -119,7 +123,7 @@ def steady_amplitudes(steady: TimeSeries, omega: float) -> dict[str, float]:
 
 def stage_count(config) -> int:
     """How many progress messages :func:`run_analysis` sends for ``config``."""
-    return 3 + (config.free is not None) + (config.forced is not None)
+    return 3 + (config.free is not None) + (config.forced is not None) + (config.transient is not None)
 
 
 def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: SeparatorModel | None = None) -> AnalysisResult:
@@ -174,4 +178,10 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
             sieve=sieve_from_timeseries(model, steady, params, points),
             foundation_simulated=foundation_from_timeseries(model, steady, params),
         )
+    if cfg.transient is not None:
+        step("transient")
+        out["transient"] = run_transient(model, params, cfg.transient, sim.settings, dt, points,
+                                         modal.natural_frequencies_hz, out["foundation"])
+    if cfg.springs is not None:
+        out["springs"] = spring_report(cfg.springs, params, out["foundation"], out.get("transient"))
     return AnalysisResult(loaded=loaded, params=params, modal=modal, harmonic=harm, sieve_harmonic=sieve_h, frf=frf, **out)

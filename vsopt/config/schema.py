@@ -202,6 +202,8 @@ class Config(Strict):
     frequency_response: FrequencyResponse = Field(default_factory=FrequencyResponse)
     optimize: Optional["Optimize"] = None
     sensitivity: Optional["SensitivitySettings"] = None
+    transient: Optional["TransientSettings"] = None
+    springs: Optional["LeafSprings"] = None
 
     @model_validator(mode="after")
     def _verification_needs_forced(self):
@@ -374,6 +376,111 @@ class SensitivitySettings(Strict):
     def _power_of_two(self):
         if self.samples & (self.samples - 1):
             raise ValueError(f"samples ({self.samples}) must be a power of 2 for Sobol' sequences, e.g. 1024")
+        return self
+
+
+# -- the machine's whole life (issue 12) --------------------------------------------
+
+NonnegativeSpeed = _quantity("rad/s", nonnegative=True)
+Torque = _quantity("N*m", nonnegative=True)
+Pressure = _quantity("Pa", positive=True)
+
+
+class SpeedProfileSettings(Strict):
+    """A prescribed shaft speed: a linear ramp up from rest, down from the steady orbit, or knots."""
+
+    kind: Literal["ramp_up", "ramp_down", "piecewise"] = Field(description="ramp_up, ramp_down or piecewise")
+    ramp: Optional[Duration] = Field(None, description="ramp time (ramp_up, ramp_down), s")
+    speed: Optional[AngularVelocity] = Field(None, description="speed ramped to or from (default drive.omega), rad/s")
+    points: Optional[list[tuple[NonnegativeTime, NonnegativeSpeed]]] = Field(
+        None, description="piecewise: [[t, Omega], ...] from t = 0, times increasing; a start above 0 starts on its steady orbit"
+    )
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.kind == "piecewise":
+            if not self.points or len(self.points) < 2:
+                raise ValueError("a piecewise profile needs points: [[t, Omega], ...] with at least two knots")
+            times = [t for t, _ in self.points]
+            if times[0] != 0 or any(b <= a for a, b in zip(times, times[1:])):
+                raise ValueError(f"piecewise profile times must start at 0 s and increase, got {times}")
+            if self.ramp is not None or self.speed is not None:
+                raise ValueError("a piecewise profile takes points only (no ramp or speed)")
+        else:
+            if self.ramp is None:
+                raise ValueError(f"a {self.kind} profile needs ramp (the ramp time, e.g. 10 s)")
+            if self.points is not None:
+                raise ValueError(f"a {self.kind} profile takes ramp (and speed), not points")
+        return self
+
+
+class MotorSettings(Strict):
+    """A motor whose torque curve drives the shafts; the speed is solved for. ``none``: coast-down on friction."""
+
+    kind: Literal["dc", "induction", "none"] = Field(description="dc (L0 (1 - Omega/Omega_idle)), induction (Kloss) or none")
+    stall_torque: Optional[Torque] = Field(None, description="DC: torque at rest L0, N m")
+    idle_speed: Optional[AngularVelocity] = Field(None, description="DC: no-load speed, rad/s")
+    breakdown_torque: Optional[Torque] = Field(None, description="induction: Kloss breakdown torque, N m")
+    synchronous_speed: Optional[AngularVelocity] = Field(None, description="induction: synchronous speed, rad/s")
+    breakdown_slip: Optional[Annotated[float, Field(gt=0, lt=1)]] = Field(None, description="induction: breakdown slip")
+    inertia: Inertia = Field(description="rotor and shafts referred to the shaft line, kg m^2")
+    friction_torque: Torque = Field(0.0, description="bearing friction, Coulomb part, N m")
+    viscous_friction: _quantity("N*m*s", nonnegative=True) = Field(0.0, description="bearing friction, viscous part, N m s")
+    start: Literal["rest", "steady"] = Field("rest", description="from rest, or from the steady orbit at drive.omega")
+
+    @model_validator(mode="after")
+    def _complete(self):
+        need = {"dc": ("stall_torque", "idle_speed"), "induction": ("breakdown_torque", "synchronous_speed", "breakdown_slip"),
+                "none": ()}[self.kind]
+        missing = [k for k in need if getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"a {self.kind} motor needs {', '.join(missing)}")
+        if self.kind == "none" and self.start == "rest":
+            raise ValueError("a coast-down (motor kind none) starts from the steady orbit: set start: steady")
+        return self
+
+
+class TransientSettings(Strict):
+    """Start-up, run-down or a motor drive with the shaft angle as a state (issue 12, section 1)."""
+
+    duration: Duration = Field(description="simulated time, s")
+    profile: Optional[SpeedProfileSettings] = Field(None, description="a prescribed speed profile")
+    motor: Optional[MotorSettings] = Field(None, description="a motor torque curve (speed solved for)")
+    excitation: Literal["unbalance", "constant"] = Field(
+        "unbalance", description="unbalance m_d e (Omega^2 sin phi - Omega' cos phi), or constant amplitude m_d e omega^2 sin phi"
+    )
+    near_band: Annotated[float, Field(gt=0, lt=0.5)] = Field(
+        0.05, description="the speed counts as near a natural frequency within this fraction of it"
+    )
+
+    @model_validator(mode="after")
+    def _one_drive(self):
+        if (self.profile is None) == (self.motor is None):
+            raise ValueError("a transient: section needs exactly one of profile (a prescribed speed) or motor (a torque curve)")
+        return self
+
+
+class LeafSprings(Strict):
+    """Leaf-spring geometry and material (issue 12, section 3); bending about the thin side gives ky."""
+
+    length: PositiveLength = Field(description="free length of each leaf, m")
+    width: PositiveLength = Field(description="width (along z_sp), m")
+    thickness: PositiveLength = Field(description="thickness (along y_sp, the soft direction), m")
+    youngs_modulus: Pressure = Field(description="Young's modulus, Pa")
+    ends: Literal["fixed-guided", "cantilever"] = Field("fixed-guided", description="end conditions of each leaf")
+    ultimate_strength: Pressure = Field(description="ultimate tensile strength, Pa")
+    endurance_limit: Pressure = Field(description="fatigue endurance limit (fully reversed bending), Pa")
+    mean_stress: _quantity("Pa", nonnegative=True) = Field(0.0, description="static (preload) bending stress, Pa")
+    stiffness_rtol: Annotated[float, Field(gt=0, lt=1)] = Field(
+        0.05, description="beam stiffness vs configured ky, kz: relative difference reported as disagreeing above this"
+    )
+
+    @model_validator(mode="after")
+    def _strengths(self):
+        if self.endurance_limit >= self.ultimate_strength:
+            raise ValueError(f"endurance_limit ({self.endurance_limit:.4g} Pa) must be below ultimate_strength ({self.ultimate_strength:.4g} Pa)")
+        if self.mean_stress >= self.ultimate_strength:
+            raise ValueError("mean_stress must be below ultimate_strength")
         return self
 
 

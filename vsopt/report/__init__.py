@@ -23,6 +23,8 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path) -> Path:
             ts = getattr(result, name)
             if ts is not None:
                 arrays.update(ts.arrays(name))
+        if result.transient is not None:
+            arrays.update(transient_t=result.transient.run.t, transient_x=result.transient.run.x)
         np.savez_compressed(tmp / "timeseries.npz", **arrays)
         figures = analysis_figures(result, tmp)
         (tmp / "report.md").write_text(analysis_report(summary, figures), encoding="utf-8")

@@ -139,4 +139,38 @@ def analysis_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
         figs["forced_spectrum"] = spectra(
             r.forced_spectrum, fn, "forced vibration spectrum (paper fig. 11)", folder / "forced_spectrum.png"
         )
+    if r.transient is not None:
+        figs["transient"] = transient_history(r, folder / "transient.png")
     return figs
+
+
+def transient_history(r: AnalysisResult, path: Path) -> str:
+    """Coordinates, foundation force and shaft speed over a transient, the natural frequencies marked."""
+    tr = r.transient
+    run = tr.run
+    fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True)
+    for i in range(3):
+        axes[0].plot(run.t, run.q[:, i] * SCALE, lw=0.5, label=SYMBOL[COORDINATES[i]])
+    for i in range(3, 6):
+        axes[1].plot(run.t, run.q[:, i] * SCALE, lw=0.5, label=SYMBOL[COORDINATES[i]])
+    axes[2].plot(run.t, tr.foundation_force, lw=0.5, color="C3")
+    axes[2].axhline(tr.steady_foundation_force, color="k", ls=":", lw=0.8, label="steady at the drive speed")
+    f = run.speed / (2 * np.pi)
+    axes[3].plot(run.t, f, color="k", lw=1.0)
+    for fn in r.modal.natural_frequencies_hz:
+        if fn <= 1.1 * max(f.max(), 1e-9):
+            axes[3].axhline(fn, color="0.6", ls="--", lw=0.6)
+            for k in np.nonzero(np.diff(np.sign(f - fn)) != 0)[0]:
+                for ax in axes[:3]:
+                    ax.axvline(run.t[k], color="0.6", ls="--", lw=0.6)
+    axes[0].set_ylabel("translation [mm]")
+    axes[1].set_ylabel("rotation [mrad]")
+    axes[2].set_ylabel("|force on foundation| [N]")
+    axes[3].set_ylabel("shaft speed [Hz]")
+    axes[3].set_xlabel("t [s]  (dashed: natural frequencies and the times the speed crosses them)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    for ax in axes[:3]:
+        ax.legend(fontsize=8, loc="upper right")
+    fig.suptitle(f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N")
+    return save_figure(fig, path)

@@ -6,7 +6,7 @@ import numpy as np
 
 from ..model.parameters import COORDINATES
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
-from .machine_life import foundation_section
+from .machine_life import foundation_section, springs_section, transient_section
 from .units import DISPLAY_UNIT, SCALE
 
 
@@ -120,4 +120,6 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "",
     ]
     lines += foundation_section(s)
+    lines += transient_section(s, figures)
+    lines += springs_section(s)
     return "\n".join(lines)

@@ -68,6 +68,10 @@ def analysis_summary(r: AnalysisResult) -> dict:
         out["sieve"] = r.sieve_harmonic.as_dict()
     if r.foundation is not None:
         out["foundation"] = foundation_summary(r.foundation, r.modal.natural_frequencies_hz, r.foundation_simulated)
+    if r.transient is not None:
+        out["transient"] = r.transient.as_dict(r.loaded.config.transient.duration)
+    if r.springs is not None:
+        out["springs"] = r.springs.as_dict()
     out["meta"] = meta(r.loaded.hash, r.loaded.source)
     return out
 
