@@ -1,0 +1,217 @@
+"""Transients with the shaft angle as a state (issue 12, section 1).
+
+Sources: Lewis, F. M. (1932), "Vibration during acceleration through a critical speed",
+Trans. ASME 54, 253-261: an undamped oscillator swept linearly through resonance at constant
+force amplitude peaks at 1.467 / sqrt(eta) times the static deflection, eta = sweep angular
+acceleration / omega_n^2, asymptotically for small eta. Sommerfeld (1902) / Kononenko (1964):
+a motor of limited power is captured at a resonance where the vibration's mean reaction torque
+exceeds its spare torque, although a faster steady speed exists.
+"""
+
+import casadi as ca
+import numpy as np
+import pytest
+import yaml
+
+from vsopt.analysis.harmonic import build_harmonic_function, frequency_response, harmonic_response
+from vsopt.analysis.pipeline import steady_amplitudes
+from vsopt.analysis.simulate import IntegratorSettings, Simulator, TimeSeries
+from vsopt.analysis.transient import drive_vector, simulate_transient, steady_branches, steady_start
+from vsopt.config import load_config
+from vsopt.errors import ConfigError
+from vsopt.model.separator import NQ, NX
+from vsopt.model.transient import I_ANGLE, I_SPEED, NXT, SpeedProfile, motor_torque, transient_ode
+
+from conftest import BASELINE, ROOT
+
+SETTINGS = IntegratorSettings()
+
+
+def single_mass(params, zeta: float = 0.0):
+    """One mass on springs along y (beta = 0, coupling at O1): k = 4 ky + ky5, no rotation is excited."""
+    base = params.replace(beta=0.0, r_c=0.0, x5=0.0, y5=0.0, z5=0.0, bx=0.0, by=0.0, bz=0.0, bx5=0.0, by5=0.0, bz5=0.0)
+    k = 4 * base.ky + base.ky5
+    c = 2 * zeta * np.sqrt(k * base.M)
+    return base.replace(by=c / 5, by5=c / 5), k, np.sqrt(k / base.M)
+
+
+@pytest.mark.parametrize("eta", [1e-3, 3e-4])
+def test_lewis_passage_through_resonance(model, params, eta):
+    """Peak / static deflection of an undamped linear sweep at constant force -> 1.467 / sqrt(eta) (Lewis 1932)."""
+    base, k, wn = single_mass(params)
+    alpha = eta * wn**2
+    T = 1.6 * wn / alpha  # from rest to 1.6 omega_n: the peak (just past resonance) lies inside
+    p = base.replace(omega=wn)  # constant amplitude m_d e omega_n^2
+    run = simulate_transient(model, p, SpeedProfile((0.0, T), (0.0, alpha * T)), T, 2e-3, SETTINGS, np.zeros(NXT),
+                             excitation="constant")
+    ratio = np.abs(run.q[:, 1]).max() / (p.force_amplitude / k)
+    expected = 1.467 / np.sqrt(eta)
+    assert ratio == pytest.approx(expected, rel=0.03), f"peak/static at eta={eta}: {ratio:.2f} vs Lewis {expected:.2f}"
+    # only the second-order terms of the nonlinear model move anything else
+    assert np.abs(run.q[:, [0, 2, 3, 4, 5]]).max() < 1e-6 * np.abs(run.q[:, 1]).max(), "the single mass moves along y"
+
+
+@pytest.mark.parametrize("kinematics", ["small_angle", "exact"])
+def test_constant_speed_reproduces_the_steady_state(models, params, kinematics):
+    """A constant profile is eq. (14) exactly: the same motion as today's forced simulation, 1.3025 mm, 0.5287 mrad."""
+    model = models[(kinematics, "corrected")]
+    run = simulate_transient(model, params, SpeedProfile((0.0, 10.0), (params.omega, params.omega)), 10.0, 1e-3,
+                             SETTINGS, np.zeros(NXT))
+    forced = Simulator(model, SETTINGS).run(params, 10.0, 1e-3, accelerations=False)
+    err = np.abs(run.q - forced.q).max() / np.abs(forced.q[:, 1]).max()
+    assert err < 1e-6, f"{kinematics}: constant-speed transient vs forced simulation differ by {err:.1e} of |y|"
+    keep = run.t >= 6.0 - 1e-12
+    amp = steady_amplitudes(TimeSeries(run.t[keep], run.q[keep], run.x[keep, NQ:NX], run.x[keep, NQ:NX]), params.omega)
+    assert round(amp["y"] * 1e3, 4) == 1.3025, "steady y amplitude (README: 1.3025 mm)"
+    assert round(amp["psi"] * 1e3, 4) == 0.5287, "steady psi amplitude (README: 0.5287 mrad)"
+    assert run.x[-1, I_ANGLE] == pytest.approx(params.omega * 10.0, rel=1e-9), "shaft angle = omega t"
+
+
+@pytest.mark.parametrize("kinematics", ["small_angle", "exact"])
+def test_unbalance_force_has_the_acceleration_term(models, params, kinematics):
+    """At rest the frame feels m_d e (Omega^2 sin phi - Omega' cos phi) along n: M y'' = F (beta = 0)."""
+    model = models[(kinematics, "corrected")]
+    profile = SpeedProfile((0.0, 2.0), (0.0, 80.0))  # Omega' = 40 rad/s^2
+    f = transient_ode(model, profile, "unbalance")
+    x = np.zeros(NXT)
+    for phi, W in ((0.3, 20.0), (2.0, 55.0), (4.0, 0.0)):
+        x[I_ANGLE], x[I_SPEED] = phi, W
+        dx = np.array(f(x, 1.0, params.vector(), drive_vector(None))).ravel()
+        F = params.m_d * params.e * (W**2 * np.sin(phi) - 40.0 * np.cos(phi))
+        assert params.M * dx[NQ + 1] == pytest.approx(F, rel=1e-12), f"force at phi={phi}, Omega={W}"
+        assert dx[I_SPEED] == pytest.approx(40.0), "the prescribed acceleration"
+
+
+def test_slow_rundown_approaches_the_steady_resonance_from_below(model, params):
+    """A damped run-down under the unbalance: slower ramps peak higher, all below the steady resonance peak.
+
+    With zero damping the steady resonance amplitude is unbounded and the peak grows as 1/sqrt(eta)
+    without limit (the Lewis test above), so the approach from below is checked at zeta = 0.05.
+    """
+    base, k, wn = single_mass(params, zeta=0.05)
+    top = base.replace(omega=2 * wn)
+    frf = frequency_response(build_harmonic_function(model), top, 0.5 * wn / (2 * np.pi), 1.5 * wn / (2 * np.pi), 20001)
+    steady_peak = frf.amplitude[:, 1].max()
+    x0 = steady_start(harmonic_response(build_harmonic_function(model), top))
+    ratios = []
+    for T in (10.0, 40.0, 160.0):
+        run = simulate_transient(model, top, SpeedProfile((0.0, T), (2 * wn, 0.0)), T, 2e-3, SETTINGS, x0)
+        ratios.append(np.abs(run.q[:, 1]).max() / steady_peak)
+    assert all(a < b for a, b in zip(ratios, ratios[1:])), f"peaks do not grow as the ramp slows: {ratios}"
+    assert ratios[-1] < 1.0, f"a run-down overshoots the steady resonance amplitude: {ratios}"
+    assert ratios[-1] > 0.95, f"the slowest run-down stays far below the steady resonance: {ratios}"
+
+
+@pytest.mark.parametrize("kind", ["dc", "induction"])
+def test_motor_power_balance(model, params, kind):
+    """d/dt(T + Pi + J Omega^2 / 2 + m_d e cos(phi) Omega y') = (L - H) Omega - 2 Phi on the single mass.
+
+    The last term of the energy is the unbalance's kinetic coupling to the frame; the balance holds
+    exactly only if the reaction torque is the consistent counterpart of the Omega' force term.
+    """
+    base, _k, _wn = single_mass(params, zeta=0.04)
+    d = drive_vector(_motor(kind))
+    f = transient_ode(model, kind, "unbalance")
+    x = ca.SX.sym("x", NXT)
+    P = ca.DM(base.vector())
+    T, Pi, Phi = model.energy(x[:NX], P)
+    W, phi = x[I_SPEED], x[I_ANGLE]
+    J = float(d[5]) + base.m_d * base.e**2
+    E = T + Pi + 0.5 * J * W**2 + base.m_d * base.e * ca.cos(phi) * W * x[NQ + 1]
+    dE = ca.jtimes(E, x, f(x, 0.0, P, ca.DM(d)))
+    dm = ca.DM(d)
+    from vsopt.model.transient import friction_torque
+
+    rhs = (motor_torque(kind, W, dm) - friction_torque(W, dm)) * W - 2 * Phi
+    check = ca.Function("check", [x], [dE, rhs])
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        xv = np.zeros(NXT)
+        xv[0:3] = rng.normal(scale=2e-3, size=3)
+        xv[NQ : NQ + 3] = rng.normal(scale=0.1, size=3)
+        xv[I_ANGLE], xv[I_SPEED] = rng.uniform(0, 2 * np.pi), rng.uniform(5, 100)
+        got, want = (float(v) for v in check(xv))
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-12), f"{kind}: power balance"
+
+
+def _motor(kind, **kw):
+    from vsopt.config.schema import MotorSettings
+
+    base = {"dc": dict(stall_torque=1.0, idle_speed=110.0), "induction": dict(breakdown_torque=1.0, synchronous_speed=110.0,
+                                                                              breakdown_slip=0.2)}[kind]
+    return MotorSettings(kind=kind, **{"inertia": 0.05, "friction_torque": 0.05, "viscous_friction": 1e-3, **base, **kw})
+
+
+def test_torque_curves():
+    d_dc = ca.DM(drive_vector(_motor("dc")))
+    assert float(motor_torque("dc", 0.0, d_dc)) == 1.0 and float(motor_torque("dc", 110.0, d_dc)) == 0.0
+    d_im = ca.DM(drive_vector(_motor("induction")))
+    assert float(motor_torque("induction", 110.0 * (1 - 0.2), d_im)) == pytest.approx(1.0), "Kloss: breakdown torque at s_k"
+    assert float(motor_torque("induction", 110.0, d_im)) == 0.0, "Kloss: no torque at synchronous speed"
+    s = np.linspace(0.01, 1, 500)
+    L = [float(motor_torque("induction", 110.0 * (1 - si), d_im)) for si in s]
+    assert max(L) == pytest.approx(1.0, rel=1e-4), "Kloss: the breakdown torque is the maximum"
+
+
+@pytest.mark.parametrize("stall, inertia, captured", [(0.4, 0.2, True), (1.5, 0.05, False)], ids=["weak-captured", "strong-passes"])
+def test_sommerfeld_capture(model, params, stall, inertia, captured):
+    """A weak, slowly accelerating DC motor stays at the resonance although a faster stable speed exists;
+    a strong one passes (the passage must also be slow enough for the vibration to build up)."""
+    base, _k, wn = single_mass(params, zeta=0.0357)
+    motor = _motor("dc", stall_torque=stall, inertia=inertia)
+    d = drive_vector(motor)
+    run = simulate_transient(model, base, "dc", 30.0, 2e-3, SETTINGS, np.zeros(NXT), d, label="dc")
+    final = run.speed[run.t >= 27.0].mean()
+    res = steady_branches(model, base.replace(omega=final), motor, d, [wn / (2 * np.pi)], final, 0.05)
+    stable = [b["speed_rad_s"] for b in res["branches"] if b["stable"]]
+    assert res["captured_at_resonance"] is captured, f"capture with L0 = {stall} N m: final {final:.2f}, branches {res['branches']}"
+    # the run ends on a stable branch of the energy balance, whichever it is
+    assert min(abs(final - w) for w in stable) < 0.02 * final, f"final speed {final:.2f} vs stable branches {stable}"
+    if captured:
+        assert max(stable) > 2 * wn, "a faster stable speed exists"
+
+
+def _transient_config(tmp_path, section):
+    data = yaml.safe_load(BASELINE.read_text())
+    for key in ("free", "forced"):
+        data.pop(key, None)
+    data["transient"] = section
+    path = tmp_path / "t.yaml"
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+    return path
+
+
+@pytest.mark.parametrize(
+    "section, message",
+    [
+        ({"duration": "5 s"}, "exactly one of profile"),
+        ({"duration": "5 s", "profile": {"kind": "ramp_up"}}, "needs ramp"),
+        ({"duration": "5 s", "profile": {"kind": "piecewise", "points": [[0, 10], [0, 20]]}}, "start at 0 s and increase"),
+        ({"duration": "5 s", "motor": {"kind": "dc", "inertia": 0.05}}, "needs stall_torque, idle_speed"),
+        ({"duration": "5 s", "motor": {"kind": "none", "inertia": 0.05}}, "set start: steady"),
+        ({"duration": "5 s", "profile": {"kind": "ramp_down", "ramp": "3 kg"}}, "ramp"),
+        ({"duration": "5 s", "profile": {"kind": "ramp_down", "ramp": "3 s", "sped": 3}}, "sped"),
+    ],
+    ids=["no-drive", "no-ramp", "times", "dc-incomplete", "coast-from-rest", "unit", "unknown-key"],
+)
+def test_bad_transient_sections(tmp_path, section, message):
+    with pytest.raises(ConfigError) as info:
+        load_config(_transient_config(tmp_path, section))
+    assert message in str(info.value), str(info.value)
+
+
+def test_rundown_config_summary(tmp_path):
+    """configs/rundown.yaml: the summary's transient entry, and its peaks above the steady values."""
+    from vsopt.analysis.pipeline import run_analysis
+    from vsopt.report.summary import analysis_summary
+
+    s = analysis_summary(run_analysis(load_config(ROOT / "configs" / "rundown.yaml")))
+    tr = s["transient"]
+    assert tr["profile"] == "ramp_down" and tr["duration_s"] == 10.0
+    assert set(tr["peak_amplitude"]) == set(tr["peak_ratio"]) == {"x", "y", "z", "psi", "theta", "phi"}
+    assert tr["peak_ratio"]["y"] > 1.5, "passing the 3.3 Hz y mode raises y above its steady amplitude"
+    assert tr["peak_foundation_force_N"] > s["foundation"]["force_amplitude_N"]["resultant"]
+    near = {row["mode"]: row["time_s"] for row in tr["time_near_natural_frequencies"]}
+    # a linear ramp from f_op to 0 in 10 s spends 2 band f_n / (f_op / 10 s) near mode 1
+    f1, f_op = s["natural_frequencies_hz"][0], s["excitation"]["frequency_hz"]
+    assert near[1] == pytest.approx(2 * 0.05 * f1 / (f_op / 10.0), abs=2e-3)
