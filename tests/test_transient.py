@@ -215,3 +215,6 @@ def test_rundown_config_summary(tmp_path):
     # a linear ramp from f_op to 0 in 10 s spends 2 band f_n / (f_op / 10 s) near mode 1
     f1, f_op = s["natural_frequencies_hz"][0], s["excitation"]["frequency_hz"]
     assert near[1] == pytest.approx(2 * 0.05 * f1 / (f_op / 10.0), abs=2e-3)
+    sp = s["springs"]  # rundown.yaml's leaf geometry: the transient's peak stress against the operating one
+    assert sp["peak_stress_ratio"] > 1.5
+    assert sp["static_safety_at_transient_peak"] == pytest.approx(1500e6 / sp["peak_stress_transient_Pa"])
