@@ -66,6 +66,22 @@ class TransientRun:
         return self.x[:, I_SPEED]
 
 
+def build_transient_integrator(model: SeparatorModel, drive, duration: float, step: float, settings: IntegratorSettings,
+                               d: np.ndarray | None = None, excitation: str = "unbalance"):
+    """(integrator F(x0, p) -> xf (14 x n), output grid) of the transient equations; the drive column d baked in."""
+    f = transient_ode(model, drive, excitation)
+    x = ca.SX.sym("x", NXT)
+    t = ca.SX.sym("t")
+    p = ca.SX.sym("p", f.size1_in(2))
+    dv = ca.DM(d if d is not None else drive_vector(None))
+    n = int(round(duration / step))
+    if n < 2:
+        raise ValueError(f"transient duration {duration} s must hold at least two output steps of {step} s")
+    grid = np.linspace(0.0, duration, n + 1)
+    dae = {"x": x, "t": t, "p": p, "ode": ca.cse(f(x, t, p, dv))}
+    return ca.integrator("transient", settings.plugin, dae, 0.0, list(grid[1:]), settings.options()), grid
+
+
 def simulate_transient(
     model: SeparatorModel, params: Parameters, drive, duration: float, step: float, settings: IntegratorSettings,
     x0: np.ndarray, d: np.ndarray | None = None, excitation: str = "unbalance", label: str = "",
@@ -77,17 +93,7 @@ def simulate_transient(
     x0 = np.array(x0, dtype=float)
     if isinstance(drive, SpeedProfile):
         x0[I_SPEED] = drive.speeds[0]
-    f = transient_ode(model, drive, excitation)
-    x = ca.SX.sym("x", NXT)
-    t = ca.SX.sym("t")
-    p = ca.SX.sym("p", f.size1_in(2))
-    dv = ca.DM(d if d is not None else drive_vector(None))
-    n = int(round(duration / step))
-    if n < 2:
-        raise ValueError(f"transient duration {duration} s must hold at least two output steps of {step} s")
-    grid = np.linspace(0.0, duration, n + 1)
-    dae = {"x": x, "t": t, "p": p, "ode": ca.cse(f(x, t, p, dv))}
-    F = ca.integrator("transient", settings.plugin, dae, 0.0, list(grid[1:]), settings.options())
+    F, grid = build_transient_integrator(model, drive, duration, step, settings, d, excitation)
     try:
         xf = np.array(F(x0=x0, p=params.vector())["xf"])
     except RuntimeError as exc:

@@ -1,0 +1,108 @@
+"""Benchmark: a 10 s run-down with the shaft angle as a state, vsopt (CasADi cvodes) vs scipy solve_ivp.
+
+The paper's machine (configs/rundown.yaml: linear run-down from the steady orbit at the operating
+speed to rest in 10 s) at beta = 20 deg so that every coordinate moves. The scipy side is what a
+user would write: the small-angle model in numpy (the inertial terms of eq. 16 as corrected in the
+README, constant K and C, the force R(q) n m_d e (Omega^2 sin phi - Omega' cos phi), the shaft angle
+and speed as states), solved with LSODA and DOP853 at the same tolerances on the same output grid.
+Both sides start from the same state and are checked to give the same motion.
+
+    python benchmarks/bench_transient.py [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from vsopt.analysis.harmonic import build_harmonic_function, harmonic_response
+from vsopt.analysis.pipeline import build_model, integrator_settings
+from vsopt.analysis.transient import build_transient_integrator, profile_of, steady_start
+from vsopt.config import load_config
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def numpy_rhs(p, K, C, w0: float, ramp: float):
+    """dx/dt of the small-angle model with the shaft angle and speed as states, in numpy."""
+    Jx, Jy, Jz, M = p.Jx1, p.Jy1, p.Jz1, p.M
+    n = np.array([np.sin(p.beta), np.cos(p.beta), 0.0])
+    a = -w0 / ramp
+
+    def rhs(t, x):
+        q, dq, phi, W = x[:6], x[6:12], x[12], x[13]
+        psi, th, ph = q[3:]
+        dpsi, dth, dph = dq[3:]
+        Mq = np.zeros((6, 6))
+        Mq[0, 0] = Mq[1, 1] = Mq[2, 2] = M
+        Mq[3:, 3:] = [[Jx + Jy * ph**2 + Jz * th**2, (Jx - Jy) * ph, Jz * th], [(Jx - Jy) * ph, Jy + Jx * ph**2, 0.0], [Jz * th, 0.0, Jz]]
+        g = np.zeros(6)
+        g[3] = 2 * Jy * dpsi * dph * ph + (Jx - Jy + Jz) * dth * dph + 2 * Jz * dpsi * dth * th
+        g[4] = (Jx - Jy - Jz) * dpsi * dph - Jz * dpsi**2 * th + 2 * Jx * dth * dph * ph
+        g[5] = (-Jx + Jy + Jz) * dpsi * dth - Jy * dpsi**2 * ph - Jx * dth**2 * ph
+        R = np.array([[1, -ph, th], [ph, 1, -psi], [-th, psi, 1]])
+        dW = a if t < ramp else 0.0
+        Q = np.zeros(6)
+        Q[:3] = R @ (p.m_d * p.e * (W**2 * np.sin(phi) - dW * np.cos(phi)) * n)
+        ddq = np.linalg.solve(Mq, Q - C @ dq - K @ q - g)
+        return np.concatenate([dq, ddq, [W, dW]])
+
+    return rhs
+
+
+def best_of(fn, repeat):
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return min(times), out
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--beta-deg", type=float, default=20.0, help="a beta where all coordinates move")
+    args = ap.parse_args()
+    print(f"load average (1, 5, 15 min): {', '.join(f'{v:.2f}' for v in os.getloadavg())} on {os.cpu_count()} cores")
+    loaded = load_config(ROOT / "configs" / "rundown.yaml")
+    p = loaded.parameters().replace(beta=np.radians(args.beta_deg))
+    cfg = loaded.config
+    duration, dt = cfg.transient.duration, cfg.simulation.output_step
+    s = integrator_settings(loaded)
+    profile, _ = profile_of(cfg.transient.profile, p.omega)
+
+    t0 = time.perf_counter()
+    model = build_model(loaded)
+    F, grid = build_transient_integrator(model, profile, duration, dt, s)
+    x0 = steady_start(harmonic_response(build_harmonic_function(model), p))
+    F(x0=x0, p=p.vector())
+    t_build = time.perf_counter() - t0
+    t_vsopt, out = best_of(lambda: np.array(F(x0=x0, p=p.vector())["xf"]), args.repeat)
+    ref = np.column_stack([x0, out]).T
+
+    _M, C, K, _f = model.linearize(p)
+    rhs = numpy_rhs(p, K, C, profile.speeds[0], profile.times[1])
+    results = {}
+    for method in ("LSODA", "DOP853"):
+        t, sol = best_of(lambda: solve_ivp(rhs, (0, duration), x0, method=method, t_eval=grid, rtol=s.reltol, atol=s.abstol),
+                         args.repeat if method == "LSODA" else 1)
+        results[f"solve_ivp {method}"] = (t, sol.y.T)
+
+    print(f"{duration:g} s run-down (shaft angle a state) at beta = {args.beta_deg} deg, rtol {s.reltol}, atol {s.abstol}, "
+          f"{len(grid)} samples")
+    print(f"vsopt model + integrator build and first run (once): {t_build * 1e3:.1f} ms")
+    print(f"{'vsopt (cvodes)':18s} {t_vsopt * 1e3:9.1f} ms")
+    for name, (t, x) in results.items():
+        diff = np.abs(x[:, :3] - ref[:, :3]).max() / np.abs(ref[:, 1]).max()
+        print(f"{name:18s} {t * 1e3:9.1f} ms   x{t / t_vsopt:7.1f} vs vsopt   max diff {diff:.1e} of |y|")
+    print(f"load average after: {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
+
+
+if __name__ == "__main__":
+    main()
