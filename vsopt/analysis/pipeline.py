@@ -15,9 +15,9 @@ from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_functi
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
 from .simulate import IntegratorSettings, Simulator, TimeSeries
+from .spectrum import amplitude_spectrum, find_peaks, harmonic_fit
 from .springs import SpringReport, spring_report
 from .transient import TransientReport, run_transient
-from .spectrum import amplitude_spectrum, find_peaks, harmonic_fit
 
 Progress = Callable[[str], None]
 

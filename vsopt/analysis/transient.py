@@ -17,9 +17,18 @@ from ..errors import SimulationError
 from ..model.parameters import COORDINATES, PARAMETER_INDEX, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
 from ..model.supports import SUPPORTS
-from ..model.transient import DRIVE_PARAMETERS, I_SPEED, NXT, SpeedProfile, dpar, friction_torque, motor_torque, transient_ode
+from ..model.transient import (
+    DRIVE_PARAMETERS,
+    I_SPEED,
+    NXT,
+    SpeedProfile,
+    friction_torque,
+    motor_torque,
+    transient_ode,
+)
 from .foundation import FoundationForces, support_histories
 from .harmonic import HarmonicResponse, build_harmonic_function, harmonic_response
+from .sieve import sieve_from_harmonic
 from .simulate import IntegratorSettings
 
 #: Coulomb friction fades below this speed (rad/s): a smooth stand-in for stiction at rest.
@@ -204,8 +213,6 @@ def analyse_run(model: SeparatorModel, params: Parameters, run: TransientRun, st
 
 def _point_ellipses(model, steady: HarmonicResponse, params: Parameters, points):
     """First-harmonic (a, b) (n, 3) of each point's steady displacement (exact for the linear map at rest)."""
-    from .sieve import sieve_from_harmonic
-
     m = sieve_from_harmonic(model, steady, params, points)
     return m.a, m.b
 
@@ -273,4 +280,4 @@ def run_transient(model: SeparatorModel, params: Parameters, settings, sim: Inte
     return TransientReport(**{**rep.__dict__, "branches": branches})
 
 
-__all__ = ["run_transient", "simulate_transient", "analyse_run", "steady_start", "profile_of", "dpar"]
+__all__ = ["analyse_run", "build_transient_integrator", "profile_of", "run_transient", "simulate_transient", "steady_start"]
