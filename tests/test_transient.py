@@ -218,3 +218,49 @@ def test_rundown_config_summary(tmp_path):
     sp = s["springs"]  # rundown.yaml's leaf geometry: the transient's peak stress against the operating one
     assert sp["peak_stress_ratio"] > 1.5
     assert sp["static_safety_at_transient_peak"] == pytest.approx(1500e6 / sp["peak_stress_transient_Pa"])
+
+
+def test_rundown_matches_an_independent_numpy_model(model, params):
+    """Second method: the same run-down in numpy (benchmarks/bench_transient.py) with scipy's LSODA."""
+    import importlib.util
+
+    from scipy.integrate import solve_ivp
+
+    spec = importlib.util.spec_from_file_location("bench_transient", ROOT / "benchmarks" / "bench_transient.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    p = params.replace(beta=np.radians(20.0))  # every coordinate moves
+    ramp = 2.0
+    x0 = steady_start(harmonic_response(build_harmonic_function(model), p))
+    run = simulate_transient(model, p, SpeedProfile((0.0, ramp), (p.omega, 0.0)), ramp, 1e-3, SETTINGS, x0)
+    _M, C, K, _f = model.linearize(p)
+    sol = solve_ivp(bench.numpy_rhs(p, K, C, p.omega, ramp), (0, ramp), x0, method="LSODA", t_eval=run.t,
+                    rtol=1e-10, atol=1e-12)
+    scale = np.abs(run.q[:, 1]).max()
+    for i in range(6):
+        err = np.abs(sol.y[i] - run.q[:, i]).max() / scale
+        assert err < 1e-6, f"coordinate {i}: vsopt vs numpy/LSODA differ by {err:.1e} of |y|"
+    assert np.abs(sol.y[13] - run.speed).max() < 1e-8 * p.omega, "shaft speed"
+
+
+def test_mean_reaction_torque_matches_the_simulated_orbit(model, params):
+    """S(omega) = -m_d e omega^2 Re(n . X) / 2 against m_d e <cos(phi) s''> over a simulated steady orbit."""
+    p = params.replace(beta=np.radians(30.0))
+    w = p.omega
+    profile = SpeedProfile((0.0, 10.0), (w, w))
+    x0 = steady_start(harmonic_response(build_harmonic_function(model), p))
+    run = simulate_transient(model, p, profile, 4.0, 1e-3, SETTINGS, x0)
+    f = transient_ode(model, profile).map(len(run.t))
+    dx = np.array(f(run.x.T, run.t[None, :], p.vector(), drive_vector(None))).T
+    n = np.array([np.sin(p.beta), np.cos(p.beta), 0.0])
+    # R(q) n . r'' with the small-angle R(q) of eq. (6)
+    psi, th, ph = run.q[:, 3], run.q[:, 4], run.q[:, 5]
+    Rn = np.stack([n[0] - ph * n[1], ph * n[0] + n[1], -th * n[0] + psi * n[1]], axis=1)
+    torque = p.m_d * p.e * np.cos(run.x[:, I_ANGLE]) * (Rn * dx[:, NQ : NQ + 3]).sum(axis=1)
+    periods = int(np.floor(run.t[-1] * w / (2 * np.pi)))
+    keep = run.t <= periods * 2 * np.pi / w + 1e-12  # whole periods
+    simulated = np.trapezoid(torque[keep], run.t[keep]) / run.t[keep][-1]
+    X = harmonic_response(build_harmonic_function(model), p).X
+    S = -0.5 * p.m_d * p.e * w**2 * (n @ X[:3].real)
+    nonlinear = np.abs(X[3:]).max()  # relative size of the terms the harmonic solution neglects (largest angle)
+    assert simulated == pytest.approx(S, rel=nonlinear), f"mean reaction torque: simulation {simulated:.5g}, harmonic {S:.5g} N m"
