@@ -132,15 +132,17 @@ def transient_ode(model: SeparatorModel, drive, excitation: str = "unbalance"):
         F = md * ecc * par(p, "omega") ** 2 * ca.sin(phi)
     frame = free - ca.vertcat(Rn * F, ca.SX.zeros(3))
     if isinstance(drive, SpeedProfile):
-        shaft = dW - drive.acceleration(t)
+        # Omega' is known: the frame's accelerations alone are unknown (M(q) ddq = ..., as in the steady model)
+        a = drive.acceleration(t)
+        E = ca.substitute(frame, dW, a)
+        sol = -ca.solve(ca.jacobian(E, ddq), ca.substitute(E, ddq, ca.SX.zeros(NQ)))
+        dx = ca.vertcat(dq, sol, W, a)
     else:
         J = dpar(d, "inertia") + md * ecc**2
         reaction = md * ecc * ca.cos(phi) * ca.dot(Rn, ddq[:3])
         shaft = J * dW - motor_torque(drive, W, d) + friction_torque(W, d) + reaction
-    E = ca.vertcat(frame, shaft)
-    acc = ca.vertcat(ddq, dW)
-    A = ca.jacobian(E, acc)
-    b = ca.substitute(E, acc, ca.SX.zeros(NQ + 1))
-    sol = -ca.solve(A, b)
-    dx = ca.vertcat(dq, sol[:NQ], W, sol[NQ])
+        E = ca.vertcat(frame, shaft)
+        acc = ca.vertcat(ddq, dW)
+        sol = -ca.solve(ca.jacobian(E, acc), ca.substitute(E, acc, ca.SX.zeros(NQ + 1)))
+        dx = ca.vertcat(dq, sol[:NQ], W, sol[NQ])
     return ca.Function("transient_ode", [x, t, p, d], [dx], ["x", "t", "p", "d"], ["dx"])
