@@ -264,3 +264,18 @@ def test_mean_reaction_torque_matches_the_simulated_orbit(model, params):
     S = -0.5 * p.m_d * p.e * w**2 * (n @ X[:3].real)
     nonlinear = np.abs(X[3:]).max()  # relative size of the terms the harmonic solution neglects (largest angle)
     assert simulated == pytest.approx(S, rel=nonlinear), f"mean reaction torque: simulation {simulated:.5g}, harmonic {S:.5g} N m"
+
+
+def test_piecewise_profile_speed_and_acceleration():
+    """The knots' linear interpolation (held after the last knot) and its piecewise-constant slope."""
+    prof = SpeedProfile((0.0, 2.0, 5.0, 6.0), (104.72, 60.0, 60.0, 0.0))
+    t = ca.SX.sym("t")
+    f = ca.Function("profile", [t], [prof.speed(t), prof.acceleration(t)])
+    for tv in (0.0, 0.7, 2.0, 3.3, 5.5, 5.99, 6.0, 8.0):
+        w, a = (float(v) for v in f(tv))
+        assert w == pytest.approx(np.interp(tv, prof.times, prof.speeds), abs=1e-12), f"speed at t = {tv}"
+        k = np.searchsorted(prof.times, tv, side="right") - 1
+        slope = 0.0 if k >= len(prof.times) - 1 else (prof.speeds[k + 1] - prof.speeds[k]) / (prof.times[k + 1] - prof.times[k])
+        assert a == pytest.approx(slope, abs=1e-12), f"acceleration at t = {tv}"
+    with pytest.raises(ValueError, match="increase"):
+        SpeedProfile((0.0, 2.0, 2.0), (1.0, 2.0, 3.0))

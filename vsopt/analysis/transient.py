@@ -7,6 +7,7 @@ its steady operating value (the harmonic solution at drive.omega, :mod:`vsopt.an
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Optional
 
@@ -277,7 +278,7 @@ def run_transient(model: SeparatorModel, params: Parameters, settings, sim: Inte
     rep = analyse_run(model, params, run, steady, steady_forces, points, natural_hz, settings.near_band)
     tail = run.t >= run.t[-1] - 0.1 * run.t[-1]
     branches = steady_branches(model, params, motor, d, natural_hz, float(run.speed[tail].mean()), settings.near_band)
-    return TransientReport(**{**rep.__dict__, "branches": branches})
+    return dataclasses.replace(rep, branches=branches)
 
 
 __all__ = ["analyse_run", "build_transient_integrator", "profile_of", "run_transient", "simulate_transient", "steady_start"]
