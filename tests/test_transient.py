@@ -203,9 +203,17 @@ def test_bad_transient_sections(tmp_path, section, message):
 def test_rundown_config_summary(tmp_path):
     """configs/rundown.yaml: the summary's transient entry, and its peaks above the steady values."""
     from vsopt.analysis.pipeline import run_analysis
+    from vsopt.report import write_analysis
     from vsopt.report.summary import analysis_summary
 
-    s = analysis_summary(run_analysis(load_config(ROOT / "configs" / "rundown.yaml")))
+    result = run_analysis(load_config(ROOT / "configs" / "rundown.yaml"))
+    s = analysis_summary(result)
+    out = write_analysis(result, tmp_path / "rundown")
+    report = (out / "report.md").read_text()
+    for heading in ("## Forces on the foundation", "## Transient: the passage", "## Leaf springs"):
+        assert heading in report, f"report.md lacks {heading!r}"
+    assert (out / "transient.png").stat().st_size > 10000
+    assert np.load(out / "timeseries.npz")["transient_x"].shape == (10001, NXT)
     tr = s["transient"]
     assert tr["profile"] == "ramp_down" and tr["duration_s"] == 10.0
     assert set(tr["peak_amplitude"]) == set(tr["peak_ratio"]) == {"x", "y", "z", "psi", "theta", "phi"}
