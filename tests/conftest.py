@@ -70,3 +70,19 @@ def optimize_variables():
     import yaml
 
     return yaml.safe_load(OPTIMIZE.read_text())["optimize"]["variables"]
+
+
+def single_mass(params, zeta: float = 0.0):
+    """The separator reduced to one mass on springs along y: (parameters, k, omega_n).
+
+    beta = 0 and the coupling at O1: with the attachment points at x = 0 and +-z1 the leaf springs'
+    y forces produce no moment in the linearization, and a coupling at O1 none either, so y
+    decouples with k = 4 ky + ky5; the damping c = 2 zeta sqrt(k M) is shared as c/5 by the four
+    leaves and the coupling, every other damping zero.
+    """
+    import numpy as np
+
+    base = params.replace(beta=0.0, r_c=0.0, x5=0.0, y5=0.0, z5=0.0, bx=0.0, by=0.0, bz=0.0, bx5=0.0, by5=0.0, bz5=0.0)
+    k = 4 * base.ky + base.ky5
+    c = 2 * zeta * np.sqrt(k * base.M)
+    return base.replace(by=c / 5, by5=c / 5), k, np.sqrt(k / base.M)

@@ -15,18 +15,7 @@ from vsopt.model.parameters import PARAMETER_INDEX
 from vsopt.model.supports import SUPPORTS, build_support_function
 from vsopt.report.summary import analysis_summary
 
-
-def single_mass(params, r: float, zeta: float):
-    """The separator reduced to one mass on springs along y: beta = 0, coupling at O1.
-
-    With x_i = 0 and the points at +-z1 the leaf springs' y forces produce no moment in the
-    linearization, and a coupling at O1 none either: y decouples, k = 4 ky + ky5, c = 4 by + by5.
-    """
-    base = params.replace(beta=0.0, r_c=0.0, x5=0.0, y5=0.0, z5=0.0)
-    k = 4 * base.ky + base.ky5
-    wn = np.sqrt(k / base.M)
-    c = 2 * zeta * np.sqrt(k * base.M)
-    return base.replace(by=c / 5, by5=c / 5, omega=r * wn)
+from conftest import single_mass
 
 
 def closed_form_transmissibility(r, zeta):
@@ -36,7 +25,8 @@ def closed_form_transmissibility(r, zeta):
 @pytest.mark.parametrize("zeta", [0.0, 0.01, 0.1, 0.5, 1.5])
 @pytest.mark.parametrize("r", [0.3, 0.9, 1.2, np.sqrt(2), 3.0, 5.04])
 def test_single_mass_transmissibility_is_the_closed_form(model, params, r, zeta):
-    p = single_mass(params, r, zeta)
+    base, _k, wn = single_mass(params, zeta)
+    p = base.replace(omega=r * wn)
     F = foundation_harmonic(model, p)
     expected = closed_form_transmissibility(r, zeta)
     assert F.transmissibility == pytest.approx(expected, rel=1e-10), f"transmissibility at r={r}, zeta={zeta}"

@@ -22,17 +22,9 @@ from vsopt.errors import ConfigError
 from vsopt.model.separator import NQ, NX
 from vsopt.model.transient import I_ANGLE, I_SPEED, NXT, SpeedProfile, motor_torque, transient_ode
 
-from conftest import BASELINE, ROOT
+from conftest import BASELINE, ROOT, single_mass
 
 SETTINGS = IntegratorSettings()
-
-
-def single_mass(params, zeta: float = 0.0):
-    """One mass on springs along y (beta = 0, coupling at O1): k = 4 ky + ky5, no rotation is excited."""
-    base = params.replace(beta=0.0, r_c=0.0, x5=0.0, y5=0.0, z5=0.0, bx=0.0, by=0.0, bz=0.0, bx5=0.0, by5=0.0, bz5=0.0)
-    k = 4 * base.ky + base.ky5
-    c = 2 * zeta * np.sqrt(k * base.M)
-    return base.replace(by=c / 5, by5=c / 5), k, np.sqrt(k / base.M)
 
 
 @pytest.mark.parametrize("eta", [1e-3, 3e-4])

@@ -90,11 +90,15 @@ def build_foundation_function(model: SeparatorModel) -> ca.Function:
     return ca.Function("foundation", [p], outs, ["p"], names)
 
 
+def ellipse_peak(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Numeric :func:`ellipse_peak_sq`, square-rooted, for the last axis of (..., 3) arrays a, b."""
+    uu, vv, uv = (a * a).sum(-1), (b * b).sum(-1), (a * b).sum(-1)
+    return np.sqrt(0.5 * (uu + vv) + np.sqrt(0.25 * (uu - vv) ** 2 + uv**2))
+
+
 def _peak(G: np.ndarray) -> float:
-    """Peak magnitude over a period of the 3-vector phasor G (complex, (3,))."""
-    u, v = G.real, -G.imag
-    uu, vv, uv = u @ u, v @ v, u @ v
-    return float(np.sqrt(0.5 * (uu + vv) + np.sqrt(0.25 * (uu - vv) ** 2 + uv**2)))
+    """Peak magnitude over a period of the 3-vector phasor G (complex, (3,)): Re(G e^{iwt}) = Gr cos - Gi sin."""
+    return float(ellipse_peak(G.real, -G.imag))
 
 
 @dataclass(frozen=True)

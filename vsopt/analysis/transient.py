@@ -27,7 +27,7 @@ from ..model.transient import (
     motor_torque,
     transient_ode,
 )
-from .foundation import FoundationForces, support_histories
+from .foundation import FoundationForces, ellipse_peak, support_histories
 from .harmonic import HarmonicResponse, build_harmonic_function, harmonic_response
 from .sieve import sieve_from_harmonic
 from .simulate import IntegratorSettings
@@ -126,12 +126,6 @@ def steady_start(harmonic: HarmonicResponse) -> np.ndarray:
     return x0
 
 
-def _ellipse_peak(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Peak over a period of |a cos + b sin| for rows of (n, 3) coefficient arrays."""
-    uu, vv, uv = (a * a).sum(-1), (b * b).sum(-1), (a * b).sum(-1)
-    return np.sqrt(0.5 * (uu + vv) + np.sqrt(0.25 * (uu - vv) ** 2 + uv**2))
-
-
 @dataclass(frozen=True)
 class TransientReport:
     """Peaks of a transient and their multiples of the steady operating values (SI)."""
@@ -193,7 +187,8 @@ def analyse_run(model: SeparatorModel, params: Parameters, run: TransientRun, st
     F = el + dm
     resultant = np.linalg.norm(F.sum(axis=2), axis=1)
     travel = np.linalg.norm(model.displacement(run.q, params, points), axis=2)  # (n, points)
-    steady_travel = _ellipse_peak(*_point_ellipses(model, steady, params, points)).max()
+    sieve = sieve_from_harmonic(model, steady, params, points)  # a cos + b sin of each point's steady path
+    steady_travel = ellipse_peak(sieve.a, sieve.b).max()
     defl = np.linalg.norm(d, axis=1)  # (n, 5)
     return TransientReport(
         run=run,
@@ -210,12 +205,6 @@ def analyse_run(model: SeparatorModel, params: Parameters, run: TransientRun, st
         foundation_force=resultant,
         deflection=d,
     )
-
-
-def _point_ellipses(model, steady: HarmonicResponse, params: Parameters, points):
-    """First-harmonic (a, b) (n, 3) of each point's steady displacement (exact for the linear map at rest)."""
-    m = sieve_from_harmonic(model, steady, params, points)
-    return m.a, m.b
 
 
 def steady_branches(model: SeparatorModel, params: Parameters, motor, d: np.ndarray, natural_hz, final_speed: float,
