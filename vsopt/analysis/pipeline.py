@@ -11,12 +11,15 @@ from ..config.loader import LoadedConfig
 from ..config.schema import Limits
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, ModelVariant, SeparatorModel
+from .foundation import FoundationForces, foundation_from_timeseries, foundation_harmonic
 from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_function, frequency_response, harmonic_response
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
 from .simulate import IntegratorSettings, Simulator, TimeSeries
-from .validity import resonance_warnings, small_angle_warnings
 from .spectrum import amplitude_spectrum, find_peaks, harmonic_fit, hermite_resample, matrix_pencil
+from .springs import SpringReport, spring_report
+from .transient import TransientReport, run_transient
+from .validity import resonance_warnings, small_angle_warnings
 
 Progress = Callable[[str], None]
 
@@ -28,6 +31,7 @@ METHODS = {
     "periodic": "periodic orbit of the nonlinear model",
     "fft": "amplitude spectrum (FFT) of the simulated motion",
     "matrix pencil": "matrix-pencil fit of damped sinusoids to the simulated free decay",
+    "closed form": "beam formulas on the configured leaf-spring geometry",
 }
 
 #: A mode counts as excited by a free-vibration start when its modal
@@ -223,6 +227,10 @@ class AnalysisResult:
     steady_amplitude: Optional[dict] = None
     sieve: Optional[SieveMetrics] = None
     warnings: tuple[str, ...] = ()
+    foundation: Optional[FoundationForces] = None  # harmonic support forces at the operating point
+    foundation_simulated: Optional[FoundationForces] = None  # the same from the simulated steady state
+    transient: Optional[TransientReport] = None  # a transient: section's run
+    springs: Optional[SpringReport] = None  # a springs: section's stress and stiffness checks
 
     @property
     def steady_method(self) -> str:
@@ -279,7 +287,7 @@ def frequency_margin(config) -> float:
 
 def stage_count(config) -> int:
     """How many progress messages :func:`run_analysis` sends for ``config``."""
-    return 3 + (config.free is not None) + (config.forced is not None)
+    return 3 + (config.free is not None) + (config.forced is not None) + (config.transient is not None)
 
 
 def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: SeparatorModel | None = None) -> AnalysisResult:
@@ -304,6 +312,7 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
     modal = modal_analysis(model, params)
     harm = harmonic_response(harmonic_fn, params)
     sieve_h = sieve_from_harmonic(model, harm, params, points)
+    out: dict = {"foundation": foundation_harmonic(model, params)}
     step("frequency response")
     fr = cfg.frequency_response
     frf = frequency_response(harmonic_fn, params, fr.f_min, fr.f_max, fr.points)
@@ -311,7 +320,6 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
     length = max(params.y1, params.z1)
     sim = Simulator(model, integrator_settings(loaded))
     dt = cfg.simulation.output_step
-    out: dict = {}
     angles: dict = {}
     if cfg.free is not None:
         step("free vibration")
@@ -335,10 +343,17 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
             forced_spectrum=steady_spectrum(steady, params.omega, length),
             steady_amplitude=steady_amplitudes(steady, params.omega),
             sieve=sieve_from_timeseries(model, steady, params, points),
+            foundation_simulated=foundation_from_timeseries(model, steady, params),
         )
         angles["the forced vibration"] = (forced.t, forced.q[:, 3:])
     else:
         angles["the harmonic steady state"] = (np.array([np.nan]), harm.amplitude[None, 3:])
+    if cfg.transient is not None:
+        step("transient")
+        out["transient"] = run_transient(model, params, cfg.transient, sim.settings, dt, points,
+                                         modal.natural_frequencies_hz, out["foundation"])
+    if cfg.springs is not None:
+        out["springs"] = spring_report(cfg.springs, params, out["foundation"], out.get("transient"))
     warnings = small_angle_warnings(cfg.model.kinematics, angles) + resonance_warnings(
         modal, params.omega, model.linearize(params)[3], frequency_margin(cfg))
     return AnalysisResult(loaded=loaded, params=params, modal=modal, harmonic=harm, sieve_harmonic=sieve_h, frf=frf,

@@ -17,6 +17,7 @@ import casadi
 import numpy as np
 
 from .. import __version__
+from ..analysis.foundation import foundation_summary
 from ..analysis.pipeline import METHODS, AnalysisResult
 from ..model.parameters import PARAMETER_UNITS
 from ..reference import reference_applies
@@ -119,8 +120,24 @@ def _spectra(r: AnalysisResult) -> dict:
     return out
 
 
+def _machine_life(r: AnalysisResult) -> dict:
+    out = {}
+    if r.foundation is not None:
+        block = foundation_summary(r.foundation, r.modal.natural_frequencies_hz, r.foundation_simulated)
+        by_key = {"cross_check": "simulated", "isolation_ratio": "modal", "isolation_ratio_min": "modal"}
+        out["foundation"] = (block, {k: by_key.get(k, "harmonic") for k in block if k != "isolation_target"})
+    if r.transient is not None:
+        out["transient"] = (r.transient.as_dict(r.loaded.config.transient.duration), "simulated")
+    if r.springs is not None:
+        block = r.springs.as_dict()
+        by_key = {"stiffness_check": "closed form", "peak_stress_transient_Pa": "simulated",
+                  "peak_stress_ratio": "simulated", "static_safety_at_transient_peak": "simulated"}
+        out["springs"] = (block, {k: by_key.get(k, "harmonic") for k in block if k != "geometry"})
+    return out
+
+
 #: The summary's sections, in order.
-SECTIONS: tuple[Section, ...] = (_inputs, _modal, _steady, _spectra)
+SECTIONS: tuple[Section, ...] = (_inputs, _modal, _steady, _spectra, _machine_life)
 
 
 def analysis_summary(r: AnalysisResult) -> dict:
