@@ -5,6 +5,9 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import os
+import re
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,36 +18,238 @@ from pydantic import BaseModel, ValidationError
 from ..errors import ConfigError
 from ..model.parameters import Parameters
 from .schema import Config
+from .text import excerpt
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe loader that refuses duplicate keys (a silent typo otherwise)."""
+#: Limits a person never reaches by accident (a config is a few kilobytes, 5 levels deep, a few
+#: hundred values; 2,500 sieve points are about 10,000 values): past them a file is refused with
+#: the number before any work that grows with it.
+MAX_FILE_BYTES = 1_000_000
+MAX_DEPTH = 32
+MAX_VALUES = 100_000
+
+
+class _Resolver12(yaml.resolver.BaseResolver):
+    """The YAML 1.2 core schema's plain scalars (PyYAML resolves YAML 1.1).
+
+    YAML 1.1 reads ``1.8e6`` and ``1e-3`` as strings (its floats need a dot and a signed
+    exponent), ``012`` as octal and ``no``/``on`` as booleans; 1.2 reads every number a
+    person writes as a number and ``no`` as a string. Digit grouping with ``_`` (1.1) is
+    kept. Merge keys (``<<``) are kept as well. No timestamps.
+    """
+
+
+_DIGITS = r"[0-9](?:_?[0-9])*"
+_Resolver12.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+_Resolver12.add_implicit_resolver(
+    "tag:yaml.org,2002:int", re.compile(rf"^(?:[-+]?{_DIGITS}|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
+)
+_Resolver12.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(rf"^(?:[-+]?(?:\.{_DIGITS}|{_DIGITS}(?:\.(?:{_DIGITS})?)?)(?:[eE][-+]?[0-9]+)?"
+               r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
+    list("-+0123456789."),
+)
+_Resolver12.add_implicit_resolver("tag:yaml.org,2002:null", re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""])
+_Resolver12.add_implicit_resolver("tag:yaml.org,2002:merge", re.compile(r"^(?:<<)$"), ["<"])
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+# libyaml's event parser where PyYAML was built with it (about ten times faster than the pure-Python
+# scanner, so that the largest file allowed is read in seconds); the composer stays Python's, so that
+# nesting is bounded as it is built.
+_PARSER = (yaml.cyaml.CParser,) if getattr(yaml, "__with_libyaml__", False) else (
+    yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser)
+
+
+class _Loader(*_PARSER, yaml.composer.Composer, yaml.constructor.SafeConstructor, _Resolver12):
+    """Safe construction, YAML 1.2 scalars, duplicate keys refused, nesting and size bounded while composing."""
+
+    def __init__(self, stream):
+        if _PARSER[0] is yaml.reader.Reader:
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
+        else:
+            yaml.cyaml.CParser.__init__(self, stream)
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        _Resolver12.__init__(self)
+        self._depth = 0
+        self._values = 0
+
+    def compose_node(self, parent, index):
+        # The composer recurses per level: bound it here, before Python's recursion limit does,
+        # and count the values as they come, before a large document is built.
+        self._depth += 1
+        self._values += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested more than {MAX_DEPTH} levels deep (the limit)", self.peek_event().start_mark
+                )
+            if self._values > MAX_VALUES:
+                raise yaml.composer.ComposerError(
+                    None, None, f"the document holds more than {MAX_VALUES:,} values (the limit)",
+                    self.peek_event().start_mark,
+                )
+            return yaml.composer.Composer.compose_node(self, parent, index)
+        finally:
+            self._depth -= 1
+
+    def single_node(self):
+        """The document's root node, composed in Python over the parser's events."""
+        return yaml.composer.Composer.get_single_node(self)
+
+
+class _Dumper(yaml.emitter.Emitter, yaml.serializer.Serializer, yaml.representer.SafeRepresenter, _Resolver12):
+    """Safe dumping with the loader's resolver, so a string such as '1e6' is quoted and reads back a string."""
+
+    def __init__(self, stream, default_style=None, default_flow_style=False, canonical=None, indent=None, width=None,
+                 allow_unicode=None, line_break=None, encoding=None, explicit_start=None, explicit_end=None,
+                 version=None, tags=None, sort_keys=True):
+        yaml.emitter.Emitter.__init__(self, stream, canonical=canonical, indent=indent, width=width,
+                                      allow_unicode=allow_unicode, line_break=line_break)
+        yaml.serializer.Serializer.__init__(self, encoding=encoding, explicit_start=explicit_start,
+                                            explicit_end=explicit_end, version=version, tags=tags)
+        yaml.representer.SafeRepresenter.__init__(self, default_style=default_style,
+                                                  default_flow_style=default_flow_style, sort_keys=sort_keys)
+        _Resolver12.__init__(self)
 
 
 def _construct_mapping(loader, node, deep=False):
+    """A mapping whose explicit keys are unique (a duplicate is a silent typo otherwise)."""
     seen = {}
     for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:
+            continue  # '<<: *defaults' may be overridden by the keys beside it
         key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
+        try:
+            first = seen.get(key)
+        except TypeError:
             raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r} (first on line {seen[key] + 1})", key_node.start_mark
+                None, None, f"a mapping key must be a plain value, not a {type(key).__name__}", key_node.start_mark
+            ) from None
+        if first is not None:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {excerpt(key)} (first on line {first + 1})", key_node.start_mark
             )
         seen[key] = key_node.start_mark.line
     return loader.construct_mapping(node, deep=deep)
 
 
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+def _construct_int(loader, node):
+    """YAML 1.2 integers: decimal (a leading 0 is not octal), 0o octal, 0x hex; bounded in length."""
+    text = loader.construct_scalar(node).replace("_", "")
+    sign, body = (-1, text[1:]) if text[:1] == "-" else (1, text.lstrip("+"))
+    if len(body) > 30:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"an integer of {len(body)} digits (write large numbers with an exponent, e.g. 1.8e6)",
+            node.start_mark,
+        )
+    base = {"0o": 8, "0x": 16}.get(body[:2], 10)
+    try:
+        return sign * int(body[2:] if base != 10 else body, base)
+    except ValueError:
+        raise yaml.constructor.ConstructorError(None, None, f"{excerpt(text)} is not an integer", node.start_mark) from None
+
+
+def _construct_float(loader, node):
+    try:
+        return yaml.constructor.SafeConstructor.construct_yaml_float(loader, node)
+    except ValueError:
+        text = loader.construct_scalar(node)
+        raise yaml.constructor.ConstructorError(None, None, f"{excerpt(text)} is not a number", node.start_mark) from None
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+_Loader.add_constructor("tag:yaml.org,2002:float", _construct_float)
+
+
+def _measure(node, depth: int, memo: dict, active: set) -> tuple[int, int]:
+    """(values, height) of ``node`` with its aliases expanded, refusing past the limits.
+
+    An alias is a reference, so a few lines can stand for 10^9 values (a "billion laughs"):
+    every later step (validation, messages, copies per study case) would expand them. Sizes
+    are memoized per node, so the count costs one visit per distinct node, and it stops as
+    soon as a limit is passed.
+    """
+    key = id(node)
+    if key in memo:
+        size, height = memo[key]
+    else:
+        if key in active:
+            raise yaml.composer.ComposerError(None, None, "an alias refers to a value that contains it (a cycle)",
+                                              node.start_mark)
+        if depth > MAX_DEPTH:
+            raise yaml.composer.ComposerError(
+                None, None, f"nested more than {MAX_DEPTH} levels deep through aliases (the limit)", node.start_mark
+            )
+        active.add(key)
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [n for pair in node.value for n in pair]
+        else:
+            children = ()
+        size, height = 1, 0
+        for child in children:
+            s, h = _measure(child, depth + 1, memo, active)
+            size += s
+            height = max(height, h + 1)
+            if size > MAX_VALUES:
+                raise yaml.composer.ComposerError(
+                    None, None, f"the document holds more than {MAX_VALUES:,} values (the limit), "
+                    "counting each alias (*name) as the values it stands for", node.start_mark,
+                )
+        active.discard(key)
+        memo[key] = (size, height)
+    if depth + height > MAX_DEPTH:
+        raise yaml.composer.ComposerError(
+            None, None, f"nested more than {MAX_DEPTH} levels deep through aliases (the limit)", node.start_mark
+        )
+    return size, height
 
 
 def read_yaml(text: str, source: str) -> Any:
-    """Parse YAML text with the safe loader; syntax errors name their line."""
+    """Parse YAML text (safe, YAML 1.2 scalars, bounded); errors name their line.
+
+    Examples
+    --------
+    >>> read_yaml("kx: 1.8e6\\nflag: no\\n", "example")
+    {'kx': 1800000.0, 'flag': 'no'}
+    """
+    loader = _Loader(text)
     try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)
+        node = loader.single_node()
+        if node is None:
+            return None
+        _measure(node, 1, {}, set())
+        return loader.construct_document(node)
+    except yaml.reader.ReaderError as exc:
+        line = text.count("\n", 0, exc.position) + 1
+        char = f"#x{exc.character:04x}" if isinstance(exc.character, int) else excerpt(exc.character)
+        raise ConfigError(source, [f"YAML error at line {line}: unacceptable character {char} ({exc.reason}); "
+                                   "is it a text file?"]) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ConfigError(source, [f"YAML syntax error{where}: {problem}"]) from None
+        problem = getattr(exc, "problem", None) or excerpt(str(exc), 200)
+        if isinstance(exc, yaml.composer.ComposerError) and exc.context:  # "expected a single document ..."
+            problem = f"{exc.context}, {problem}"
+        kind = "YAML syntax error" if isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError)) else "YAML error"
+        raise ConfigError(source, [f"{kind}{where}: {problem}"]) from None
+    finally:
+        loader.dispose()
+
+
+def dump_yaml(data: Any) -> str:
+    """YAML text that :func:`read_yaml` reads back as ``data`` (safe types, key order kept)."""
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
 
 
 def _submodel(model: type[BaseModel], loc: tuple):
@@ -75,12 +280,21 @@ def _description(model: type[BaseModel], loc: tuple) -> str:
     return f" (expected: {info.description})" if info is not None and info.description else ""
 
 
+#: Problems listed per file; the rest are counted (20,000 bad points must not print 20,000 lines).
+MAX_PROBLEMS = 20
+#: The longest message text of one problem (a validator's text may quote a value).
+MAX_PROBLEM_CHARS = 400
+
+
 def format_validation_error(exc: ValidationError, model: type[BaseModel]) -> list[str]:
-    """One readable line per problem: key path, the value given, what was expected."""
+    """One readable line per problem: key path, the value given (an excerpt), what was expected."""
     lines = []
-    for err in exc.errors(include_url=False):
+    errors = exc.errors(include_url=False, include_input=True)
+    for err in errors[:MAX_PROBLEMS]:
         loc = tuple(err["loc"])
         key = ".".join(str(p) for p in loc) or "(top level)"
+        if len(key) > 120:  # a key is user text too
+            key = key[:57] + "..." + key[-60:]
         kind = err["type"]
         if kind == "extra_forbidden":
             allowed = _allowed_keys(model, loc)
@@ -95,9 +309,13 @@ def format_validation_error(exc: ValidationError, model: type[BaseModel]) -> lis
             lines.append(f"{key}: missing value{_description(model, loc)}")
         else:
             text = err["msg"].removeprefix("Value error, ")
+            if len(text) > MAX_PROBLEM_CHARS:
+                text = text[: MAX_PROBLEM_CHARS - 3] + "..."
             given = err.get("input")
-            shown = "" if isinstance(given, (dict, list)) else f" (got {given!r})"
-            lines.append(f"{key}: {text}{shown}" if shown and repr(given) not in text else f"{key}: {text}")
+            shown = "" if isinstance(given, (dict, list, tuple)) else excerpt(given)
+            lines.append(f"{key}: {text} (got {shown})" if shown and shown not in text else f"{key}: {text}")
+    if len(errors) > MAX_PROBLEMS:
+        lines.append(f"... and {len(errors) - MAX_PROBLEMS:,} more problems")
     return lines
 
 
@@ -112,13 +330,40 @@ def validate(data: Any, source: str) -> Config:
 
 
 def read_file(path: Path, what: str = "file") -> str:
-    """A text file's content; a missing or unreadable file is a ConfigError naming it."""
+    """A text file's content, refused with a message unless a UTF-8 file of at most MAX_FILE_BYTES.
+
+    The kind is checked before the file is opened (opening a FIFO blocks; /dev/zero never ends)
+    and at most one byte past the limit is read (a file may grow after the check).
+    """
     try:
-        return path.read_text(encoding="utf-8")
+        info = os.stat(path)
     except FileNotFoundError:
         raise ConfigError(str(path), [f"{what} not found"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(str(path), [f"cannot read the {what}: {exc}"]) from None
+    except OSError as exc:
+        raise ConfigError(str(path), [f"cannot read the {what}: {exc.strerror or exc}"]) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ConfigError(str(path), [f"is a directory; expected a YAML {what}"])
+    if not stat.S_ISREG(info.st_mode):
+        raise ConfigError(str(path), [f"is not a regular file (a device, pipe or socket); expected a YAML {what}"])
+    too_big = f"the {what} is larger than {MAX_FILE_BYTES:,} bytes (the limit); a config is a few kilobytes"
+    if info.st_size > MAX_FILE_BYTES:
+        raise ConfigError(str(path), [too_big])
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(str(path), [f"cannot read the {what}: {exc.strerror or exc}"]) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ConfigError(str(path), [too_big])
+    nul = data.find(b"\0")
+    if nul >= 0:
+        raise ConfigError(str(path), [f"holds a NUL byte at offset {nul}: a binary file, not a YAML {what}"])
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ConfigError(str(path), [f"is not UTF-8 text: byte 0x{data[exc.start]:02x} on line {line} "
+                                      f"(offset {exc.start}); save the {what} as UTF-8"]) from None
 
 
 def load_config(path: str | Path) -> "LoadedConfig":
@@ -127,7 +372,7 @@ def load_config(path: str | Path) -> "LoadedConfig":
     Examples
     --------
     >>> cfg = load_config("configs/baseline.yaml")  # doctest: +SKIP
-    >>> cfg.parameters.y1
+    >>> cfg.config.parameters.y1  # doctest: +SKIP
     0.235
     """
     path = Path(path)

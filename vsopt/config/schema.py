@@ -12,7 +12,8 @@ from typing import Annotated, Literal, Optional
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from ..model.parameters import COORDINATES, PARAMETER_UNITS
+from ..model.parameters import COORDINATES, PARAMETER_INFO, PARAMETER_UNITS
+from .text import excerpt
 from .units import to_si
 
 
@@ -29,15 +30,22 @@ def _quantity(unit: str, *, positive: bool = False, nonnegative: bool = False, n
     return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), AfterValidator(check)]
 
 
-Mass = _quantity("kg", positive=True)
-Inertia = _quantity("kg*m^2", positive=True)
-Stiffness = _quantity("N/m", nonnegative=True)
-Damping = _quantity("N*s/m", nonnegative=True)
+def _parameter(name: str):
+    """A model parameter's field: its unit and plausible range from the one parameter table."""
+    info = PARAMETER_INFO[name]
+
+    def check(v: float) -> float:
+        problem = info.problem(v)
+        if problem is not None:
+            raise ValueError(problem)
+        return v
+
+    return Annotated[float, BeforeValidator(lambda v: to_si(v, info.unit)), AfterValidator(check)]
+
+
 Length = _quantity("m")
 PositiveLength = _quantity("m", positive=True)
-NonnegativeLength = _quantity("m", nonnegative=True)
 Angle = _quantity("rad")
-AngularVelocity = _quantity("rad/s", positive=True)
 Duration = _quantity("s", positive=True)
 NonnegativeTime = _quantity("s", nonnegative=True)
 Frequency = _quantity("Hz", positive=True)
@@ -60,29 +68,29 @@ class ModelSettings(Strict):
 class MachineParameters(Strict):
     """Section 5 of the paper. SI units; strings with units accepted."""
 
-    M: Mass = Field(description="mass of the frame, kg")
-    Jx1: Inertia = Field(description="moment of inertia about x1, kg m^2")
-    Jy1: Inertia = Field(description="moment of inertia about y1, kg m^2")
-    Jz1: Inertia = Field(description="moment of inertia about z1, kg m^2")
-    kx: Stiffness = Field(description="leaf-spring stiffness along x_sp, N/m")
-    ky: Stiffness = Field(description="leaf-spring stiffness along y_sp, N/m")
-    kz: Stiffness = Field(description="leaf-spring stiffness along z_sp, N/m")
-    bx: Damping = Field(description="leaf-spring damping along x_sp, N s/m")
-    by: Damping = Field(description="leaf-spring damping along y_sp, N s/m")
-    bz: Damping = Field(description="leaf-spring damping along z_sp, N s/m")
-    kx5: Stiffness = Field(description="coupling stiffness along x, N/m")
-    ky5: Stiffness = Field(description="coupling stiffness along y, N/m")
-    kz5: Stiffness = Field(description="coupling stiffness along z, N/m")
-    bx5: Damping = Field(description="coupling damping along x, N s/m")
-    by5: Damping = Field(description="coupling damping along y, N s/m")
-    bz5: Damping = Field(description="coupling damping along z, N s/m")
-    y1: PositiveLength = Field(description="leaf-spring attachment half-spacing along y1, m")
-    z1: PositiveLength = Field(description="leaf-spring attachment half-spacing along z1, m")
-    r_c: Optional[NonnegativeLength] = Field(None, description="coupling distance from O1 on the shaft line, m")
-    x5: Optional[Length] = Field(None, description="coupling point x, m (instead of r_c)")
-    y5: Optional[Length] = Field(None, description="coupling point y, m (instead of r_c)")
-    z5: Length = Field(description="coupling point z, m")
-    beta: Angle = Field(description="inclination of the force from O1y1 towards O1x1, rad (0 to 90 deg)")
+    M: _parameter("M") = Field(description="mass of the frame, kg")
+    Jx1: _parameter("Jx1") = Field(description="moment of inertia about x1, kg m^2")
+    Jy1: _parameter("Jy1") = Field(description="moment of inertia about y1, kg m^2")
+    Jz1: _parameter("Jz1") = Field(description="moment of inertia about z1, kg m^2")
+    kx: _parameter("kx") = Field(description="leaf-spring stiffness along x_sp, N/m")
+    ky: _parameter("ky") = Field(description="leaf-spring stiffness along y_sp, N/m")
+    kz: _parameter("kz") = Field(description="leaf-spring stiffness along z_sp, N/m")
+    bx: _parameter("bx") = Field(description="leaf-spring damping along x_sp, N s/m")
+    by: _parameter("by") = Field(description="leaf-spring damping along y_sp, N s/m")
+    bz: _parameter("bz") = Field(description="leaf-spring damping along z_sp, N s/m")
+    kx5: _parameter("kx5") = Field(description="coupling stiffness along x, N/m")
+    ky5: _parameter("ky5") = Field(description="coupling stiffness along y, N/m")
+    kz5: _parameter("kz5") = Field(description="coupling stiffness along z, N/m")
+    bx5: _parameter("bx5") = Field(description="coupling damping along x, N s/m")
+    by5: _parameter("by5") = Field(description="coupling damping along y, N s/m")
+    bz5: _parameter("bz5") = Field(description="coupling damping along z, N s/m")
+    y1: _parameter("y1") = Field(description="leaf-spring attachment half-spacing along y1, m")
+    z1: _parameter("z1") = Field(description="leaf-spring attachment half-spacing along z1, m")
+    r_c: Optional[_parameter("r_c")] = Field(None, description="coupling distance from O1 on the shaft line, m")
+    x5: Optional[_parameter("x5")] = Field(None, description="coupling point x, m (instead of r_c)")
+    y5: Optional[_parameter("y5")] = Field(None, description="coupling point y, m (instead of r_c)")
+    z5: _parameter("z5") = Field(description="coupling point z, m")
+    beta: _parameter("beta") = Field(description="inclination of the force from O1y1 towards O1x1, rad (0 to 90 deg)")
 
     @model_validator(mode="after")
     def _coupling_point(self):
@@ -91,17 +99,15 @@ class MachineParameters(Strict):
             raise ValueError("give either r_c (coupling on the shaft line) or x5 and y5 (coupling point), not both")
         if self.r_c is None and not all(direct):
             raise ValueError("missing coupling position: give r_c, or both x5 and y5")
-        if not (-1e-12 <= self.beta <= 1.5707963267948966 + 1e-12):
-            raise ValueError(f"beta = {self.beta:.6g} rad is outside the paper's range 0 to 90 deg")
         return self
 
 
 class Drive(Strict):
     """The unbalanced shafts (eq. 14): F = m_d e omega^2."""
 
-    m_d: _quantity("kg", nonnegative=True) = Field(description="unbalanced mass, kg")
-    e: NonnegativeLength = Field(description="eccentricity, m")
-    omega: AngularVelocity = Field(description="shaft angular velocity, rad/s")
+    m_d: _parameter("m_d") = Field(description="unbalanced mass, kg")
+    e: _parameter("e") = Field(description="eccentricity, m")
+    omega: _parameter("omega") = Field(description="shaft angular velocity, rad/s")
 
 
 Coordinate = Literal["x", "y", "z", "psi", "theta", "phi"]
@@ -112,11 +118,11 @@ def _state_map(unit_for: dict[str, str]):
         if v is None:
             return {}
         if not isinstance(v, dict):
-            raise ValueError(f"expected a mapping of coordinates ({', '.join(COORDINATES)}) to values, got {v!r}")
+            raise ValueError(f"expected a mapping of coordinates ({', '.join(COORDINATES)}) to values, got {excerpt(v)}")
         out = {}
         for k, val in v.items():
             if k not in unit_for:
-                raise ValueError(f"unknown coordinate {k!r}; expected one of {', '.join(COORDINATES)}")
+                raise ValueError(f"unknown coordinate {excerpt(k)}; expected one of {', '.join(COORDINATES)}")
             try:
                 out[k] = to_si(val, unit_for[k])
             except ValueError as exc:
@@ -161,13 +167,26 @@ class Simulation(Strict):
     max_angle: Angle = Field(0.5, description="an orbit beyond this angle (rad) is reported as diverged")
 
 
+#: The most sieve points: the grid's 50 x 50 (each point is a column of every metric's CasADi Function).
+MAX_SIEVE_POINTS = 2500
+
+
+def _bounded_points(v):
+    # Before the items are validated one by one: a million points are refused at once.
+    if isinstance(v, (list, tuple)) and len(v) > MAX_SIEVE_POINTS:
+        raise ValueError(f"{len(v):,} points, more than the {MAX_SIEVE_POINTS:,} allowed (the 50 x 50 grid's)")
+    return v
+
+
 class SieveGrid(Strict):
     """Points on the sifting surface (body frame)."""
 
     grid: Optional[tuple[Annotated[int, Field(ge=2, le=50)], Annotated[int, Field(ge=2, le=50)]]] = Field(
         (5, 5), description="ny x nz grid over the rectangle of the leaf-spring attachment points (x = 0)"
     )
-    points: Optional[list[tuple[Length, Length, Length]]] = Field(None, description="explicit points [x, y, z], m")
+    points: Annotated[Optional[list[tuple[Length, Length, Length]]], BeforeValidator(_bounded_points)] = Field(
+        None, description=f"explicit points [x, y, z], m (at most {MAX_SIEVE_POINTS})"
+    )
 
     @model_validator(mode="after")
     def _one_kind(self):
@@ -207,6 +226,13 @@ class Config(Strict):
     def _verification_needs_forced(self):
         if self.optimize is not None and self.forced is None:
             raise ValueError("an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation")
+        moving = [n for n in ("y1", "z1") if self.optimize is not None and n in self.optimize.variables]
+        if moving and self.sieve.points is None:
+            raise ValueError(
+                f"optimize.variables.{moving[0]}: the sieve grid spans |y| <= y1, |z| <= z1 at the config's values and "
+                f"would not move with {moving[0]}, so the optimizer would judge the wrong surface; keep {moving[0]} fixed, "
+                "or give explicit sieve.points (points fixed on the frame)"
+            )
         return self
 
 
@@ -232,18 +258,25 @@ def _known_parameter(name) -> None:
     if name not in PARAMETER_UNITS:
         hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
         extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-        raise ValueError(f"unknown parameter {name!r}{extra}; expected one of {', '.join(PARAMETER_UNITS)}")
+        raise ValueError(f"unknown parameter {excerpt(name)}{extra}; expected one of {', '.join(PARAMETER_UNITS)}")
+
+
+def _in_range(name: str, what: str, value: float) -> None:
+    """A value given for parameter ``name`` obeys the parameter's own rules (one table)."""
+    problem = PARAMETER_INFO[name].problem(value)
+    if problem is not None:
+        raise ValueError(f"{name}.{what}: {problem}")
 
 
 def _design_variables(v):
-    """Convert each variable's bounds with the unit of the parameter it names."""
+    """Convert each variable's bounds with the unit of the parameter it names; check them like the parameter."""
     if not isinstance(v, dict) or not v:
         raise ValueError("expected a non-empty mapping of parameter names to {lower, upper[, initial]}")
     out = {}
     for name, spec in v.items():
         _known_parameter(name)
         if not isinstance(spec, dict):
-            raise ValueError(f"{name}: expected a mapping with lower, upper and optionally initial, got {spec!r}")
+            raise ValueError(f"{name}: expected a mapping with lower, upper and optionally initial, got {excerpt(spec)}")
         conv = {}
         for key, val in spec.items():
             if key in ("lower", "upper", "initial") and val is not None:
@@ -251,6 +284,7 @@ def _design_variables(v):
                     conv[key] = to_si(val, PARAMETER_UNITS[name])
                 except ValueError as exc:
                     raise ValueError(f"{name}.{key}: {exc}") from None
+                _in_range(name, key, conv[key])
             else:
                 conv[key] = val
         out[name] = conv
@@ -332,11 +366,13 @@ def _ranges(v):
     for name, pair in v.items():
         _known_parameter(name)
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-            raise ValueError(f"{name}: expected [low, high], got {pair!r}")
+            raise ValueError(f"{name}: expected [low, high], got {excerpt(pair)}")
         try:
             lo, hi = (to_si(x, PARAMETER_UNITS[name]) for x in pair)
         except ValueError as exc:
             raise ValueError(f"{name}: {exc}") from None
+        _in_range(name, "low", lo)
+        _in_range(name, "high", hi)
         if not lo < hi:
             raise ValueError(f"{name}: low ({lo:.6g}) must be below high ({hi:.6g})")
         out[name] = (lo, hi)

@@ -8,9 +8,12 @@ that names the value and what was expected.
 from __future__ import annotations
 
 import math
+import re
 from functools import lru_cache
 
 import pint
+
+from .text import excerpt
 
 #: Units of angle. pint treats the radian as dimensionless, so "16 Hz" would be
 #: taken as 16 rad/s; for an angular velocity a value without one of these units
@@ -60,37 +63,118 @@ def to_si(value, unit: str) -> float:
 
     Examples
     --------
-    >>> to_si("235 mm", "m")
-    0.235
+    >>> to_si("290 mm", "m")
+    0.29
     >>> round(to_si("1000 rpm", "rad/s"), 4)
     104.7198
+    >>> to_si("1.8e6", "N/m")
+    1800000.0
     """
     if isinstance(value, bool) or value is None:
-        raise UnitError(f"got {value!r}; expected {_expected(unit)}")
+        raise UnitError(f"got {excerpt(value)}; expected {_expected(unit)}")
     if isinstance(value, (int, float)):
-        out = float(value)
+        try:
+            out = float(value)
+        except OverflowError:  # an integer literal beyond any float
+            raise UnitError(f"got an integer of {len(str(abs(value)))} digits, beyond any float; expected {_expected(unit)}") from None
     elif isinstance(value, str):
         out = _parse(value, unit)
     else:
-        raise UnitError(f"got {value!r} ({type(value).__name__}); expected {_expected(unit)}")
+        raise UnitError(f"got {excerpt(value)} ({type(value).__name__}); expected {_expected(unit)}")
     if not math.isfinite(out):
-        raise UnitError(f"got {value!r}, which is not finite; expected {_expected(unit)}")
+        raise UnitError(f"got {excerpt(value)}, which is not finite; expected {_expected(unit)}")
     return out
 
 
+#: The longest quantity string read ("1.5e6 N*s/m" is 11 characters).
+MAX_QUANTITY_CHARS = 80
+
+#: A number as a person writes it: sign, digits (with _ grouping), decimals, exponent; or nan/inf,
+#: which are then refused as not finite with their own message.
+_NUMBER = re.compile(
+    r"\s*([-+]?(?:(?:\d(?:_?\d)*(?:\.(?:\d(?:_?\d)*)?)?|\.\d(?:_?\d)*)(?:[eE][-+]?\d+)?|(?:nan|inf(?:inity)?)(?![^\W\d])))",
+    re.IGNORECASE,
+)
+
+#: Tokens of a unit expression: names (pint's, with prefixes), operators, parentheses, the small
+#: integer exponents of the unit's own algebra (m^2, s**-1, m²), and the 1 of "1/s".
+_TOKEN = re.compile(
+    r"(?P<space>\s+)|(?P<name>[^\W\d]+|[°%])|(?P<pow>\^|\*\*)(?P<exp>[-+]?\d)(?![\d.])|(?P<super>[⁻]?[¹²³])"
+    r"|(?P<op>[*/·])|(?P<paren>[()])|(?P<one>1)(?=\s*/)"
+)
+_MAX_PARENS = 3
+
+
+def _unit_expression(text: str) -> str | None:
+    """The unit part in pint's syntax, or None where it is more than a unit.
+
+    Only names, ``*``, ``/``, spaces, up to three levels of parentheses and single-digit
+    exponents are accepted: pint would evaluate any arithmetic it is given
+    (``9**9**9`` runs for minutes, ``2**2**2**2**2**2`` takes gigabytes), and a unit
+    never needs more.
+    """
+    out, pos, depth, prev = [], 0, 0, None
+    if text.startswith("/"):  # "100 /s": per second
+        text = "1" + text
+    while pos < len(text):
+        m = _TOKEN.match(text, pos)
+        if m is None:
+            return None
+        kind = m.lastgroup if m.lastgroup != "exp" else "pow"
+        if kind in ("pow", "super") and prev not in ("name", "close"):
+            return None  # an exponent of nothing, or of an exponent (a tower)
+        if kind == "paren":
+            depth += 1 if m.group() == "(" else -1
+            if depth < 0 or depth > _MAX_PARENS:
+                return None
+            kind = "open" if m.group() == "(" else "close"
+        if kind == "pow":
+            out.append("**" + m.group("exp"))
+        elif kind == "op":
+            out.append("*" if m.group() == "·" else m.group())
+        else:
+            out.append(m.group())
+        if kind != "space":
+            prev = kind
+        pos = m.end()
+    if depth != 0 or prev in ("op", "open", "one", None):
+        return None
+    return "".join(out)
+
+
 def _parse(text: str, unit: str) -> float:
+    shown = excerpt(text)
+    if len(text) > MAX_QUANTITY_CHARS:
+        raise UnitError(f"{shown} is {len(text)} characters, more than the {MAX_QUANTITY_CHARS} a quantity may have; "
+                        f"expected {_expected(unit)}")
+    number = _NUMBER.match(text)
+    if number is None:
+        raise UnitError(f"cannot read {shown}: expected a number then a unit, {_expected(unit)}")
+    magnitude = float(number.group(1).replace("_", ""))
+    rest = text[number.end():].strip()
+    if not rest:  # a bare number in a string, e.g. "0.5": SI, as a plain number is
+        return magnitude
+    expression = _unit_expression(rest)
+    if expression is None:
+        raise UnitError(f"cannot read {shown}: expected a number then a unit such as 'N*s/m' or 'kg*m^2' "
+                        f"(no arithmetic); expected {_expected(unit)}")
     ureg = registry()
     try:
-        q = ureg.Quantity(text.strip())
+        units = ureg.parse_units(expression)
     except pint.UndefinedUnitError as exc:
-        raise UnitError(f"unknown unit {', '.join(map(repr, exc.unit_names))} in {text!r}; expected {_expected(unit)}") from None
+        names = ", ".join(excerpt(n) for n in exc.unit_names) if isinstance(exc.unit_names, (list, tuple)) else excerpt(exc.unit_names)
+        raise UnitError(f"unknown unit {names} in {shown}; expected {_expected(unit)}") from None
     except Exception:
-        raise UnitError(f"cannot read {text!r} as a quantity; expected {_expected(unit)}") from None
-    if not isinstance(q, pint.Quantity):  # a bare number in a string, e.g. "0.5"
-        return float(q)
+        raise UnitError(f"cannot read {shown} as a quantity; expected {_expected(unit)}") from None
+    try:
+        q = ureg.Quantity(magnitude, units)
+    except Exception:  # e.g. an offset unit (degC) in a product
+        raise UnitError(f"cannot read {shown} as a quantity; expected {_expected(unit)}") from None
     if unit == "rad/s" and not (set(dict(q.unit_items())) & _ANGLE_UNITS):
         q = q * (2 * math.pi)  # Hz or 1/s on a shaft: cycles per second
     try:
         return float(q.to(unit.replace("^", "**")).magnitude)
     except pint.DimensionalityError:
-        raise UnitError(f"{text!r} has the wrong dimension ({q.dimensionality}); expected {_expected(unit)}") from None
+        raise UnitError(f"{shown} has the wrong dimension ({q.dimensionality}); expected {_expected(unit)}") from None
+    except (OverflowError, ZeroDivisionError):
+        raise UnitError(f"{shown} is beyond the range of a float; expected {_expected(unit)}") from None

@@ -7,6 +7,7 @@ sensitivity input without rebuilding the model. Inside vsopt everything is SI.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, fields
 from typing import Mapping
 
@@ -15,48 +16,92 @@ import numpy as np
 
 @dataclass(frozen=True)
 class ParameterInfo:
-    """Name, SI unit and meaning of one model parameter."""
+    """Name, SI unit, meaning and plausible range of one model parameter.
+
+    ``low``/``high`` bound what vsopt accepts (closed; ``positive`` makes 0 itself
+    refused): far beyond any vibration separator, but inside the range where the
+    model's products of masses, stiffnesses and squared frequencies stay finite
+    (``kx: 1e308`` or ``M: 1e-308`` would overflow it).
+    """
 
     name: str
     unit: str
     desc: str
     nonnegative: bool = True
     positive: bool = False
+    low: float = 0.0
+    high: float = math.inf
 
+    def problem(self, value: float) -> str | None:
+        """Why ``value`` (SI) cannot be this parameter, or None.
+
+        Examples
+        --------
+        >>> PARAMETERS[0].problem(-3.0)
+        'must be > 0 kg'
+        >>> PARAMETERS[0].problem(67.1) is None
+        True
+        """
+        if self.positive and value <= 0:
+            return f"must be > 0 {self.unit}"
+        if self.nonnegative and value < 0:
+            return f"must be >= 0 {self.unit}"
+        slack = 1e-12 * max(abs(self.low), abs(self.high), 1.0)  # 90 deg converted to rad and back
+        if not self.low - slack <= value <= self.high + slack:
+            return f"{value:.6g} {self.unit} is outside the plausible range {self.range_text}"
+        return None
+
+    @property
+    def range_text(self) -> str:
+        text = f"{self.low:g} to {self.high:g} {self.unit}"
+        if self.unit == "rad":
+            text += f" ({math.degrees(self.low):g} to {math.degrees(self.high):g} deg)"
+        return text
+
+
+_MASS = dict(positive=True, low=1e-3, high=1e6)  # 1 g to 1000 t
+_INERTIA = dict(positive=True, low=1e-6, high=1e7)
+_STIFFNESS = dict(high=1e10)  # N/m; 0 allowed (a direction without a spring)
+_DAMPING = dict(high=1e8)  # N s/m
+_SPACING = dict(positive=True, low=1e-4, high=100.0)  # m
+_OFFSET = dict(nonnegative=False, low=-100.0, high=100.0)  # m
 
 #: The model parameters in the order of the symbolic vector ``p``.
 PARAMETERS: tuple[ParameterInfo, ...] = (
-    ParameterInfo("M", "kg", "mass of the vibrating frame", positive=True),
-    ParameterInfo("Jx1", "kg*m^2", "principal moment of inertia about x1", positive=True),
-    ParameterInfo("Jy1", "kg*m^2", "principal moment of inertia about y1", positive=True),
-    ParameterInfo("Jz1", "kg*m^2", "principal moment of inertia about z1", positive=True),
-    ParameterInfo("kx", "N/m", "leaf-spring stiffness along x_sp (each of four)"),
-    ParameterInfo("ky", "N/m", "leaf-spring stiffness along y_sp (each of four)"),
-    ParameterInfo("kz", "N/m", "leaf-spring stiffness along z_sp (each of four)"),
-    ParameterInfo("bx", "N*s/m", "leaf-spring damping along x_sp (each of four)"),
-    ParameterInfo("by", "N*s/m", "leaf-spring damping along y_sp (each of four)"),
-    ParameterInfo("bz", "N*s/m", "leaf-spring damping along z_sp (each of four)"),
-    ParameterInfo("kx5", "N/m", "flexible-coupling stiffness along x"),
-    ParameterInfo("ky5", "N/m", "flexible-coupling stiffness along y"),
-    ParameterInfo("kz5", "N/m", "flexible-coupling stiffness along z"),
-    ParameterInfo("bx5", "N*s/m", "flexible-coupling damping along x"),
-    ParameterInfo("by5", "N*s/m", "flexible-coupling damping along y"),
-    ParameterInfo("bz5", "N*s/m", "flexible-coupling damping along z"),
-    ParameterInfo("y1", "m", "leaf-spring attachment half-spacing along y1 (points at +-y1)"),
-    ParameterInfo("z1", "m", "leaf-spring attachment half-spacing along z1 (points at +-z1)"),
-    ParameterInfo("r_c", "m", "distance of the coupling point from O1 along the shaft line"),
-    ParameterInfo("x5", "m", "coupling point x offset (added to -r_c cos beta)", nonnegative=False),
-    ParameterInfo("y5", "m", "coupling point y offset (added to r_c sin beta)", nonnegative=False),
-    ParameterInfo("z5", "m", "coupling point z coordinate", nonnegative=False),
-    ParameterInfo("beta", "rad", "inclination of the excitation force from O1y1 towards O1x1"),
-    ParameterInfo("m_d", "kg", "unbalanced mass of the shafts"),
-    ParameterInfo("e", "m", "eccentricity of the unbalanced mass"),
-    ParameterInfo("omega", "rad/s", "angular velocity of the shafts (excitation frequency)"),
+    ParameterInfo("M", "kg", "mass of the vibrating frame", **_MASS),
+    ParameterInfo("Jx1", "kg*m^2", "principal moment of inertia about x1", **_INERTIA),
+    ParameterInfo("Jy1", "kg*m^2", "principal moment of inertia about y1", **_INERTIA),
+    ParameterInfo("Jz1", "kg*m^2", "principal moment of inertia about z1", **_INERTIA),
+    ParameterInfo("kx", "N/m", "leaf-spring stiffness along x_sp (each of four)", **_STIFFNESS),
+    ParameterInfo("ky", "N/m", "leaf-spring stiffness along y_sp (each of four)", **_STIFFNESS),
+    ParameterInfo("kz", "N/m", "leaf-spring stiffness along z_sp (each of four)", **_STIFFNESS),
+    ParameterInfo("bx", "N*s/m", "leaf-spring damping along x_sp (each of four)", **_DAMPING),
+    ParameterInfo("by", "N*s/m", "leaf-spring damping along y_sp (each of four)", **_DAMPING),
+    ParameterInfo("bz", "N*s/m", "leaf-spring damping along z_sp (each of four)", **_DAMPING),
+    ParameterInfo("kx5", "N/m", "flexible-coupling stiffness along x", **_STIFFNESS),
+    ParameterInfo("ky5", "N/m", "flexible-coupling stiffness along y", **_STIFFNESS),
+    ParameterInfo("kz5", "N/m", "flexible-coupling stiffness along z", **_STIFFNESS),
+    ParameterInfo("bx5", "N*s/m", "flexible-coupling damping along x", **_DAMPING),
+    ParameterInfo("by5", "N*s/m", "flexible-coupling damping along y", **_DAMPING),
+    ParameterInfo("bz5", "N*s/m", "flexible-coupling damping along z", **_DAMPING),
+    ParameterInfo("y1", "m", "leaf-spring attachment half-spacing along y1 (points at +-y1)", **_SPACING),
+    ParameterInfo("z1", "m", "leaf-spring attachment half-spacing along z1 (points at +-z1)", **_SPACING),
+    ParameterInfo("r_c", "m", "distance of the coupling point from O1 along the shaft line", high=100.0),
+    ParameterInfo("x5", "m", "coupling point x offset (added to -r_c cos beta)", **_OFFSET),
+    ParameterInfo("y5", "m", "coupling point y offset (added to r_c sin beta)", **_OFFSET),
+    ParameterInfo("z5", "m", "coupling point z coordinate", **_OFFSET),
+    # The paper's range of the separator's position (section 2); the spring frame conventions are tested there.
+    ParameterInfo("beta", "rad", "inclination of the excitation force from O1y1 towards O1x1", high=math.pi / 2),
+    ParameterInfo("m_d", "kg", "unbalanced mass of the shafts", high=1e4),
+    ParameterInfo("e", "m", "eccentricity of the unbalanced mass", high=10.0),
+    ParameterInfo("omega", "rad/s", "angular velocity of the shafts (excitation frequency)", positive=True, low=1e-2, high=1e5),
 )
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
 #: SI unit of each parameter, by name.
 PARAMETER_UNITS: dict[str, str] = {p.name: p.unit for p in PARAMETERS}
+#: The table entry of each parameter, by name.
+PARAMETER_INFO: dict[str, ParameterInfo] = {p.name: p for p in PARAMETERS}
 PARAMETER_INDEX: dict[str, int] = {n: i for i, n in enumerate(PARAMETER_NAMES)}
 N_PARAMETERS = len(PARAMETERS)
 

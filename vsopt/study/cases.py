@@ -11,10 +11,10 @@ from pathlib import Path
 from typing import Any, Optional
 
 import numpy as np
-import yaml
 from pydantic import ValidationError
 
-from ..config.loader import LoadedConfig, format_validation_error, load_config, read_file, read_yaml, validate
+from ..config.loader import LoadedConfig, dump_yaml, format_validation_error, load_config, read_file, read_yaml, validate
+from ..config.text import excerpt
 from ..errors import ConfigError
 from .schema import Study
 
@@ -140,7 +140,7 @@ def _expand(study: Study, base: LoadedConfig, name: str, mode: str, source: str)
         config = None
         if error is None:
             try:
-                config = validate(data, f"case {combo}")
+                config = validate(data, f"case {excerpt(combo)}")
             except ConfigError as exc:
                 error = "; ".join(exc.problems)
         if error is None and mode == "optimize" and config.optimize is None:
@@ -154,4 +154,4 @@ def _expand(study: Study, base: LoadedConfig, name: str, mode: str, source: str)
         dump = config.model_dump() if config is not None else {}
         values = {k: _get_si(dump, k) for k in combo}
         data["name"] = f"{name}-{cid}"
-        yield Case(id=cid, overrides=combo, values=values, mode=mode, text=yaml.safe_dump(data, sort_keys=False), error=error)
+        yield Case(id=cid, overrides=combo, values=values, mode=mode, text=dump_yaml(data), error=error)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Annotated, Any, Literal, Optional
 
 from pydantic import Field, model_validator
@@ -12,12 +13,17 @@ from ..config.schema import Strict
 #: "optimize.variables.beta"; the value null deletes the entry.
 Key = Annotated[str, Field(pattern=r"^[A-Za-z_][A-Za-z0-9_]*(\.[A-Za-z0-9_]+)*$")]
 
+#: The most cases a study may expand to. Each case is validated when the study is loaded (about
+#: 12 ms) and then run (seconds to minutes): 10,000 is days of computing, far past any study meant,
+#: and a grid of a million would otherwise expand for hours before the first case.
+MAX_CASES = 10_000
+
 
 class Samples(Strict):
     """Random or Latin-hypercube samples over ranges (SI or with units) or relative deviations."""
 
     method: Literal["random", "lhs"] = "lhs"
-    count: Annotated[int, Field(ge=1, le=100000)]
+    count: Annotated[int, Field(ge=1, le=MAX_CASES)]
     seed: int = 0
     relative: dict[Key, Annotated[float, Field(gt=0, lt=1)]] = Field(
         default_factory=dict, description="key: fraction; uniform in value x (1 +- fraction)"
@@ -57,4 +63,13 @@ class Study(Strict):
                 raise ValueError(f"grid.{k}: empty list of values")
         if not (self.grid or self.cases or self.samples):
             raise ValueError("a study needs cases: give grid, cases or samples")
+        # Counted from the sizes, before anything is expanded.
+        grid = math.prod(len(v) for v in self.grid.values()) if self.grid else 0
+        samples = (self.samples.count + self.samples.nominal) if self.samples is not None else 0
+        total = grid + len(self.cases) + samples
+        if total > MAX_CASES:
+            parts = [f"grid {' x '.join(str(len(v)) for v in self.grid.values())} = {grid:,}" if self.grid else "",
+                     f"{len(self.cases):,} cases" if self.cases else "", f"{samples:,} samples" if samples else ""]
+            raise ValueError(f"the study has {total:,} cases ({', '.join(p for p in parts if p)}), more than the "
+                             f"{MAX_CASES:,} allowed; split it into several studies")
         return self
