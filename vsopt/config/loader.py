@@ -241,6 +241,8 @@ def read_yaml(text: str, source: str) -> Any:
         problem = getattr(exc, "problem", None) or excerpt(str(exc), 200)
         if isinstance(exc, yaml.composer.ComposerError) and exc.context:  # "expected a single document ..."
             problem = f"{exc.context}, {problem}"
+        if problem == "exceeded maximum nesting depth":  # libyaml's own limit (1000), met first in flow style
+            problem = f"nested more than {MAX_DEPTH} levels deep (the limit)"
         kind = "YAML syntax error" if isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError)) else "YAML error"
         raise ConfigError(source, [f"{kind}{where}: {problem}"]) from None
     finally:
@@ -313,7 +315,8 @@ def format_validation_error(exc: ValidationError, model: type[BaseModel]) -> lis
                 text = text[: MAX_PROBLEM_CHARS - 3] + "..."
             given = err.get("input")
             shown = "" if isinstance(given, (dict, list, tuple)) else excerpt(given)
-            lines.append(f"{key}: {text} (got {shown})" if shown and shown not in text else f"{key}: {text}")
+            prefix = f"{key}: " if loc else ""  # a whole-file rule names its keys itself
+            lines.append(f"{prefix}{text} (got {shown})" if shown and shown not in text else f"{prefix}{text}")
     if len(errors) > MAX_PROBLEMS:
         lines.append(f"... and {len(errors) - MAX_PROBLEMS:,} more problems")
     return lines

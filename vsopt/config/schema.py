@@ -207,6 +207,22 @@ class FrequencyResponse(Strict):
         return self
 
 
+#: The most output samples of one simulation (1,000 s at 1 ms; the paper's runs are 10,000): each
+#: holds 18 numbers of the states and accelerations, and every figure and spectrum reads them all.
+MAX_SAMPLES = 1_000_000
+
+
+def _sample_problem(section: str, duration: float, step: float) -> str | None:
+    """Why ``duration`` cannot be simulated at the output ``step``, or None."""
+    n = duration / step
+    if n > MAX_SAMPLES:
+        return (f"{section}.duration / simulation.output_step = {duration:g} s / {step:g} s = {n:.3g} samples, "
+                f"more than the {MAX_SAMPLES:,} allowed")
+    if round(n) < 2 or abs(round(n) * step - duration) > 1e-9 * duration:
+        return f"{section}.duration ({duration:g} s) must be a whole number (>= 2) of output steps ({step:g} s)"
+    return None
+
+
 class Config(Strict):
     """A whole vsopt configuration file."""
 
@@ -223,7 +239,12 @@ class Config(Strict):
     sensitivity: Optional["SensitivitySettings"] = None
 
     @model_validator(mode="after")
-    def _verification_needs_forced(self):
+    def _whole_file_rules(self):
+        for section in ("free", "forced"):
+            run = getattr(self, section)
+            problem = None if run is None else _sample_problem(section, run.duration, self.simulation.output_step)
+            if problem is not None:
+                raise ValueError(problem)
         if self.optimize is not None and self.forced is None:
             raise ValueError("an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation")
         moving = [n for n in ("y1", "z1") if self.optimize is not None and n in self.optimize.variables]
