@@ -82,8 +82,8 @@ _CHILD = textwrap.dedent(
 def read_bounded(kind: str, path: Path) -> subprocess.CompletedProcess:
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     try:
-        return subprocess.run([sys.executable, "-c", _CHILD, kind, str(path), str(CHILD_BYTES)], capture_output=True,
-                              text=True, timeout=CHILD_SECONDS, env=env, cwd=path.parent if path.parent.is_dir() else None)
+        return subprocess.run([sys.executable, "-c", _CHILD, kind, str(path), str(CHILD_BYTES)],
+                              capture_output=True, text=True, timeout=CHILD_SECONDS, env=env, cwd=path.parent)
     except subprocess.TimeoutExpired:
         pytest.fail(f"reading {path.name} took more than {CHILD_SECONDS} s")
 
@@ -103,29 +103,37 @@ def _points(n: int) -> str:
     return with_line(BASE_TEXT, "grid", "null\n  points: [" + ", ".join(["[0, 0.1, 0.1]"] * n) + "]")
 
 
+def _config(text_of):
+    """A builder writing the config text ``text_of()`` (built lazily: some are megabytes)."""
+    return lambda folder: write(folder, "c.yaml", text_of())
+
+
+def _with(key: str, value: str) -> str:
+    return with_line(BASE_TEXT, key, value)
+
+
+_GRID = "grid:\n" + "".join(f"  parameters.{k}: [{', '.join(map(str, range(1, 101)))}]\n" for k in ("M", "kx", "ky"))
+_BOMB_OVERRIDE = "overrides:\n  parameters.M: *b8\ncases:\n  - {parameters.beta: 0}\n"
+
 BOUNDED = [
     # (id, kind, build(folder) -> path, expected in the one problem line)
-    ("unit-power-tower-9", "config", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", '"9**9**9 kg"')), "no arithmetic"),
-    ("unit-power-tower-2", "config", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", '"2**2**2**2**2**2 kg"')), "no arithmetic"),
-    ("unit-power-overflow", "config", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", '"10**400 kg"')), "no arithmetic"),
-    ("alias-bomb-in-a-value", "config", lambda d: write(d, "c.yaml", alias_bomb() + with_line(BASE_TEXT, "M", "*b8")),
-     "more than 100,000 values"),
+    ("unit-power-tower-9", "config", _config(lambda: _with("M", '"9**9**9 kg"')), "no arithmetic"),
+    ("unit-power-tower-2", "config", _config(lambda: _with("M", '"2**2**2**2**2**2 kg"')), "no arithmetic"),
+    ("unit-power-overflow", "config", _config(lambda: _with("M", '"10**400 kg"')), "no arithmetic"),
+    ("alias-bomb-in-a-value", "config", _config(lambda: alias_bomb() + _with("M", "*b8")), "more than 100,000 values"),
     ("alias-bomb-in-sieve-points", "config",
-     lambda d: write(d, "c.yaml", alias_bomb(8, "[0, 0.1, 0.1]") + with_line(BASE_TEXT, "grid", "null\n  points: *b7")),
+     _config(lambda: alias_bomb(8, "[0, 0.1, 0.1]") + _with("grid", "null\n  points: *b7")),
      "more than 100,000 values"),
-    ("alias-bomb-in-a-study-override", "study",
-     lambda d: _study(d, alias_bomb() + "overrides:\n  parameters.M: *b8\ncases:\n  - {parameters.beta: 0}\n"),
+    ("alias-bomb-in-a-study-override", "study", lambda d: _study(d, alias_bomb() + _BOMB_OVERRIDE),
      "more than 100,000 values"),
-    ("file-of-5-MB", "config",
-     lambda d: write(d, "c.yaml", BASE_TEXT + "extra: [" + ", ".join(["1"] * 1_700_000) + "]\n"), "larger than 1,000,000 bytes"),
+    ("file-of-5-MB", "config", _config(lambda: BASE_TEXT + "extra: [" + ", ".join(["1"] * 1_700_000) + "]\n"),
+     "larger than 1,000,000 bytes"),
     ("dev-zero", "config", lambda d: Path("/dev/zero"), "not a regular file"),
     ("fifo", "config", _fifo, "not a regular file"),
-    ("grid-of-a-million-cases", "study",
-     lambda d: _study(d, "grid:\n" + "".join(f"  parameters.{k}: [{', '.join(map(str, range(1, 101)))}]\n" for k in ("M", "kx", "ky"))),
-     "1,000,000 cases"),
+    ("grid-of-a-million-cases", "study", lambda d: _study(d, _GRID), "1,000,000 cases"),
     ("20000-samples", "study", lambda d: _study(d, "samples:\n  count: 20000\n  ranges: {parameters.M: [60, 70]}\n"),
      "less than or equal to 10000"),
-    ("20000-sieve-points", "config", lambda d: write(d, "c.yaml", _points(20000)), "20,000 points"),
+    ("20000-sieve-points", "config", _config(lambda: _points(20000)), "20,000 points"),
 ]
 
 
@@ -141,63 +149,61 @@ def test_hostile_input_is_refused_within_bounds(tmp_path, kind, build, needle):
 # -- inputs that gave a traceback or a wrong acceptance: read in-process --------------------------------
 
 def _design(variables: str, sieve: str | None = None) -> str:
-    text = OPT_TEXT.replace("    beta: {lower: 0 deg, upper: 90 deg}\n", "    beta: {lower: 0 deg, upper: 90 deg}\n" + variables)
+    beta = "    beta: {lower: 0 deg, upper: 90 deg}\n"
+    text = OPT_TEXT.replace(beta, beta + variables)
     return text if sieve is None else with_line(text, "grid", sieve)
 
 
+_KY = "ky:  {lower: 1200.25 N/m, upper: 19204.0 N/m}"
+_FORCED = "  duration: 10 s\n  settle: 6 s"
+_BLOCKS = "extra:\n" + "".join("  " * i + "a:\n" for i in range(1, 100)) + "  " * 100 + "1\n"
+_RANGE = "is outside the plausible range"
+
 REFUSED = [
-    ("nesting-1000-levels", lambda d: write(d, "c.yaml", BASE_TEXT + "extra: " + "[" * 1000 + "]" * 1000 + "\n"),
+    # (id, the file's content (None: a directory), expected in the one problem line)
+    ("nesting-1000-levels", BASE_TEXT + "extra: " + "[" * 1000 + "]" * 1000 + "\n",
      f"nested more than {MAX_DEPTH} levels"),
-    ("nesting-100-block-levels", lambda d: write(d, "c.yaml", BASE_TEXT + "extra:\n" + "".join("  " * i + "a:\n" for i in range(1, 100)) + "  " * 100 + "1\n"),
-     f"nested more than {MAX_DEPTH} levels"),
-    ("kx-1e308", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "kx", "1.0e+308")), "parameters.kx: 1e+308 N/m is outside the plausible range"),
-    ("M-1e-308", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", "1.0e-308")), "parameters.M: 1e-308 kg is outside the plausible range"),
-    ("omega-1e9-rpm", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "omega", "1e9 rpm")),
-     "drive.omega: 1.0472e+08 rad/s is outside the plausible range"),
-    ("a-directory", lambda d: d, "is a directory; expected a YAML file"),
-    ("a-binary-file", lambda d: write(d, "c.yaml", bytes(range(256)) * 16), "a binary file"),
-    ("latin-1-text", lambda d: write(d, "c.yaml", BASE_TEXT.replace("paper's", "p\u00e4per's").encode("latin-1")),
+    ("nesting-100-block-levels", BASE_TEXT + _BLOCKS, f"nested more than {MAX_DEPTH} levels"),
+    ("kx-1e308", _with("kx", "1.0e+308"), f"parameters.kx: 1e+308 N/m {_RANGE}"),
+    ("M-1e-308", _with("M", "1.0e-308"), f"parameters.M: 1e-308 kg {_RANGE}"),
+    ("omega-1e9-rpm", _with("omega", "1e9 rpm"), f"drive.omega: 1.0472e+08 rad/s {_RANGE}"),
+    ("a-directory", None, "is a directory; expected a YAML file"),
+    ("a-binary-file", bytes(range(256)) * 16, "a binary file"),
+    ("latin-1-text", BASE_TEXT.replace("paper's", "p\u00e4per's").encode("latin-1"),
      "is not UTF-8 text: byte 0xe4 on line 1"),
-    ("control-character", lambda d: write(d, "c.yaml", BASE_TEXT.replace("name: baseline", "name: base\x01line")),
-     "unacceptable character #x0001"),
-    ("integer-of-5000-digits", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", "1" + "0" * 5000)), "an integer of 5001 digits"),
-    ("integer-of-400-digits", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", "1" + "0" * 400)), "an integer of 401 digits"),
-    ("list-as-a-key", lambda d: write(d, "c.yaml", BASE_TEXT + "? [1, 2]\n: 3\n"), "a mapping key must be a plain value"),
-    ("tagged-float-not-a-number", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", "!!float heavy")), "'heavy' is not a number"),
-    ("recursive-alias", lambda d: write(d, "c.yaml", BASE_TEXT + "extra: &x [1, *x]\n"), "refers to a value that contains it"),
-    ("output-step-1-ns", lambda d: write(d, "c.yaml", BASE_TEXT.replace("output_step: 1 ms", "output_step: 1 ns")),
+    ("control-character", BASE_TEXT.replace("name: baseline", "name: base\x01line"), "unacceptable character #x0001"),
+    ("integer-of-5000-digits", _with("M", "1" + "0" * 5000), "an integer of 5001 digits"),
+    ("integer-of-400-digits", _with("M", "1" + "0" * 400), "an integer of 401 digits"),
+    ("list-as-a-key", BASE_TEXT + "? [1, 2]\n: 3\n", "a mapping key must be a plain value"),
+    ("tagged-float-not-a-number", _with("M", "!!float heavy"), "'heavy' is not a number"),
+    ("recursive-alias", BASE_TEXT + "extra: &x [1, *x]\n", "refers to a value that contains it"),
+    ("output-step-1-ns", BASE_TEXT.replace("output_step: 1 ms", "output_step: 1 ns"),
      "free.duration / simulation.output_step = 10 s / 1e-09 s = 1e+10 samples, more than the 1,000,000 allowed"),
-    ("duration-1e9-s", lambda d: write(d, "c.yaml", BASE_TEXT.replace("duration: 10 s\n\nforced", "duration: 1e9 s\n\nforced")),
+    ("duration-1e9-s", BASE_TEXT.replace("duration: 10 s\n\nforced", "duration: 1e9 s\n\nforced"),
      "1e+12 samples, more than the 1,000,000 allowed"),
-    ("duration-not-whole-steps", lambda d: write(d, "c.yaml", BASE_TEXT.replace("  duration: 10 s\n  settle: 6 s", "  duration: 10.0005 s\n  settle: 6 s")),
+    ("duration-not-whole-steps", BASE_TEXT.replace(_FORCED, _FORCED.replace("10 s", "10.0005 s")),
      "forced.duration (10.0005 s) must be a whole number (>= 2) of output steps (0.001 s)"),
-    ("2501-sieve-points", lambda d: write(d, "c.yaml", _points(MAX_SIEVE_POINTS + 1)), "2,501 points, more than the 2,500 allowed"),
-    ("quantity-of-200-characters", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", "1" + " " * 200 + "kg")),
-     "more than the 80 a quantity may have"),
-    ("design-ky-negative", lambda d: write(d, "c.yaml", _design("").replace(
-        "ky:  {lower: 1200.25 N/m, upper: 19204.0 N/m}", "ky:  {lower: -20000 N/m, upper: -1000 N/m}")),
+    ("2501-sieve-points", _points(MAX_SIEVE_POINTS + 1), "2,501 points, more than the 2,500 allowed"),
+    ("quantity-of-200-characters", _with("M", "1" + " " * 200 + "kg"), "more than the 80 a quantity may have"),
+    ("design-ky-negative", OPT_TEXT.replace(_KY, "ky: {lower: -20000 N/m, upper: -1000 N/m}"),
      "optimize.variables: ky.lower: must be >= 0 N/m"),
-    ("design-beta-to-180-deg", lambda d: write(d, "c.yaml", OPT_TEXT.replace("upper: 90 deg}", "upper: 180 deg}")),
-     "beta.upper: 3.14159 rad is outside the plausible range 0 to 1.5708 rad (0 to 90 deg)"),
-    ("design-M-from-zero", lambda d: write(d, "c.yaml", _design("    M: {lower: 0 kg, upper: 100 kg}\n")),
-     "M.lower: must be > 0 kg"),
-    ("design-kx-to-1e308", lambda d: write(d, "c.yaml", _design("    kx: {lower: 1e5, upper: 1e308}\n")),
-     "kx.upper: 1e+308 N/m is outside the plausible range"),
-    ("design-y1-on-the-grid", lambda d: write(d, "c.yaml", _design("    y1: {lower: 200 mm, upper: 300 mm}\n")),
+    ("design-beta-to-180-deg", OPT_TEXT.replace("upper: 90 deg}", "upper: 180 deg}"),
+     f"beta.upper: 3.14159 rad {_RANGE} 0 to 1.5708 rad (0 to 90 deg)"),
+    ("design-M-from-zero", _design("    M: {lower: 0 kg, upper: 100 kg}\n"), "M.lower: must be > 0 kg"),
+    ("design-kx-to-1e308", _design("    kx: {lower: 1e5, upper: 1e308}\n"), f"kx.upper: 1e+308 N/m {_RANGE}"),
+    ("design-y1-on-the-grid", _design("    y1: {lower: 200 mm, upper: 300 mm}\n"),
      "the sieve grid spans |y| <= y1, |z| <= z1 at the config's values and would not move with y1"),
-    ("design-z1-on-the-grid", lambda d: write(d, "c.yaml", _design("    z1: {lower: 250 mm, upper: 350 mm}\n")),
-     "would not move with z1"),
-    ("sensitivity-range-beyond-90-deg", lambda d: write(d, "c.yaml", BASE_TEXT + "sensitivity:\n  ranges: {beta: [0 deg, 120 deg]}\n"),
-     "beta.high: 2.0944 rad is outside the plausible range"),
+    ("design-z1-on-the-grid", _design("    z1: {lower: 250 mm, upper: 350 mm}\n"), "would not move with z1"),
+    ("sensitivity-range-beyond-90-deg", BASE_TEXT + "sensitivity:\n  ranges: {beta: [0 deg, 120 deg]}\n",
+     f"beta.high: 2.0944 rad {_RANGE}"),
 ]
 
 
-@pytest.mark.parametrize("build,needle", [c[1:] for c in REFUSED], ids=[c[0] for c in REFUSED])
-def test_bad_input_is_refused_in_one_line(tmp_path, build, needle):
-    folder = tmp_path / "in"
-    folder.mkdir()
+@pytest.mark.parametrize("content,needle", [c[1:] for c in REFUSED], ids=[c[0] for c in REFUSED])
+def test_bad_input_is_refused_in_one_line(tmp_path, content, needle):
+    path = tmp_path if content is None else write(tmp_path, "c.yaml", content)
     with pytest.raises(ConfigError) as info:
-        load_config(build(folder))
+        load_config(path)
     assert info.value.exit_code == 2
     assert len(info.value.problems) == 1, info.value.problems
     problem = info.value.problems[0]
@@ -282,10 +288,10 @@ def test_design_y1_with_explicit_points_is_accepted(tmp_path):
 
 CLI = [
     ("dev-zero", lambda d: Path("/dev/zero"), "not a regular file"),
-    ("kx-1e308", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "kx", "1.0e+308")), "plausible range"),
-    ("unit-power-tower", lambda d: write(d, "c.yaml", with_line(BASE_TEXT, "M", '"9**9**9 kg"')), "no arithmetic"),
-    ("design-ky-negative", lambda d: write(d, "c.yaml", OPT_TEXT.replace(
-        "ky:  {lower: 1200.25 N/m, upper: 19204.0 N/m}", "ky:  {lower: -20000 N/m, upper: -1000 N/m}")), "ky.lower"),
+    ("kx-1e308", _config(lambda: _with("kx", "1.0e+308")), "plausible range"),
+    ("unit-power-tower", _config(lambda: _with("M", '"9**9**9 kg"')), "no arithmetic"),
+    ("design-ky-negative", _config(lambda: OPT_TEXT.replace(_KY, "ky: {lower: -20000 N/m, upper: -1000 N/m}")),
+     "ky.lower"),
 ]
 
 
@@ -293,8 +299,8 @@ CLI = [
 def test_cli_refuses_with_exit_2_and_writes_nothing(tmp_path, build, needle):
     out = tmp_path / "out"
     try:
-        proc = subprocess.run([sys.executable, "-m", "vsopt", "run", str(build(tmp_path)), "--out", str(out), "--quiet"],
-                              capture_output=True, text=True, timeout=CHILD_SECONDS, cwd=ROOT)
+        argv = [sys.executable, "-m", "vsopt", "run", str(build(tmp_path)), "--out", str(out), "--quiet"]
+        proc = subprocess.run(argv, capture_output=True, text=True, timeout=CHILD_SECONDS, cwd=ROOT)
     except subprocess.TimeoutExpired:
         pytest.fail(f"vsopt run took more than {CHILD_SECONDS} s")
     assert proc.returncode == 2, proc.stderr[-2000:]

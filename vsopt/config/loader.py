@@ -154,7 +154,8 @@ def _construct_int(loader, node):
     try:
         return sign * int(body[2:] if base != 10 else body, base)
     except ValueError:
-        raise yaml.constructor.ConstructorError(None, None, f"{excerpt(text)} is not an integer", node.start_mark) from None
+        problem = f"{excerpt(text)} is not an integer"
+        raise yaml.constructor.ConstructorError(None, None, problem, node.start_mark) from None
 
 
 def _construct_float(loader, node):
@@ -162,7 +163,8 @@ def _construct_float(loader, node):
         return yaml.constructor.SafeConstructor.construct_yaml_float(loader, node)
     except ValueError:
         text = loader.construct_scalar(node)
-        raise yaml.constructor.ConstructorError(None, None, f"{excerpt(text)} is not a number", node.start_mark) from None
+        problem = f"{excerpt(text)} is not a number"
+        raise yaml.constructor.ConstructorError(None, None, problem, node.start_mark) from None
 
 
 _Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
@@ -243,7 +245,8 @@ def read_yaml(text: str, source: str) -> Any:
             problem = f"{exc.context}, {problem}"
         if problem == "exceeded maximum nesting depth":  # libyaml's own limit (1000), met first in flow style
             problem = f"nested more than {MAX_DEPTH} levels deep (the limit)"
-        kind = "YAML syntax error" if isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError)) else "YAML error"
+        syntax = isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError))
+        kind = "YAML syntax error" if syntax else "YAML error"
         raise ConfigError(source, [f"{kind}{where}: {problem}"]) from None
     finally:
         loader.dispose()

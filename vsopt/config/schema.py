@@ -118,7 +118,9 @@ def _state_map(unit_for: dict[str, str]):
         if v is None:
             return {}
         if not isinstance(v, dict):
-            raise ValueError(f"expected a mapping of coordinates ({', '.join(COORDINATES)}) to values, got {excerpt(v)}")
+            raise ValueError(
+                f"expected a mapping of coordinates ({', '.join(COORDINATES)}) to values, got {excerpt(v)}"
+            )
         out = {}
         for k, val in v.items():
             if k not in unit_for:
@@ -251,8 +253,8 @@ class Config(Strict):
         if moving and self.sieve.points is None:
             raise ValueError(
                 f"optimize.variables.{moving[0]}: the sieve grid spans |y| <= y1, |z| <= z1 at the config's values and "
-                f"would not move with {moving[0]}, so the optimizer would judge the wrong surface; keep {moving[0]} fixed, "
-                "or give explicit sieve.points (points fixed on the frame)"
+                f"would not move with {moving[0]}, so the optimizer would judge the wrong surface; "
+                f"keep {moving[0]} fixed, or give explicit sieve.points (points fixed on the frame)"
             )
         return self
 
@@ -297,7 +299,9 @@ def _design_variables(v):
     for name, spec in v.items():
         _known_parameter(name)
         if not isinstance(spec, dict):
-            raise ValueError(f"{name}: expected a mapping with lower, upper and optionally initial, got {excerpt(spec)}")
+            raise ValueError(
+                f"{name}: expected a mapping with lower, upper and optionally initial, got {excerpt(spec)}"
+            )
         conv = {}
         for key, val in spec.items():
             if key in ("lower", "upper", "initial") and val is not None:

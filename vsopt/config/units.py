@@ -75,8 +75,10 @@ def to_si(value, unit: str) -> float:
     if isinstance(value, (int, float)):
         try:
             out = float(value)
-        except OverflowError:  # an integer literal beyond any float
-            raise UnitError(f"got an integer of {len(str(abs(value)))} digits, beyond any float; expected {_expected(unit)}") from None
+        except OverflowError:  # an integer beyond any float (str() of it may itself be refused)
+            digits = int(value.bit_length() * 0.30103) + 1
+            raise UnitError(f"got an integer of about {digits} digits, beyond any float; "
+                            f"expected {_expected(unit)}") from None
     elif isinstance(value, str):
         out = _parse(value, unit)
     else:
@@ -92,7 +94,8 @@ MAX_QUANTITY_CHARS = 80
 #: A number as a person writes it: sign, digits (with _ grouping), decimals, exponent; or nan/inf,
 #: which are then refused as not finite with their own message.
 _NUMBER = re.compile(
-    r"\s*([-+]?(?:(?:\d(?:_?\d)*(?:\.(?:\d(?:_?\d)*)?)?|\.\d(?:_?\d)*)(?:[eE][-+]?\d+)?|(?:nan|inf(?:inity)?)(?![^\W\d])))",
+    r"\s*([-+]?(?:(?:\d(?:_?\d)*(?:\.(?:\d(?:_?\d)*)?)?|\.\d(?:_?\d)*)(?:[eE][-+]?\d+)?"
+    r"|(?:nan|inf(?:inity)?)(?![^\W\d])))",
     re.IGNORECASE,
 )
 
@@ -162,7 +165,8 @@ def _parse(text: str, unit: str) -> float:
     try:
         units = ureg.parse_units(expression)
     except pint.UndefinedUnitError as exc:
-        names = ", ".join(excerpt(n) for n in exc.unit_names) if isinstance(exc.unit_names, (list, tuple)) else excerpt(exc.unit_names)
+        given = exc.unit_names if isinstance(exc.unit_names, (list, tuple)) else [exc.unit_names]
+        names = ", ".join(excerpt(n) for n in given)
         raise UnitError(f"unknown unit {names} in {shown}; expected {_expected(unit)}") from None
     except Exception:
         raise UnitError(f"cannot read {shown} as a quantity; expected {_expected(unit)}") from None

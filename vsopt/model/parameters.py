@@ -94,7 +94,8 @@ PARAMETERS: tuple[ParameterInfo, ...] = (
     ParameterInfo("beta", "rad", "inclination of the excitation force from O1y1 towards O1x1", high=math.pi / 2),
     ParameterInfo("m_d", "kg", "unbalanced mass of the shafts", high=1e4),
     ParameterInfo("e", "m", "eccentricity of the unbalanced mass", high=10.0),
-    ParameterInfo("omega", "rad/s", "angular velocity of the shafts (excitation frequency)", positive=True, low=1e-2, high=1e4),
+    ParameterInfo("omega", "rad/s", "angular velocity of the shafts (excitation frequency)",
+                  positive=True, low=1e-2, high=1e4),
 )
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
