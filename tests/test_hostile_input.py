@@ -18,9 +18,10 @@ from pathlib import Path
 import pytest
 
 from vsopt.config import load_config
-from vsopt.config.loader import MAX_DEPTH, MAX_FILE_BYTES, dump_yaml, read_yaml
+from vsopt.config.loader import MAX_FILE_BYTES
 from vsopt.config.schema import MAX_SIEVE_POINTS
 from vsopt.config.units import to_si
+from vsopt.config.yaml_io import MAX_DEPTH, dump_yaml, read_yaml
 from vsopt.errors import ConfigError
 from vsopt.study.cases import load_study
 from vsopt.study.schema import MAX_CASES

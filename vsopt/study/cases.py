@@ -13,10 +13,9 @@ from typing import Any, Optional
 import numpy as np
 from pydantic import ValidationError
 
-from ..config.loader import (
-    LoadedConfig, dump_yaml, format_validation_error, load_config, read_file, read_yaml, validate,
-)
+from ..config.loader import LoadedConfig, format_validation_error, load_config, read_file, read_yaml, validate
 from ..config.text import excerpt
+from ..config.yaml_io import dump_yaml
 from ..errors import ConfigError
 from .schema import Study
 

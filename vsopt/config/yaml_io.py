@@ -1,0 +1,248 @@
+"""YAML in and out: safe, YAML 1.2 scalars, duplicate keys refused, bounded in size and depth."""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import yaml
+
+from ..errors import ConfigError
+from .text import excerpt
+
+
+#: Limits a person never reaches by accident (a config is 5 levels deep and holds a few hundred
+#: values; 2,500 sieve points are about 10,000 values): past them a document is refused with the
+#: number before any work that grows with it.
+MAX_DEPTH = 32
+MAX_VALUES = 100_000
+
+
+class _Resolver12(yaml.resolver.BaseResolver):
+    """The YAML 1.2 core schema's plain scalars (PyYAML resolves YAML 1.1).
+
+    YAML 1.1 reads ``1.8e6`` and ``1e-3`` as strings (its floats need a dot and a signed
+    exponent), ``012`` as octal and ``no``/``on`` as booleans; 1.2 reads every number a
+    person writes as a number and ``no`` as a string. Digit grouping with ``_`` (1.1) is
+    kept. Merge keys (``<<``) are kept as well. No timestamps.
+    """
+
+
+_DIGITS = r"[0-9](?:_?[0-9])*"
+_Resolver12.add_implicit_resolver(
+    "tag:yaml.org,2002:bool", re.compile(r"^(?:true|True|TRUE|false|False|FALSE)$"), list("tTfF")
+)
+_Resolver12.add_implicit_resolver(
+    "tag:yaml.org,2002:int", re.compile(rf"^(?:[-+]?{_DIGITS}|0o[0-7]+|0x[0-9a-fA-F]+)$"), list("-+0123456789")
+)
+_Resolver12.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(rf"^(?:[-+]?(?:\.{_DIGITS}|{_DIGITS}(?:\.(?:{_DIGITS})?)?)(?:[eE][-+]?[0-9]+)?"
+               r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
+    list("-+0123456789."),
+)
+_Resolver12.add_implicit_resolver("tag:yaml.org,2002:null", re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""])
+_Resolver12.add_implicit_resolver("tag:yaml.org,2002:merge", re.compile(r"^(?:<<)$"), ["<"])
+
+_MERGE_TAG = "tag:yaml.org,2002:merge"
+
+
+# libyaml's event parser where PyYAML was built with it (about ten times faster than the pure-Python
+# scanner, so that the largest file allowed is read in seconds); the composer stays Python's, so that
+# nesting is bounded as it is built.
+_PARSER = (yaml.cyaml.CParser,) if getattr(yaml, "__with_libyaml__", False) else (
+    yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser)
+
+
+class _Loader(*_PARSER, yaml.composer.Composer, yaml.constructor.SafeConstructor, _Resolver12):
+    """Safe construction, YAML 1.2 scalars, duplicate keys refused, nesting and size bounded while composing."""
+
+    def __init__(self, stream):
+        if _PARSER[0] is yaml.reader.Reader:
+            yaml.reader.Reader.__init__(self, stream)
+            yaml.scanner.Scanner.__init__(self)
+            yaml.parser.Parser.__init__(self)
+        else:
+            yaml.cyaml.CParser.__init__(self, stream)
+        yaml.composer.Composer.__init__(self)
+        yaml.constructor.SafeConstructor.__init__(self)
+        _Resolver12.__init__(self)
+        self._depth = 0
+        self._values = 0
+
+    def compose_node(self, parent, index):
+        # The composer recurses per level: bound it here, before Python's recursion limit does,
+        # and count the values as they come, before a large document is built.
+        self._depth += 1
+        self._values += 1
+        try:
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested more than {MAX_DEPTH} levels deep (the limit)", self.peek_event().start_mark
+                )
+            if self._values > MAX_VALUES:
+                raise yaml.composer.ComposerError(
+                    None, None, f"the document holds more than {MAX_VALUES:,} values (the limit)",
+                    self.peek_event().start_mark,
+                )
+            return yaml.composer.Composer.compose_node(self, parent, index)
+        finally:
+            self._depth -= 1
+
+    def single_node(self):
+        """The document's root node, composed in Python over the parser's events."""
+        return yaml.composer.Composer.get_single_node(self)
+
+
+class _Dumper(yaml.emitter.Emitter, yaml.serializer.Serializer, yaml.representer.SafeRepresenter, _Resolver12):
+    """Safe dumping with the loader's resolver, so a string such as '1e6' is quoted and reads back a string."""
+
+    def __init__(self, stream, default_style=None, default_flow_style=False, canonical=None, indent=None, width=None,
+                 allow_unicode=None, line_break=None, encoding=None, explicit_start=None, explicit_end=None,
+                 version=None, tags=None, sort_keys=True):
+        yaml.emitter.Emitter.__init__(self, stream, canonical=canonical, indent=indent, width=width,
+                                      allow_unicode=allow_unicode, line_break=line_break)
+        yaml.serializer.Serializer.__init__(self, encoding=encoding, explicit_start=explicit_start,
+                                            explicit_end=explicit_end, version=version, tags=tags)
+        yaml.representer.SafeRepresenter.__init__(self, default_style=default_style,
+                                                  default_flow_style=default_flow_style, sort_keys=sort_keys)
+        _Resolver12.__init__(self)
+
+
+def _construct_mapping(loader, node, deep=False):
+    """A mapping whose explicit keys are unique (a duplicate is a silent typo otherwise)."""
+    seen = {}
+    for key_node, _ in node.value:
+        if key_node.tag == _MERGE_TAG:
+            continue  # '<<: *defaults' may be overridden by the keys beside it
+        key = loader.construct_object(key_node, deep=deep)
+        try:
+            first = seen.get(key)
+        except TypeError:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"a mapping key must be a plain value, not a {type(key).__name__}", key_node.start_mark
+            ) from None
+        if first is not None:
+            raise yaml.constructor.ConstructorError(
+                None, None, f"duplicate key {excerpt(key)} (first on line {first + 1})", key_node.start_mark
+            )
+        seen[key] = key_node.start_mark.line
+    return loader.construct_mapping(node, deep=deep)
+
+
+def _construct_int(loader, node):
+    """YAML 1.2 integers: decimal (a leading 0 is not octal), 0o octal, 0x hex; bounded in length."""
+    text = loader.construct_scalar(node).replace("_", "")
+    sign, body = (-1, text[1:]) if text[:1] == "-" else (1, text.lstrip("+"))
+    if len(body) > 30:
+        raise yaml.constructor.ConstructorError(
+            None, None, f"an integer of {len(body)} digits (write large numbers with an exponent, e.g. 1.8e6)",
+            node.start_mark,
+        )
+    base = {"0o": 8, "0x": 16}.get(body[:2], 10)
+    try:
+        return sign * int(body[2:] if base != 10 else body, base)
+    except ValueError:
+        problem = f"{excerpt(text)} is not an integer"
+        raise yaml.constructor.ConstructorError(None, None, problem, node.start_mark) from None
+
+
+def _construct_float(loader, node):
+    try:
+        return yaml.constructor.SafeConstructor.construct_yaml_float(loader, node)
+    except ValueError:
+        text = loader.construct_scalar(node)
+        problem = f"{excerpt(text)} is not a number"
+        raise yaml.constructor.ConstructorError(None, None, problem, node.start_mark) from None
+
+
+_Loader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+_Loader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+_Loader.add_constructor("tag:yaml.org,2002:float", _construct_float)
+
+
+def _measure(node, depth: int, memo: dict, active: set) -> tuple[int, int]:
+    """(values, height) of ``node`` with its aliases expanded, refusing past the limits.
+
+    An alias is a reference, so a few lines can stand for 10^9 values (a "billion laughs"):
+    every later step (validation, messages, copies per study case) would expand them. Sizes
+    are memoized per node, so the count costs one visit per distinct node, and it stops as
+    soon as a limit is passed.
+    """
+    key = id(node)
+    if key in memo:
+        size, height = memo[key]
+    else:
+        if key in active:
+            raise yaml.composer.ComposerError(None, None, "an alias refers to a value that contains it (a cycle)",
+                                              node.start_mark)
+        if depth > MAX_DEPTH:
+            raise yaml.composer.ComposerError(
+                None, None, f"nested more than {MAX_DEPTH} levels deep through aliases (the limit)", node.start_mark
+            )
+        active.add(key)
+        if isinstance(node, yaml.SequenceNode):
+            children = node.value
+        elif isinstance(node, yaml.MappingNode):
+            children = [n for pair in node.value for n in pair]
+        else:
+            children = ()
+        size, height = 1, 0
+        for child in children:
+            s, h = _measure(child, depth + 1, memo, active)
+            size += s
+            height = max(height, h + 1)
+            if size > MAX_VALUES:
+                raise yaml.composer.ComposerError(
+                    None, None, f"the document holds more than {MAX_VALUES:,} values (the limit), "
+                    "counting each alias (*name) as the values it stands for", node.start_mark,
+                )
+        active.discard(key)
+        memo[key] = (size, height)
+    if depth + height > MAX_DEPTH:
+        raise yaml.composer.ComposerError(
+            None, None, f"nested more than {MAX_DEPTH} levels deep through aliases (the limit)", node.start_mark
+        )
+    return size, height
+
+
+def read_yaml(text: str, source: str) -> Any:
+    """Parse YAML text (safe, YAML 1.2 scalars, bounded); errors name their line.
+
+    Examples
+    --------
+    >>> read_yaml("kx: 1.8e6\\nflag: no\\n", "example")
+    {'kx': 1800000.0, 'flag': 'no'}
+    """
+    loader = _Loader(text)
+    try:
+        node = loader.single_node()
+        if node is None:
+            return None
+        _measure(node, 1, {}, set())
+        return loader.construct_document(node)
+    except yaml.reader.ReaderError as exc:
+        # libyaml reports the offset in the UTF-8 bytes, PyYAML's reader in characters
+        before = text[: exc.position] if _PARSER[0] is yaml.reader.Reader else text.encode()[: exc.position]
+        line = before.count("\n" if isinstance(before, str) else b"\n") + 1
+        char = f"#x{exc.character:04x}" if isinstance(exc.character, int) else excerpt(exc.character)
+        raise ConfigError(source, [f"YAML error at line {line}: unacceptable character {char} ({exc.reason}); "
+                                   "is it a text file?"]) from None
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or excerpt(str(exc), 200)
+        if isinstance(exc, yaml.composer.ComposerError) and exc.context:  # "expected a single document ..."
+            problem = f"{exc.context}, {problem}"
+        if problem == "exceeded maximum nesting depth":  # libyaml's own limit (1000), met first in flow style
+            problem = f"nested more than {MAX_DEPTH} levels deep (the limit)"
+        syntax = isinstance(exc, (yaml.scanner.ScannerError, yaml.parser.ParserError))
+        kind = "YAML syntax error" if syntax else "YAML error"
+        raise ConfigError(source, [f"{kind}{where}: {problem}"]) from None
+    finally:
+        loader.dispose()
+
+
+def dump_yaml(data: Any) -> str:
+    """YAML text that :func:`read_yaml` reads back as ``data`` (safe types, key order kept)."""
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
