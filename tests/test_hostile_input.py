@@ -190,6 +190,8 @@ REFUSED = [
      "optimize.variables: ky.lower: must be >= 0 N/m"),
     ("design-beta-to-180-deg", OPT_TEXT.replace("upper: 90 deg}", "upper: 180 deg}"),
      f"beta.upper: 3.14159 rad {_RANGE} 0 to 1.5708 rad (0 to 90 deg)"),
+    ("design-initial-negative", OPT_TEXT.replace(_KY, "ky: {lower: 0 N/m, upper: 19204.0 N/m, initial: -5 N/m}"),
+     "optimize.variables: ky.initial: must be >= 0 N/m"),
     ("design-M-from-zero", _design("    M: {lower: 0 kg, upper: 100 kg}\n"), "M.lower: must be > 0 kg"),
     ("design-kx-to-1e308", _design("    kx: {lower: 1e5, upper: 1e308}\n"), f"kx.upper: 1e+308 N/m {_RANGE}"),
     ("design-y1-on-the-grid", _design("    y1: {lower: 200 mm, upper: 300 mm}\n"),
