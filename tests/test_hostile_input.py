@@ -228,6 +228,36 @@ def test_many_problems_are_counted_not_listed(tmp_path):
     assert len(info.value.problems) == 21 and info.value.problems[-1] == "... and 980 more problems"
 
 
+_PURE_PYTHON = textwrap.dedent(
+    """
+    import resource, sys
+    resource.setrlimit(resource.RLIMIT_AS, (int(sys.argv[1]), int(sys.argv[1])))
+    import yaml
+    yaml.__with_libyaml__ = False  # as on a PyYAML built without libyaml
+    from vsopt.config.yaml_io import read_yaml
+    from vsopt.errors import ConfigError
+    for text in sys.argv[2:]:
+        try:
+            print(read_yaml(text, "t"))
+        except ConfigError as exc:
+            print(exc.problems[0])
+    """
+)
+
+
+def test_the_pure_python_parser_is_bounded_too():
+    docs = ["a: " + "[" * 1000 + "]" * 1000, alias_bomb(), "a: x\x01", "kx: 1.8e6"]
+    try:
+        proc = subprocess.run([sys.executable, "-c", _PURE_PYTHON, str(CHILD_BYTES), *docs], capture_output=True,
+                              text=True, timeout=CHILD_SECONDS)
+    except subprocess.TimeoutExpired:
+        pytest.fail(f"the pure-Python parser took more than {CHILD_SECONDS} s")
+    lines = proc.stdout.splitlines()
+    assert proc.returncode == 0 and len(lines) == 4, proc.stdout + proc.stderr[-2000:]
+    assert f"nested more than {MAX_DEPTH} levels" in lines[0] and "more than 100,000 values" in lines[1]
+    assert "unacceptable character #x0001" in lines[2] and lines[3] == "{'kx': 1800000.0}"
+
+
 # -- what a person writes is accepted -------------------------------------------------------------------
 
 def test_numbers_a_person_writes_are_si(tmp_path):

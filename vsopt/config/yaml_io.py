@@ -214,8 +214,9 @@ def read_yaml(text: str, source: str) -> Any:
     >>> read_yaml("kx: 1.8e6\\nflag: no\\n", "example")
     {'kx': 1800000.0, 'flag': 'no'}
     """
-    loader = _Loader(text)
+    loader = None
     try:
+        loader = _Loader(text)  # PyYAML's own reader checks the characters here already
         node = loader.single_node()
         if node is None:
             return None
@@ -240,7 +241,8 @@ def read_yaml(text: str, source: str) -> Any:
         kind = "YAML syntax error" if syntax else "YAML error"
         raise ConfigError(source, [f"{kind}{where}: {problem}"]) from None
     finally:
-        loader.dispose()
+        if loader is not None:
+            loader.dispose()
 
 
 def dump_yaml(data: Any) -> str:
