@@ -5,46 +5,26 @@ from __future__ import annotations
 import difflib
 import hashlib
 import json
+import os
+import stat
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..errors import ConfigError
 from ..model.parameters import Parameters
 from .schema import Config
+from .text import excerpt
+from .yaml_io import dump_yaml, read_yaml
+
+__all__ = ["LoadedConfig", "dump_yaml", "format_validation_error", "load_config", "parameters_of", "read_file",
+           "read_yaml", "validate"]
 
 
-class _UniqueKeyLoader(yaml.SafeLoader):
-    """A safe loader that refuses duplicate keys (a silent typo otherwise)."""
-
-
-def _construct_mapping(loader, node, deep=False):
-    seen = {}
-    for key_node, _ in node.value:
-        key = loader.construct_object(key_node, deep=deep)
-        if key in seen:
-            raise yaml.constructor.ConstructorError(
-                None, None, f"duplicate key {key!r} (first on line {seen[key] + 1})", key_node.start_mark
-            )
-        seen[key] = key_node.start_mark.line
-    return loader.construct_mapping(node, deep=deep)
-
-
-_UniqueKeyLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
-
-
-def read_yaml(text: str, source: str) -> Any:
-    """Parse YAML text with the safe loader; syntax errors name their line."""
-    try:
-        return yaml.load(text, Loader=_UniqueKeyLoader)
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
-        problem = getattr(exc, "problem", None) or str(exc)
-        raise ConfigError(source, [f"YAML syntax error{where}: {problem}"]) from None
+#: The largest config or study file read (a config is 2-3 kB; 2,500 sieve points are about 90 kB).
+MAX_FILE_BYTES = 1_000_000
 
 
 def _submodel(model: type[BaseModel], loc: tuple):
@@ -75,12 +55,21 @@ def _description(model: type[BaseModel], loc: tuple) -> str:
     return f" (expected: {info.description})" if info is not None and info.description else ""
 
 
+#: Problems listed per file; the rest are counted (20,000 bad points must not print 20,000 lines).
+MAX_PROBLEMS = 20
+#: The longest message text of one problem (a validator's text may quote a value).
+MAX_PROBLEM_CHARS = 400
+
+
 def format_validation_error(exc: ValidationError, model: type[BaseModel]) -> list[str]:
-    """One readable line per problem: key path, the value given, what was expected."""
+    """One readable line per problem: key path, the value given (an excerpt), what was expected."""
     lines = []
-    for err in exc.errors(include_url=False):
+    errors = exc.errors(include_url=False, include_input=True)
+    for err in errors[:MAX_PROBLEMS]:
         loc = tuple(err["loc"])
         key = ".".join(str(p) for p in loc) or "(top level)"
+        if len(key) > 120:  # a key is user text too
+            key = key[:57] + "..." + key[-60:]
         kind = err["type"]
         if kind == "extra_forbidden":
             allowed = _allowed_keys(model, loc)
@@ -95,9 +84,14 @@ def format_validation_error(exc: ValidationError, model: type[BaseModel]) -> lis
             lines.append(f"{key}: missing value{_description(model, loc)}")
         else:
             text = err["msg"].removeprefix("Value error, ")
+            if len(text) > MAX_PROBLEM_CHARS:
+                text = text[: MAX_PROBLEM_CHARS - 3] + "..."
             given = err.get("input")
-            shown = "" if isinstance(given, (dict, list)) else f" (got {given!r})"
-            lines.append(f"{key}: {text}{shown}" if shown and repr(given) not in text else f"{key}: {text}")
+            shown = "" if isinstance(given, (dict, list, tuple)) else excerpt(given)
+            prefix = f"{key}: " if loc else ""  # a whole-file rule names its keys itself
+            lines.append(f"{prefix}{text} (got {shown})" if shown and shown not in text else f"{prefix}{text}")
+    if len(errors) > MAX_PROBLEMS:
+        lines.append(f"... and {len(errors) - MAX_PROBLEMS:,} more problems")
     return lines
 
 
@@ -112,13 +106,40 @@ def validate(data: Any, source: str) -> Config:
 
 
 def read_file(path: Path, what: str = "file") -> str:
-    """A text file's content; a missing or unreadable file is a ConfigError naming it."""
+    """A text file's content, refused with a message unless a UTF-8 file of at most MAX_FILE_BYTES.
+
+    The kind is checked before the file is opened (opening a FIFO blocks; /dev/zero never ends)
+    and at most one byte past the limit is read (a file may grow after the check).
+    """
     try:
-        return path.read_text(encoding="utf-8")
+        info = os.stat(path)
     except FileNotFoundError:
         raise ConfigError(str(path), [f"{what} not found"]) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ConfigError(str(path), [f"cannot read the {what}: {exc}"]) from None
+    except OSError as exc:
+        raise ConfigError(str(path), [f"cannot read the {what}: {exc.strerror or exc}"]) from None
+    if stat.S_ISDIR(info.st_mode):
+        raise ConfigError(str(path), [f"is a directory; expected a YAML {what}"])
+    if not stat.S_ISREG(info.st_mode):
+        raise ConfigError(str(path), [f"is not a regular file (a device, pipe or socket); expected a YAML {what}"])
+    too_big = f"the {what} is larger than {MAX_FILE_BYTES:,} bytes (the limit); a config is a few kilobytes"
+    if info.st_size > MAX_FILE_BYTES:
+        raise ConfigError(str(path), [too_big])
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(str(path), [f"cannot read the {what}: {exc.strerror or exc}"]) from None
+    if len(data) > MAX_FILE_BYTES:
+        raise ConfigError(str(path), [too_big])
+    nul = data.find(b"\0")
+    if nul >= 0:
+        raise ConfigError(str(path), [f"holds a NUL byte at offset {nul}: a binary file, not a YAML {what}"])
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        raise ConfigError(str(path), [f"is not UTF-8 text: byte 0x{data[exc.start]:02x} on line {line} "
+                                      f"(offset {exc.start}); save the {what} as UTF-8"]) from None
 
 
 def load_config(path: str | Path) -> "LoadedConfig":
@@ -127,7 +148,7 @@ def load_config(path: str | Path) -> "LoadedConfig":
     Examples
     --------
     >>> cfg = load_config("configs/baseline.yaml")  # doctest: +SKIP
-    >>> cfg.parameters.y1
+    >>> cfg.config.parameters.y1  # doctest: +SKIP
     0.235
     """
     path = Path(path)
