@@ -50,6 +50,8 @@ Duration = _quantity("s", positive=True)
 NonnegativeTime = _quantity("s", nonnegative=True)
 Frequency = _quantity("Hz", positive=True)
 PositiveNumber = _quantity("1", positive=True)
+AngularVelocity = _quantity("rad/s", positive=True)
+Inertia = _quantity("kg*m^2", positive=True)
 
 
 class Strict(BaseModel):
