@@ -128,7 +128,7 @@ def _study(args) -> int:
     from .study.cases import load_study
     from .study.executors import DaskCluster, ProcessPool
     from .study.report import write_study
-    from .study.runner import run_study
+    from .study.runner import StudyInterrupted, run_study
 
     ls = load_study(args.study)
     if args.scheduler and args.workers:
@@ -154,6 +154,9 @@ def _study(args) -> int:
     with executor:
         try:
             run = run_study(ls, executor, out, retry_failed=args.retry_failed, progress=progress)
+        except StudyInterrupted as exc:
+            print(f"vsopt: interrupted: {exc}", file=sys.stderr)
+            return 130
         finally:
             bar.close()
     write_study(run)
@@ -164,10 +167,13 @@ def _study(args) -> int:
         if run.stale:
             print(f"{len(run.stale)} stored cases no longer belong to the study (see report.md)")
         print(f"results written to {out}/")
+    if run.lost:
+        print(f"vsopt: error: {len(run.lost)} cases were lost to the {executor.name} ({run.lost[0][1].splitlines()[0]}); "
+              "they were not stored, so a rerun runs them", file=sys.stderr)
     if run.failed:
-        print(f"vsopt: error: {len(run.failed)} of {len(ls.cases)} cases failed (see {out}/report.md)", file=sys.stderr)
-        return 1
-    return 0
+        print(f"vsopt: error: {len(run.failed)} of {len(ls.cases)} cases failed (see {out}/report.md); "
+              "a rerun skips them unless --retry-failed", file=sys.stderr)
+    return 1 if run.lost or run.failed else 0
 
 
 def _sensitivity(args) -> int:

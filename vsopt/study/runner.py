@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import time
 import uuid
+from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Optional
 
 from .cases import LoadedStudy
-from .executors import Executor
+from .executors import LOST, Executor
 from .store import Store
 from .worker import run_case
 
@@ -31,6 +32,7 @@ class StudyRun:
     seconds: float
     executor: str
     workers: int
+    lost: tuple = ()  # (id, reason) of cases lost to the infrastructure this run: not stored, rerun on resume
 
     @property
     def failed(self) -> list:
@@ -43,6 +45,15 @@ class StudyRun:
     @property
     def success(self) -> bool:
         return self.complete and not self.failed
+
+
+class StudyInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a study: the cases finished so far are stored, the workers stopped; a rerun resumes."""
+
+    def __init__(self, stored: int, remaining: int, store: Path):
+        self.stored, self.remaining = stored, remaining
+        super().__init__(f"{stored} cases of this run stored in {store}, {remaining} not finished; "
+                         "a rerun resumes with those")
 
 
 def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_failed: bool = False,
@@ -65,20 +76,29 @@ def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_fa
         payloads = [{"id": c.id, "mode": c.mode, "text": c.text, "baseline": ls.study.baseline} for c in todo]
         by_id = {c.id: c for c in todo}
         done = failed = 0
+        lost = []
         if progress:
             progress(0, len(payloads), 0)
-        for payload, outcome in executor.run(run_case, payloads):
-            case = by_id[payload["id"]]
-            store.record(case.id, ls.name, case.mode, case.overrides, outcome, session)
-            done += 1
-            failed += outcome["status"] != "ok"
-            if progress:
-                progress(done, len(payloads), failed)
+        try:
+            # closing(): however the loop ends (Ctrl-C, a store error), the executor stops its workers at once
+            with closing(executor.run(run_case, payloads)) as outcomes:
+                for payload, outcome in outcomes:
+                    case = by_id[payload["id"]]
+                    if outcome["status"] == LOST:
+                        lost.append((case.id, outcome["error"]))
+                        continue
+                    store.record(case.id, ls.name, case.mode, case.overrides, outcome, session)
+                    done += 1
+                    failed += outcome["status"] != "ok"
+                    if progress:
+                        progress(done, len(payloads), failed)
+        except KeyboardInterrupt:
+            raise StudyInterrupted(done, len(payloads) - done, store.path) from None
         rows = {r["id"]: r for r in store.rows()}
     ids = [c.id for c in ls.cases]
     stale = sorted(set(rows) - set(ids))
     return StudyRun(
         study=ls, out_dir=out_dir, session=session, ran=len(payloads), skipped=skipped,
         rows=[rows[i] for i in ids if i in rows], stale=stale, seconds=time.perf_counter() - t0,
-        executor=executor.name, workers=executor.workers,
+        executor=executor.name, workers=executor.workers, lost=tuple(lost),
     )
