@@ -52,8 +52,8 @@ class StudyInterrupted(KeyboardInterrupt):
 
     def __init__(self, stored: int, remaining: int, store: Path):
         self.stored, self.remaining = stored, remaining
-        super().__init__(f"{stored} cases of this run stored in {store}, {remaining} not finished; "
-                         "a rerun resumes with those")
+        super().__init__(f"{stored} of the {stored + remaining} cases of this run were stored in {store}; "
+                         f"a rerun resumes with the other {remaining}")
 
 
 def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_failed: bool = False,
