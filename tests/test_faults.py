@@ -150,7 +150,11 @@ def test_ctrl_c_stores_what_finished_and_stops_at_once(tmp_path):
 
 
 class _Lossy(Executor):
-    """Runs cases in this process; the first ``lose`` of them are lost as a dead scheduler loses them."""
+    """Stands in for a cluster whose scheduler dies: the first ``lose`` cases are lost, the others finish.
+
+    What is tested is how the runner and the CLI treat the outcomes, not the cases' computation, so a
+    finished case returns a fixed outcome at once.
+    """
 
     name = "test cluster"
 
@@ -159,11 +163,13 @@ class _Lossy(Executor):
 
     def run(self, fn, payloads):
         for i, p in enumerate(payloads):
-            yield p, (lost(p, "FutureCancelledError: scheduler-connection-lost") if i < self.lose else fn(p))
+            done = {"id": p["id"], "status": "ok", "error": None, "result": {"metrics": {"along_mean": 1.0e-3}},
+                    "seconds": 0.0, "build_seconds": 0.0}
+            yield p, (lost(p, "FutureCancelledError: scheduler-connection-lost") if i < self.lose else done)
 
 
 def test_a_case_lost_to_the_infrastructure_is_not_stored_and_reruns(tmp_path, capsys, monkeypatch):
-    path = study_file(tmp_path, "lossy", grid={"parameters.beta": ["0 deg", "10 deg"]})
+    path = study_file(tmp_path, "lossy", cases=[{"parameters.beta": "0 deg"}, {"parameters.beta": "10 deg"}])
     out = tmp_path / "out"
     monkeypatch.setattr("vsopt.study.executors.ProcessPool", lambda workers=None: _Lossy(lose=1))
     assert main(["study", str(path), "--out", str(out), "--quiet"]) == 1
