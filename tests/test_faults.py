@@ -383,7 +383,7 @@ def test_a_silent_scheduler_gives_one_line_within_its_timeout(tmp_path, silent_l
     except subprocess.TimeoutExpired:
         pytest.fail(f"vsopt study --scheduler {silent_listener} hung past 60 s (its timeout is 10 s)")
     assert done.returncode == 1, done.stderr
-    assert done.stderr == (f"vsopt: error: cannot reach the Dask scheduler {silent_listener}: no answer within 10 s "
-                           "(is a Dask scheduler listening there?)\n")
+    assert done.stderr == (f"vsopt: error: cannot reach the Dask scheduler {silent_listener}: it accepted the "
+                           "connection but gave no answer within 11 s (not a Dask scheduler, or a hung one)\n")
     assert time.time() - t0 < 45
     assert not (tmp_path / "out").exists()

@@ -24,6 +24,7 @@ import ctypes
 import ctypes.util
 import multiprocessing
 import os
+import re
 import signal
 import sys
 import threading
@@ -210,22 +211,27 @@ async def _identity(address: str, timeout: float) -> dict:
 
 
 def probe_scheduler(address: str, timeout: float = SCHEDULER_TIMEOUT_S) -> dict:
-    """The scheduler's identity, or TimeoutError/OSError/ValueError within ``timeout`` seconds.
+    """The scheduler's identity, or TimeoutError/OSError/ValueError within about ``timeout`` seconds.
 
-    distributed's ``connect`` bounds the TCP connect but then waits for the handshake
-    without a bound, so a listener that accepts and never answers hangs ``Client()``
-    forever; here connect, handshake and the first answer share one deadline. Run on a
-    thread of its own so that it works where an event loop is already running.
+    distributed's ``connect`` bounds the TCP connect (retrying until ``timeout``) but then
+    waits for the handshake without a bound, so a listener that accepts and never answers
+    hangs ``Client()`` forever. Here the whole exchange gets one more second than the
+    connect, so a refused or unroutable address still reports connect's own reason. Run on
+    a thread of its own so that it works where an event loop is already running.
     """
 
     async def bounded():
-        return await asyncio.wait_for(_identity(address, timeout), timeout)
+        return await asyncio.wait_for(_identity(address, timeout), timeout + 1.0)
 
     with ThreadPoolExecutor(1, thread_name_prefix="vsopt-probe") as ex:
         try:
             info = ex.submit(asyncio.run, bounded()).result()
         except asyncio.TimeoutError:
-            raise TimeoutError(f"no answer within {timeout:g} s (is a Dask scheduler listening there?)") from None
+            raise TimeoutError(f"it accepted the connection but gave no answer within {timeout + 1.0:g} s "
+                               "(not a Dask scheduler, or a hung one)") from None
+        except OSError as exc:
+            cause = re.sub(r"^in <[^>]*>: ", "", str(exc.__cause__ or ""))  # drop distributed's object repr
+            raise OSError(f"{exc} ({cause})" if cause else str(exc)) from None
     if not isinstance(info, dict) or info.get("type") != "Scheduler":
         raise ValueError(f"the server answered, but not as a Dask scheduler ({str(info)[:80]})")
     return info
