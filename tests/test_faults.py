@@ -15,6 +15,7 @@ import subprocess
 import sys
 import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -186,40 +187,77 @@ def test_a_case_lost_to_the_infrastructure_is_not_stored_and_reruns(tmp_path, ca
     assert all(c["attempts"] == 1 for c in s["cases"])
 
 
-def test_losing_the_dask_scheduler_loses_the_cases_in_flight(tmp_path):
-    """A real scheduler (127.0.0.1) killed mid-study: the cases in flight are lost, not failed."""
-    from crash_helper import sleep_then_return
-
-    from vsopt.study.executors import DaskCluster
-
+@contextmanager
+def dask_processes(folder: Path):
+    """A Dask scheduler and one worker (no nanny), as processes of their own on 127.0.0.1: (scheduler, worker, address)."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])}
-    file = tmp_path / "scheduler.json"
+    file = folder / "scheduler.json"
     dask = [sys.executable, "-m", "dask"]
+    quiet = {"start_new_session": True, "env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
     scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                                  "--scheduler-file", str(file)], start_new_session=True, env=env,
-                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+                                  "--scheduler-file", str(file)], **quiet)
     worker = None
     try:
         wait_until(lambda: file.exists() and file.stat().st_size > 0, 60, "the scheduler")
         address = json.loads(file.read_text())["address"]
         worker = subprocess.Popen([*dask, "worker", address, "--no-nanny", "--nthreads", "1", "--host", "127.0.0.1",
-                                   "--no-dashboard"], start_new_session=True, env=env,
-                                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        payloads = [{"id": f"c{i}", "value": i, "sleep": 0.0 if i == 0 else 60.0} for i in range(4)]
-        outcomes = {}
-        with DaskCluster(address, timeout=3.0) as cluster:
-            cluster.client.wait_for_workers(1, timeout=60)
-            for p, o in cluster.run(sleep_then_return, payloads):
-                outcomes[p["id"]] = o
-                if p["id"] == "c0":
-                    os.kill(scheduler.pid, signal.SIGKILL)
+                                   "--no-dashboard"], **quiet)
+        yield scheduler, worker, address
     finally:
         for proc in (scheduler, worker):
             if proc is not None:
                 kill_group(proc)
+
+
+PAYLOADS = [{"id": f"c{i}", "value": i, "sleep": 0.0 if i == 0 else 60.0} for i in range(4)]
+
+
+def test_losing_the_dask_scheduler_loses_the_cases_in_flight(tmp_path):
+    """A real scheduler killed mid-study: the cases in flight are lost (rerun on resume), not failed."""
+    from crash_helper import sleep_then_return
+
+    from vsopt.study.executors import DaskCluster
+
+    outcomes = {}
+    with dask_processes(tmp_path) as (scheduler, _, address):
+        with DaskCluster(address, timeout=3.0) as cluster:
+            cluster.client.wait_for_workers(1, timeout=60)
+            for p, o in cluster.run(sleep_then_return, PAYLOADS):
+                outcomes[p["id"]] = o
+                if p["id"] == "c0":
+                    os.kill(scheduler.pid, signal.SIGKILL)
     assert outcomes["c0"]["status"] == "ok"
     assert {outcomes[f"c{i}"]["status"] for i in (1, 2, 3)} == {"lost"}, outcomes
     assert all("scheduler" in outcomes[f"c{i}"]["error"] for i in (1, 2, 3))
+
+
+LOSE_THE_WORKERS = """
+import json, sys
+from crash_helper import sleep_then_return
+from vsopt.study.executors import DaskCluster
+with DaskCluster(sys.argv[1], timeout=3.0, no_workers_s=2.0) as cluster:
+    cluster.client.wait_for_workers(1, timeout=60)
+    for p, o in cluster.run(sleep_then_return, json.loads(sys.argv[2])):
+        print(json.dumps([p["id"], o["status"], o["error"]]), flush=True)
+"""
+
+
+def test_a_cluster_without_workers_loses_its_cases_instead_of_waiting(tmp_path):
+    """The only worker killed mid-study: Dask would wait for a worker forever; the cases are lost instead."""
+    with dask_processes(tmp_path) as (_, worker, address):
+        env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])}
+        child = subprocess.Popen([sys.executable, "-c", LOSE_THE_WORKERS, address, json.dumps(PAYLOADS)], env=env,
+                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, start_new_session=True)
+        try:
+            first = json.loads(child.stdout.readline() or "null")
+            os.kill(worker.pid, signal.SIGKILL)
+            rest, _ = child.communicate(timeout=60)  # waiting for a worker that never comes fails here
+        finally:
+            kill_group(child)
+    assert first == ["c0", "ok", None]
+    outcomes = [json.loads(line) for line in rest.splitlines()]
+    assert sorted(i for i, *_ in outcomes) == ["c1", "c2", "c3"]
+    assert all(st == "lost" and "no Dask worker connected to the scheduler for 2 s" in err for _, st, err in outcomes)
 
 
 def test_a_failed_case_is_reported_with_the_retry_hint(tmp_path, capsys):

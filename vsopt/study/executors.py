@@ -41,6 +41,13 @@ LOST = "lost"
 #: seconds to connect to a Dask scheduler and hear its answer
 SCHEDULER_TIMEOUT_S = 10.0
 
+#: seconds without any Dask worker after which the outstanding cases are lost
+NO_WORKERS_S = 60.0
+
+#: how often the main process looks for finished Dask tasks, and for the cluster's workers
+DASK_POLL_S = 0.05
+WORKER_CHECK_S = 2.0
+
 #: how often a worker's watchdog looks whether its parent is still alive
 WATCHDOG_PERIOD_S = 1.0
 
@@ -238,11 +245,16 @@ def probe_scheduler(address: str, timeout: float = SCHEDULER_TIMEOUT_S) -> dict:
 
 
 class DaskCluster(Executor):
-    """Cases as tasks on a Dask distributed cluster: a scheduler ADDRESS, or a given Client."""
+    """Cases as tasks on a Dask distributed cluster: a scheduler ADDRESS, or a given Client.
+
+    Dask reruns a task whose worker died on another worker; when no worker is left for
+    ``no_workers_s`` seconds the cases still outstanding are lost (they would wait forever).
+    """
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, client=None, timeout: float = SCHEDULER_TIMEOUT_S):
+    def __init__(self, address: str | None = None, client=None, timeout: float = SCHEDULER_TIMEOUT_S,
+                 no_workers_s: float = NO_WORKERS_S):
         from distributed import Client
 
         self._own = client is None
@@ -250,27 +262,48 @@ class DaskCluster(Executor):
             probe_scheduler(address, timeout)
             client = Client(address, timeout=timeout)
         self.client = client
-        self.workers = max(1, len(self.client.scheduler_info().get("workers", {})))
+        self.no_workers_s = no_workers_s
+        self.workers = max(1, self._count_workers())
+
+    def _count_workers(self) -> int:
+        return len(self.client.scheduler_info().get("workers", {}))
 
     def run(self, fn, payloads):
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
         futures = {self.client.submit(fn, p, pure=False, key=f"vsopt-case-{p['id']}-{os.urandom(4).hex()}"): p for p in payloads}
-        finished = False
+        ac = as_completed(futures)
+        no_workers_since, checked = None, time.monotonic()
         try:
-            for fut in as_completed(futures):
-                p = futures[fut]
-                try:
-                    out = fut.result()
-                except KilledWorker as exc:  # the scheduler saw every worker that ran it die: the case's own doing
-                    out = crashed(p, f"{type(exc).__name__}: {exc}")
-                except Exception as exc:  # noqa: BLE001 - fn never raises: scheduler lost, comm closed, cancelled
-                    out = lost(p, f"{type(exc).__name__}: {exc}".rstrip(": "))
-                yield p, out
-            finished = True
+            while not ac.is_empty():
+                if not ac.has_ready():
+                    time.sleep(DASK_POLL_S)
+                    now = time.monotonic()
+                    if now - checked >= WORKER_CHECK_S:
+                        checked = now
+                        try:
+                            none_left = self._count_workers() == 0
+                        except Exception:  # noqa: BLE001 - scheduler unreachable: its loss cancels the futures
+                            none_left = False
+                        no_workers_since = (no_workers_since or now) if none_left else None
+                        if no_workers_since is not None and now - no_workers_since >= self.no_workers_s:
+                            break
+                    continue
+                for fut in ac.next_batch(block=False):
+                    p = futures[fut]
+                    try:
+                        out = fut.result()
+                    except KilledWorker as exc:  # the scheduler saw every worker that ran it die: the case's own doing
+                        out = crashed(p, f"{type(exc).__name__}: {exc}")
+                    except Exception as exc:  # noqa: BLE001 - fn never raises: scheduler lost, comm closed, cancelled
+                        out = lost(p, f"{type(exc).__name__}: {exc}".rstrip(": "))
+                    futures.pop(fut)
+                    yield p, out
+            for p in futures.values():  # left after the workers vanished
+                yield p, lost(p, f"no Dask worker connected to the scheduler for {self.no_workers_s:g} s")
         finally:
-            if not finished:  # interrupted or abandoned: the cluster need not finish what nobody collects
+            if futures:  # not collected (workers gone, interrupted, abandoned): the cluster need not run them
                 try:
                     self.client.cancel(list(futures))
                 except Exception:  # noqa: BLE001 - the scheduler may be gone already

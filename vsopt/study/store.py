@@ -118,7 +118,10 @@ class Store:
 
     def _open(self) -> sqlite3.Connection:
         """Open the existing file read-write without creating it, and check it before any write."""
-        size = self.path.stat().st_size
+        try:
+            size = self.path.stat().st_size
+        except OSError as exc:  # e.g. a dangling symbolic link
+            raise StoreError(self.path, f"cannot be read ({exc.strerror or exc})") from None
         if size == 0:
             raise StoreError(self.path, "is empty (0 bytes), not a study store (vsopt never leaves an empty one)")
         if not os.access(self.path, os.W_OK):
