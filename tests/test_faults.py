@@ -126,7 +126,8 @@ def test_no_process_outlives_a_killed_study(tmp_path):
 @LINUX_PROC
 def test_ctrl_c_stores_what_finished_and_stops_at_once(tmp_path):
     """SIGINT to the study's process group (what a terminal's Ctrl-C does) while two long cases run."""
-    cases = [{"parameters.beta": "10 deg"}, {"parameters.beta": "20 deg", **SLOW}, {"parameters.beta": "30 deg", **SLOW}]
+    cases = [{"parameters.beta": "10 deg"}, {"parameters.beta": "20 deg", **SLOW},
+             {"parameters.beta": "30 deg", **SLOW}]
     path = study_file(tmp_path, "interrupted", cases=cases)
     out = tmp_path / "out"
     db = out / "study.sqlite"
@@ -189,7 +190,7 @@ def test_a_case_lost_to_the_infrastructure_is_not_stored_and_reruns(tmp_path, ca
 
 @contextmanager
 def dask_processes(folder: Path):
-    """A Dask scheduler and one worker (no nanny), as processes of their own on 127.0.0.1: (scheduler, worker, address)."""
+    """A Dask scheduler and one worker (no nanny), processes of their own on 127.0.0.1: (scheduler, worker, address)."""
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])}
     file = folder / "scheduler.json"
     dask = [sys.executable, "-m", "dask"]
@@ -296,7 +297,8 @@ def _execute(path: Path, *statements: str) -> None:
 
 
 def _other_app(path: Path) -> None:
-    _execute(path, "CREATE TABLE photos (id INTEGER PRIMARY KEY, name TEXT)", "INSERT INTO photos (name) VALUES ('a.jpg')")
+    _execute(path, "CREATE TABLE photos (id INTEGER PRIMARY KEY, name TEXT)",
+             "INSERT INTO photos (name) VALUES ('a.jpg')")
 
 
 def _wrong_schema(path: Path) -> None:

@@ -168,7 +168,8 @@ def _study(args) -> int:
             print(f"{len(run.stale)} stored cases no longer belong to the study (see report.md)")
         print(f"results written to {out}/")
     if run.lost:
-        print(f"vsopt: error: {len(run.lost)} cases were lost to the {executor.name} ({run.lost[0][1].splitlines()[0]}); "
+        reason = run.lost[0][1].splitlines()[0]
+        print(f"vsopt: error: {len(run.lost)} cases were lost to the {executor.name} ({reason}); "
               "they were not stored, so a rerun runs them", file=sys.stderr)
     if run.failed:
         print(f"vsopt: error: {len(run.failed)} of {len(ls.cases)} cases failed (see {out}/report.md); "

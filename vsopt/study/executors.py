@@ -272,7 +272,8 @@ class DaskCluster(Executor):
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
-        futures = {self.client.submit(fn, p, pure=False, key=f"vsopt-case-{p['id']}-{os.urandom(4).hex()}"): p for p in payloads}
+        futures = {self.client.submit(fn, p, pure=False, key=f"vsopt-case-{p['id']}-{os.urandom(4).hex()}"): p
+                   for p in payloads}
         ac = as_completed(futures)
         no_workers_since, checked = None, time.monotonic()
         try:

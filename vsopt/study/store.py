@@ -125,7 +125,8 @@ class Store:
         if size == 0:
             raise StoreError(self.path, "is empty (0 bytes), not a study store (vsopt never leaves an empty one)")
         if not os.access(self.path, os.W_OK):
-            raise StoreError(self.path, "is read-only (no write permission)", 1, "make it writable or choose another --out")
+            raise StoreError(self.path, "is read-only (no write permission)", 1,
+                             "make it writable or choose another --out")
         try:
             conn = sqlite3.connect(self.path.resolve().as_uri() + "?mode=rw", uri=True, timeout=LOCK_TIMEOUT_S)
         except sqlite3.Error as exc:
@@ -187,7 +188,7 @@ class Store:
                     " build_seconds, session, attempts, finished_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     (
                         case_id, study, mode, json.dumps(overrides, default=str), outcome["status"],
-                        json.dumps(outcome.get("result"), allow_nan=False) if outcome.get("result") is not None else None,
+                        None if outcome.get("result") is None else json.dumps(outcome["result"], allow_nan=False),
                         outcome.get("error"), outcome.get("seconds"), outcome.get("build_seconds"), session,
                         (prev[0] + 1) if prev else 1, time.time(),
                     ),
