@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import sqlite3
 import time
 import uuid
@@ -39,18 +40,24 @@ CREATE TABLE IF NOT EXISTS cases (
 )
 """
 
+#: free bytes below which an SQLite I/O error is read as a full disk (SQLite needs a few pages for its WAL and index)
+LOW_DISK_BYTES = 1 << 20
+
 #: seconds to wait for another process's lock on the store before giving up
 LOCK_TIMEOUT_S = 10.0
 
-_ADVICE = "it was left untouched; move it away (a new store is then built) or choose another --out"
+ADVICE = {  # by exit code: 2 the file itself must be dealt with, 1 its surroundings (a lock, the disk)
+    2: "it was left untouched; move it away (a new store is then built) or choose another --out",
+    1: "it was left as it is; a rerun resumes once that is resolved",
+}
 
 
 class StoreError(VsoptError):
     """A study store that cannot be used (damaged, foreign, locked, unwritable); the file is left as it is."""
 
-    def __init__(self, path: Path, problem: str, exit_code: int = 2, advice: str = _ADVICE):
+    def __init__(self, path: Path, problem: str, exit_code: int = 2, advice: str | None = None):
         self.exit_code = exit_code
-        super().__init__(f"the study store {path} {problem}; {advice}")
+        super().__init__(f"the study store {path} {problem}; {advice or ADVICE[exit_code]}")
 
 
 def _columns(conn: sqlite3.Connection) -> list[str]:
@@ -63,19 +70,25 @@ def _expected_columns() -> list[str]:
         return _columns(mem)
 
 
-def _sqlite_problem(exc: sqlite3.Error) -> tuple[str, int]:
+def _sqlite_problem(exc: sqlite3.Error, path: Path) -> tuple[str, int]:
     """What an SQLite error says about the file, and the exit code (1 transient, 2 a file to be fixed)."""
     text = str(exc)
     if "locked" in text or "busy" in text:
         return f"is locked by another process (waited {LOCK_TIMEOUT_S:g} s)", 1
+    if "full" in text or "I/O" in text:
+        try:
+            free = shutil.disk_usage(path.parent).free
+        except OSError:
+            free = None
+        if "full" in text or (free is not None and free < LOW_DISK_BYTES):
+            return f"cannot be written: the disk is full ({free} bytes free; SQLite: {text})", 1
+        return f"cannot be read or written (SQLite: {text})", 1
     if "not a database" in text:
         return "is not an SQLite database (its header is not SQLite's)", 2
     if "malformed" in text or "corrupt" in text:
         return f"is damaged (SQLite: {text})", 2
     if "readonly" in text or "read-only" in text:
         return f"cannot be written (SQLite: {text})", 1
-    if "full" in text:
-        return f"cannot be written: the disk is full (SQLite: {text})", 1
     return f"cannot be used (SQLite: {text})", 2
 
 
@@ -130,7 +143,7 @@ class Store:
         try:
             conn = sqlite3.connect(self.path.resolve().as_uri() + "?mode=rw", uri=True, timeout=LOCK_TIMEOUT_S)
         except sqlite3.Error as exc:
-            problem, code = _sqlite_problem(exc)
+            problem, code = _sqlite_problem(exc, self.path)
             raise StoreError(self.path, problem, code) from None
         try:
             tables = [r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")]
@@ -153,7 +166,7 @@ class Store:
             raise
         except sqlite3.Error as exc:
             conn.close()
-            problem, code = _sqlite_problem(exc)
+            problem, code = _sqlite_problem(exc, self.path)
             raise StoreError(self.path, problem, code) from None
         return conn
 
@@ -175,7 +188,7 @@ class Store:
             cur = self.conn.execute(sql)
             return [d[0] for d in cur.description], cur.fetchall()
         except sqlite3.Error as exc:
-            problem, code = _sqlite_problem(exc)
+            problem, code = _sqlite_problem(exc, self.path)
             raise StoreError(self.path, problem, code) from None
 
     def record(self, case_id: str, study: str, mode: str, overrides: dict, outcome: dict, session: str) -> None:
@@ -194,7 +207,7 @@ class Store:
                     ),
                 )
         except sqlite3.Error as exc:
-            problem, code = _sqlite_problem(exc)
+            problem, code = _sqlite_problem(exc, self.path)
             raise StoreError(self.path, problem, code, "the cases stored before are kept; a rerun resumes") from None
 
     def rows(self) -> list[dict]:
