@@ -31,7 +31,7 @@ from conftest import ROOT
 from test_study import FAST, study_file
 
 TESTS = Path(__file__).resolve().parent
-SLOW = {"optimize.solver.multistart": 200}  # about 45 s a case: still running when the test acts
+SLOW = {"optimize.solver.multistart": 200}  # about a minute a case (0.2-0.3 s a start): still running then
 LINUX_PROC = pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads the process table from /proc")
 
 
@@ -138,8 +138,8 @@ def test_ctrl_c_stores_what_finished_and_stops_at_once(tmp_path):
         below = descendants(proc.pid)
         os.killpg(proc.pid, signal.SIGINT)
         interrupted = time.time()
-        _, err = proc.communicate(timeout=40)  # the slow cases need about 45 s more: waiting for them fails here
-        took = time.time() - interrupted
+        _, err = proc.communicate(timeout=40)  # the slow cases need most of a minute more: waiting for them fails here
+        took = time.time() - interrupted  # a bound on behaviour (no waiting for running cases), not a speed measurement
     finally:
         kill_group(proc)
     assert proc.returncode == 130, err
