@@ -334,7 +334,7 @@ def _snapshot(folder: Path) -> dict:
         (_garbage, 2, "is not an SQLite database"),
         (_truncated, 2, "is damaged"),
         (_other_app, 2, "has no 'cases' table (tables: photos), so it is not a vsopt study store"),
-        (_wrong_schema, 2, "has a 'cases' table with other columns (id, value; expected id, study, mode"),
+        (_wrong_schema, 2, "has a 'cases' table without the columns study, mode, overrides, status, result"),
         (_missing_table, 2, "has no 'cases' table (tables: none)"),
         (_directory, 2, "is a directory, not a study store"),
         (_zero_length, 2, "is empty (0 bytes), not a study store"),

@@ -150,10 +150,11 @@ class Store:
             if "cases" not in tables:
                 found = ", ".join(sorted(tables)[:5]) or "none"
                 raise StoreError(self.path, f"has no 'cases' table (tables: {found}), so it is not a vsopt study store")
-            columns, expected = _columns(conn), _expected_columns()
-            if columns != expected:
-                raise StoreError(self.path, f"has a 'cases' table with other columns ({', '.join(columns)}; "
-                                            f"expected {', '.join(expected)}), so it is not a vsopt study store")
+            columns = set(_columns(conn))
+            missing = [c for c in _expected_columns() if c not in columns]  # more columns (a newer vsopt) may be fine
+            if missing:
+                raise StoreError(self.path, f"has a 'cases' table without the columns {', '.join(missing)} "
+                                            f"(it has {', '.join(sorted(columns))}), so it is not a vsopt study store")
             check = [r[0] for r in conn.execute("PRAGMA quick_check")]
             if check != ["ok"]:
                 raise StoreError(self.path, f"is damaged (SQLite's check: {check[0]})")
