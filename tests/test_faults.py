@@ -385,6 +385,19 @@ def test_a_new_store_is_built_whole(tmp_path):
     assert sorted(p.name for p in db.parent.iterdir()) == ["study.sqlite"]
 
 
+def test_a_new_store_is_built_where_there_are_no_hard_links(tmp_path, monkeypatch):
+    def no_links(src, dst):
+        raise PermissionError(1, "Operation not permitted")  # what FAT or some network filesystems answer
+
+    monkeypatch.setattr(os, "link", no_links)
+    db = tmp_path / "study.sqlite"
+    with Store(db) as s:
+        s.record("a", "s", "analysis", {}, {"status": "ok", "result": {"x": 1}}, "s1")
+    with Store(db) as s:
+        assert s.statuses() == {"a": "ok"}
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["study.sqlite"]
+
+
 def test_a_resumed_run_still_opens_its_own_store(tmp_path):
     """The checks accept what vsopt wrote (guards them against refusing a good store)."""
     ls = load_study(study_file(tmp_path, "own", overrides=FAST, cases=[{"parameters.M": "-5 kg"}]))

@@ -123,6 +123,9 @@ class Store:
                 os.link(tmp, self.path)  # never replaces: a store made meanwhile by another process wins
             except FileExistsError:
                 pass
+            except OSError:  # a filesystem without hard links: a rename, after a last look that the name is free
+                if not self.path.exists():
+                    os.replace(tmp, self.path)
         except (OSError, sqlite3.Error) as exc:
             raise StoreError(self.path, f"cannot be created ({exc})", 1, "choose another --out") from None
         finally:
