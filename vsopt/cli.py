@@ -19,6 +19,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
     run.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("--force", action="store_true", help="replace an output folder that vsopt did not write or that holds another config's results")
 
     st = sub.add_parser("study", help="run a batch study (many analyses or optimizations)",
                         description="Run the cases of STUDY; finished cases are kept and skipped on a rerun.")
@@ -28,6 +29,7 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:port) instead")
     st.add_argument("--retry-failed", action="store_true", help="run again the cases that failed before")
     st.add_argument("--quiet", action="store_true", help="no progress output")
+    st.add_argument("--force", action="store_true", help="write into an output folder that vsopt did not write or that holds other output")
 
     se = sub.add_parser("sensitivity", help="local, global and optimum sensitivities of a config",
                         description="Sensitivity report of CONFIG in results/<config name>/sensitivity/.")
@@ -35,6 +37,7 @@ def _parser() -> argparse.ArgumentParser:
     se.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>/sensitivity)")
     se.add_argument("--samples", type=_positive_int, metavar="N", help="Sobol' base samples (a power of 2; overrides the config)")
     se.add_argument("--quiet", action="store_true", help="no progress output")
+    se.add_argument("--force", action="store_true", help="replace an output folder that vsopt did not write or that holds another config's results")
     return ap
 
 
@@ -72,16 +75,18 @@ def _run(args) -> int:
     from .analysis.pipeline import run_analysis, stage_count
     from .config import load_config
     from .report import write_analysis
+    from .report.output import Owner, prepare_output, results_folder
 
     loaded = load_config(args.config)
-    out = Path(args.out) if args.out else Path("results") / loaded.name
+    out = Path(args.out) if args.out else results_folder("results", loaded.name)
+    prepare_output(out, Owner.of_config("run", loaded), args.force)  # refuse before computing
     if loaded.config.optimize is not None:
-        return _optimize(loaded, out, args.quiet)
+        return _optimize(loaded, out, args.quiet, args.force)
     progress = _Progress(stage_count(loaded.config) + 1, args.quiet)  # + writing results
     try:
         result = run_analysis(loaded, progress)
         progress("writing results")
-        write_analysis(result, out)
+        write_analysis(result, out, args.force)
     finally:
         progress.close()
     if not args.quiet:
@@ -94,7 +99,7 @@ def _run(args) -> int:
     return 0
 
 
-def _optimize(loaded, out: Path, quiet: bool) -> int:
+def _optimize(loaded, out: Path, quiet: bool, force: bool) -> int:
     from .optimize.run import run_optimization, stage_count
     from .report.optimization import write_optimization
 
@@ -102,7 +107,7 @@ def _optimize(loaded, out: Path, quiet: bool) -> int:
     try:
         result = run_optimization(loaded, progress)
         progress("writing results")
-        write_optimization(result, out)
+        write_optimization(result, out, force)
     finally:
         progress.close()
     v = result.verification
@@ -128,13 +133,14 @@ def _study(args) -> int:
     from .study.cases import load_study
     from .study.executors import DaskCluster, ProcessPool
     from .study.report import write_study
+    from .report.output import Owner, results_folder, study_folder
     from .study.runner import run_study
 
     ls = load_study(args.study)
     if args.scheduler and args.workers:
         print("vsopt: error: --workers and --scheduler exclude each other (the cluster has its own workers)", file=sys.stderr)
         return 2
-    out = Path(args.out) if args.out else Path("results") / ls.name
+    out = Path(args.out) if args.out else results_folder("results", ls.name)
     if args.scheduler:
         try:
             executor = DaskCluster(args.scheduler)
@@ -151,12 +157,12 @@ def _study(args) -> int:
         bar.set_postfix(failed=failed)
         bar.refresh()
 
-    with executor:
+    with study_folder(out, Owner.of_study(ls), args.force), executor:  # locked for the whole run
         try:
             run = run_study(ls, executor, out, retry_failed=args.retry_failed, progress=progress)
         finally:
             bar.close()
-    write_study(run)
+        write_study(run)
     if not args.quiet:
         print(f"{len(ls.cases)} cases: {len(run.rows) - len(run.failed)} ok, {len(run.failed)} failed; "
               f"this run: {run.ran} run, {run.skipped} skipped as finished ({run.seconds:.1f} s, {executor.name}, "
@@ -173,6 +179,7 @@ def _study(args) -> int:
 def _sensitivity(args) -> int:
     from .config import load_config
     from .config.schema import SensitivitySettings
+    from .report.output import Owner, prepare_output, results_folder
     from .sensitivity.report import findings, write_sensitivity
     from .sensitivity.run import run_sensitivity, stage_count
 
@@ -183,12 +190,13 @@ def _sensitivity(args) -> int:
             print(f"vsopt: error: --samples: expected a power of 2 between 64 and 65536, got {args.samples}", file=sys.stderr)
             return 2
         settings = settings.model_copy(update={"samples": args.samples})
-    out = Path(args.out) if args.out else Path("results") / loaded.name / "sensitivity"
+    out = Path(args.out) if args.out else results_folder("results", loaded.name) / "sensitivity"
+    prepare_output(out, Owner.of_config("sensitivity", loaded), args.force, keep=())
     progress = _Progress(stage_count(loaded.config) + 1, args.quiet)
     try:
         result = run_sensitivity(loaded, progress, settings)
         progress("writing the report")
-        write_sensitivity(result, out)
+        write_sensitivity(result, out, args.force)
     finally:
         progress.close()
     if not args.quiet:
@@ -212,6 +220,10 @@ def main(argv: list[str] | None = None) -> int:
     except VsoptError as exc:
         print(f"vsopt: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:  # disk full, permissions, ...: one line, no traceback
+        where = f": {exc.filename}" if exc.filename else ""
+        print(f"vsopt: error: {exc.strerror or exc}{where}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("vsopt: interrupted", file=sys.stderr)
         return 130

@@ -8,6 +8,7 @@ say the unit.
 from __future__ import annotations
 
 import difflib
+import re
 from typing import Annotated, Literal, Optional
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
@@ -27,6 +28,38 @@ def _quantity(unit: str, *, positive: bool = False, nonnegative: bool = False, n
         return v
 
     return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), AfterValidator(check)]
+
+
+#: The longest results-folder name (well inside every file system's 255 bytes).
+NAME_MAX = 100
+
+
+def plain_name_problem(name) -> str | None:
+    """Why ``name`` cannot be one plain folder name, or None (no ``.``/``..``, no separator, not hidden)."""
+    if not isinstance(name, str) or not name:
+        return "expected a non-empty folder name"
+    if name in (".", ".."):
+        return f"{name!r} names a folder itself, not a new one"
+    if any(c in name for c in "/\\\0") or not name.isprintable():
+        return "a name is one folder name: no path separators or control characters"
+    if name.startswith("."):
+        return "a name may not start with '.' (a hidden folder)"
+    if len(name) > NAME_MAX:
+        return f"a name has at most {NAME_MAX} characters, got {len(name)}"
+    return None
+
+
+def _folder_name(v: str) -> str:
+    problem = plain_name_problem(v)
+    if problem is None and not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*", v):
+        problem = "expected letters, digits, '_', '-' and '.', starting with a letter, digit or '_'"
+    if problem is not None:
+        raise ValueError(f"not a plain folder name for the results: {problem}")
+    return v
+
+
+#: The ``name:`` of a config or study: the folder results/<name>/, so one plain folder name.
+FolderName = Annotated[str, AfterValidator(_folder_name)]
 
 
 Mass = _quantity("kg", positive=True)
@@ -191,7 +224,7 @@ class FrequencyResponse(Strict):
 class Config(Strict):
     """A whole vsopt configuration file."""
 
-    name: Optional[Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]] = None
+    name: Optional[FolderName] = None
     model: ModelSettings = Field(default_factory=ModelSettings)
     parameters: MachineParameters
     drive: Drive

@@ -9,14 +9,17 @@ import numpy as np
 from ..analysis.pipeline import AnalysisResult
 from .figures import analysis_figures
 from .markdown import analysis_report
-from .output import atomic_directory, write_json
+from .output import Owner, atomic_directory, write_json
 from .summary import analysis_summary
 
 
-def write_analysis(result: AnalysisResult, out_dir: str | Path) -> Path:
-    """Write summary.json, timeseries.npz, figures and report.md; replaces ``out_dir`` whole."""
+def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = False) -> Path:
+    """Write summary.json, timeseries.npz, figures and report.md; replaces ``out_dir`` whole.
+
+    Only a folder vsopt wrote for this config is replaced (unless ``force``): see :mod:`vsopt.report.output`.
+    """
     summary = analysis_summary(result)
-    with atomic_directory(out_dir) as tmp:
+    with atomic_directory(out_dir, Owner.of_config("run", result.loaded), force) as tmp:
         write_json(tmp / "summary.json", summary)
         arrays = dict(result.frf.arrays())
         for name in ("free", "forced"):

@@ -13,7 +13,7 @@ import numpy as np  # noqa: E402
 from ..model.parameters import PARAMETER_UNITS  # noqa: E402
 from ..optimize.run import OptimizationResult, margin_check, paths_difference  # noqa: E402
 from .figures import save_figure, sieve_trajectories  # noqa: E402
-from .output import atomic_directory, write_json  # noqa: E402
+from .output import Owner, atomic_directory, write_json  # noqa: E402
 from .summary import analysis_summary, meta  # noqa: E402
 
 
@@ -183,10 +183,10 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
     return "\n".join(lines)
 
 
-def write_optimization(r: OptimizationResult, out_dir: str | Path) -> Path:
-    """Write the optimization's results folder whole (atomically)."""
+def write_optimization(r: OptimizationResult, out_dir: str | Path, force: bool = False) -> Path:
+    """Write the optimization's results folder whole (atomically; only over a folder vsopt wrote, unless ``force``)."""
     summary = optimization_summary(r)
-    with atomic_directory(out_dir) as tmp:
+    with atomic_directory(out_dir, Owner.of_config("run", r.loaded), force) as tmp:
         write_json(tmp / "summary.json", summary)
         (tmp / "optimized.yaml").write_text(r.optimized_loaded.text, encoding="utf-8")
         np.savez_compressed(tmp / "timeseries.npz", **r.optimized.forced.arrays("optimized_forced"))

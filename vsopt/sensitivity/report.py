@@ -14,7 +14,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..report.figures import save_figure  # noqa: E402
-from ..report.output import atomic_directory, to_jsonable, write_json  # noqa: E402
+from ..report.output import Owner, atomic_directory, to_jsonable, write_json  # noqa: E402
 from ..report.summary import meta  # noqa: E402
 from .run import SensitivityResult  # noqa: E402
 
@@ -217,9 +217,10 @@ def to_html(md_text: str, folder: Path) -> str:
             + "\n".join(body) + "\n</body></html>\n")
 
 
-def write_sensitivity(r: SensitivityResult, out_dir: str | Path) -> Path:
+def write_sensitivity(r: SensitivityResult, out_dir: str | Path, force: bool = False) -> Path:
+    """Write the sensitivity report folder whole (atomically; only over a folder vsopt wrote, unless ``force``)."""
     s = summary(r)
-    with atomic_directory(out_dir, keep=()) as tmp:
+    with atomic_directory(out_dir, Owner.of_config("sensitivity", r.loaded), force, keep=()) as tmp:
         figures = [tornado_figure(r, o, tmp / f"tornado_{o}.png") for o in key_outputs(r)]
         figures += [heatmap_figure(r, tmp / "elasticities.png"), sobol_figure(r, tmp / "sobol.png"), morris_figure(r, tmp / "morris.png")]
         if r.optimum is not None:

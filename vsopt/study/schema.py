@@ -6,7 +6,7 @@ from typing import Annotated, Any, Literal, Optional
 
 from pydantic import Field, model_validator
 
-from ..config.schema import Strict
+from ..config.schema import FolderName, Strict
 
 #: An override key is a dotted path into the config, e.g. "parameters.beta" or
 #: "optimize.variables.beta"; the value null deletes the entry.
@@ -39,7 +39,7 @@ class Samples(Strict):
 
 
 class Study(Strict):
-    name: Optional[Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]] = None
+    name: Optional[FolderName] = None
     base: str = Field(description="the base config, relative to the study file")
     mode: Literal["auto", "analysis", "optimize"] = Field(
         "auto", description="auto: optimize if the base config has an optimize: section"
