@@ -239,6 +239,9 @@ def folder_lock(target: str | Path, wait: float = LOCK_WAIT_S):
     """
     target = Path(target).resolve()
     path = _lock_path(target)
+    above = next((p for p in (target.parent, *target.parent.parents) if os.path.lexists(p)), None)
+    if above is not None and not above.is_dir():
+        raise OutputError(f"cannot write {target}: {above} is not a folder")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
