@@ -21,11 +21,19 @@ FIGURES = ["free_time.png", "free_spectrum.png", "forced_time.png", "forced_spec
            "mode_shapes.png", "frequency_response.png"]
 
 
+def earlier_run(out, config, name, text):
+    """A folder written by an earlier vsopt run of ``config`` (with its marker), holding one file."""
+    from vsopt.config import load_config
+    from vsopt.report.output import Owner, atomic_directory
+
+    with atomic_directory(out, Owner.of_config("run", load_config(config))) as tmp:
+        (tmp / name).write_text(text)
+
+
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("run") / "baseline"
-    out.mkdir()
-    (out / "stale.txt").write_text("from an earlier run")
+    earlier_run(out, BASELINE, "stale.txt", "from an earlier run")
     assert main(["run", str(BASELINE), "--out", str(out), "--quiet"]) == 0
     return out
 
@@ -55,7 +63,7 @@ def test_run_writes_figures_timeseries_and_report(run_dir):
 
 def test_second_run_replaces_the_folder(run_dir):
     assert not (run_dir / "stale.txt").exists()
-    assert not any(p.name.startswith(".") for p in run_dir.parent.iterdir())
+    assert [p.name for p in run_dir.parent.iterdir() if p.name.startswith(".")] == [".baseline.vsopt-lock"]
 
 
 def test_bad_config_exits_2_without_traceback_or_output(tmp_path, capsys):
@@ -72,13 +80,12 @@ def test_failed_simulation_exits_1_and_keeps_previous_results(tmp_path, capsys):
     cfg = tmp_path / "diverge.yaml"
     cfg.write_text(BASELINE.read_text().replace("  max_num_steps: 100000", "  max_num_steps: 100000\n  max_angle: 1.0e-6"))
     out = tmp_path / "out"
-    out.mkdir()
-    (out / "keep.txt").write_text("previous")
+    earlier_run(out, cfg, "keep.txt", "previous")
     assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 1
     err = capsys.readouterr().err
     assert "diverged" in err and "max_angle" in err and "Traceback" not in err
-    assert [p.name for p in tmp_path.joinpath("out").iterdir()] == ["keep.txt"]
-    assert not any(p.name.startswith(".out") for p in tmp_path.iterdir())
+    assert sorted(p.name for p in tmp_path.joinpath("out").iterdir()) == [".vsopt-output", "keep.txt"]
+    assert [p.name for p in tmp_path.iterdir() if p.name.startswith(".out")] == [".out.vsopt-lock"]
 
 
 def test_integrator_failure_names_the_setting(tmp_path, capsys):
@@ -117,10 +124,13 @@ def test_readme_starts_with_the_two_commands():
 
 def test_a_new_run_keeps_the_sensitivity_report(tmp_path):
     """`vsopt sensitivity` writes into results/<name>/sensitivity/; `vsopt run` replaces the rest only."""
+    from vsopt.config import load_config
+    from vsopt.report.output import Owner, atomic_directory
+
     out = tmp_path / "baseline"
-    (out / "sensitivity").mkdir(parents=True)
-    (out / "sensitivity" / "report.md").write_text("from vsopt sensitivity")
-    (out / "old.txt").write_text("from an earlier run")
+    with atomic_directory(out / "sensitivity", Owner.of_config("sensitivity", load_config(BASELINE)), keep=()) as tmp:
+        (tmp / "report.md").write_text("from vsopt sensitivity")
+    earlier_run(out, BASELINE, "old.txt", "from an earlier run")
     assert main(["run", str(BASELINE), "--out", str(out), "--quiet"]) == 0
     assert (out / "sensitivity" / "report.md").read_text() == "from vsopt sensitivity"
     assert not (out / "old.txt").exists() and (out / "summary.json").exists()

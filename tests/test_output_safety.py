@@ -270,9 +270,14 @@ def test_an_old_folder_comes_back_when_the_new_one_is_incomplete(tmp_path):
 # -- concurrent writers ----------------------------------------------------------
 
 WRITER = textwrap.dedent("""
-    import sys, time
+    import pathlib, sys, time
     from vsopt.report.output import Owner, atomic_directory
     target, text, rounds = sys.argv[1], sys.argv[2], int(sys.argv[3])
+    ready = pathlib.Path(target).parent
+    (ready / f"ready-{text}").touch()
+    deadline = time.time() + 60
+    while len(list(ready.glob("ready-*"))) < 2 and time.time() < deadline:  # start together
+        time.sleep(0.01)
     for i in range(rounds):
         with atomic_directory(target, Owner("run", "/nowhere/a.yaml", "aaaa", "res")) as tmp:
             (tmp / "a.txt").write_text(f"{text}")
@@ -288,6 +293,7 @@ def test_two_concurrent_writers_take_turns(tmp_path):
     errs = [p.communicate(timeout=180)[1] for p in procs]
     assert [p.returncode for p in procs] == [0, 0], errs
     assert whole(out) in ("A", "B") and debris(tmp_path) == []
+    assert sorted(os.listdir(tmp_path)) == [".res.vsopt-lock", "ready-A", "ready-B", "res"]
 
 
 def test_a_second_writer_waits_for_the_first(tmp_path):
