@@ -44,7 +44,8 @@ def write(target, text, who=None, keep=None, force=False, files=("a.txt", "b.txt
 
 def debris(parent: Path) -> list[str]:
     """vsopt's temporaries left beside or inside a folder (the lock file is meant to stay)."""
-    return sorted(str(p.relative_to(parent)) for p in parent.rglob(".*") if "vsopt-" in p.name and p.name not in (".vsopt-output",) and not p.name.endswith("vsopt-lock"))
+    return sorted(str(p.relative_to(parent)) for p in parent.rglob(".*")
+                  if "vsopt-" in p.name and p.name != ".vsopt-output" and not p.name.endswith("vsopt-lock"))
 
 
 def config_named(tmp_path: Path, name, filename="c.yaml", **replace) -> Path:
@@ -312,9 +313,8 @@ def test_a_second_writer_waits_for_the_first(tmp_path):
 
 
 def test_a_study_on_a_busy_folder_is_refused_and_runs_nothing(tmp_path, capsys):
-    from vsopt.report.output import study_folder
+    from vsopt.report.output import Owner, study_folder
     from vsopt.study.cases import load_study
-    from vsopt.report.output import Owner
 
     path = tmp_path / "s.yaml"
     path.write_text(f"name: s\nbase: {BASELINE}\ngrid: {{parameters.beta: [0, 0.1]}}\n")
@@ -413,7 +413,8 @@ def test_an_os_error_is_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.undo()
     assert main(["run", str(BASELINE), "--out", "/dev/null/out", "--quiet"]) == 1
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "cannot write /dev/null/out: /dev/null is not a folder" in err and "Traceback" not in err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "cannot write /dev/null/out: /dev/null is not a folder" in err
 
 
 def test_the_cli_turns_any_os_error_into_one_line(tmp_path, capsys, monkeypatch):
@@ -446,4 +447,5 @@ def test_files_and_folders_follow_the_umask(tmp_path, umask):
         os.umask(old)
     mode = lambda p: p.stat().st_mode & 0o777  # noqa: E731
     assert mode(out) == 0o777 & ~umask
-    assert {f.name: mode(f) for f in out.iterdir()} == {n: 0o666 & ~umask for n in (".vsopt-output", "plain.txt", "fig.png")}
+    files = (".vsopt-output", "plain.txt", "fig.png")
+    assert {f.name: mode(f) for f in out.iterdir()} == {n: 0o666 & ~umask for n in files}

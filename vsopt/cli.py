@@ -19,7 +19,8 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
     run.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
-    run.add_argument("--force", action="store_true", help="replace an output folder that vsopt did not write or that holds another config's results")
+    run.add_argument("--force", action="store_true",
+                     help="replace an output folder that vsopt did not write or that holds another config's results")
 
     st = sub.add_parser("study", help="run a batch study (many analyses or optimizations)",
                         description="Run the cases of STUDY; finished cases are kept and skipped on a rerun.")
@@ -29,7 +30,8 @@ def _parser() -> argparse.ArgumentParser:
     st.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:port) instead")
     st.add_argument("--retry-failed", action="store_true", help="run again the cases that failed before")
     st.add_argument("--quiet", action="store_true", help="no progress output")
-    st.add_argument("--force", action="store_true", help="write into an output folder that vsopt did not write or that holds other output")
+    st.add_argument("--force", action="store_true",
+                    help="write into an output folder that vsopt did not write or that holds other output")
 
     se = sub.add_parser("sensitivity", help="local, global and optimum sensitivities of a config",
                         description="Sensitivity report of CONFIG in results/<config name>/sensitivity/.")
@@ -37,7 +39,8 @@ def _parser() -> argparse.ArgumentParser:
     se.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>/sensitivity)")
     se.add_argument("--samples", type=_positive_int, metavar="N", help="Sobol' base samples (a power of 2; overrides the config)")
     se.add_argument("--quiet", action="store_true", help="no progress output")
-    se.add_argument("--force", action="store_true", help="replace an output folder that vsopt did not write or that holds another config's results")
+    se.add_argument("--force", action="store_true",
+                    help="replace an output folder that vsopt did not write or that holds another config's results")
     return ap
 
 

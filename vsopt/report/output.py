@@ -203,14 +203,17 @@ def check_replaceable(target: str | Path, owner: Owner, force: bool = False,
     marker = read_marker(target)
     if marker is None:
         entries = sorted(p.name for p in target.iterdir())
-        foreign = [e for e in entries if not (e in keep and read_marker(target / e) is not None) and not _OWN.fullmatch(e)]
+        ours = {e for e in entries if (e in keep and read_marker(target / e) is not None) or _OWN.fullmatch(e)}
+        foreign = [e for e in entries if e not in ours]
         if foreign:
             shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
             raise OutputRefused(f"{target} exists and was not written by vsopt (no {MARKER} marker; it holds "
-                                f"{len(entries)} {'entry' if len(entries) == 1 else 'entries'}: {shown}); vsopt replaces only folders it wrote: {advice}")
+                                f"{len(entries)} {'entry' if len(entries) == 1 else 'entries'}: {shown}); "
+                                f"vsopt replaces only folders it wrote: {advice}")
         return
     if not marker:
-        raise OutputRefused(f"{target}: its {MARKER} marker is unreadable, so vsopt cannot tell what wrote it: {advice}")
+        raise OutputRefused(f"{target}: its {MARKER} marker is unreadable, so vsopt cannot tell what wrote it: "
+                            f"{advice}")
     if marker.get("command") != owner.kind:
         raise OutputRefused(f"{target} holds the output of `vsopt {marker.get('command')}` "
                             f"({marker.get('source')}), not of `vsopt {owner.kind}`: {advice}")
