@@ -184,6 +184,19 @@ def test_a_folder_of_another_config_is_refused(tmp_path, monkeypatch, capsys):
         write(tmp_path / "results" / "baseline", "x", owner(kind="study", source=mine.source, digest=mine.digest))
 
 
+def test_a_file_the_user_put_into_a_vsopt_folder_is_not_deleted(tmp_path, capsys):
+    from vsopt.report.output import OutputRefused
+
+    out = tmp_path / "res"
+    write(out, "old")
+    (out / "my_notes.txt").write_text("mine")
+    with pytest.raises(OutputRefused, match=r"1 entry that vsopt did not write \(my_notes.txt\)"):
+        write(out, "new")
+    assert (out / "my_notes.txt").read_text() == "mine" and whole(out) == "old"
+    write(out, "new", force=True)
+    assert whole(out) == "new" and not (out / "my_notes.txt").exists()
+
+
 def test_a_run_keeps_the_vsopt_sensitivity_subfolder_and_refuses_a_foreign_one(tmp_path):
     out = tmp_path / "r"
     write(out / "sensitivity", "sens", owner(kind="sensitivity"), keep=())

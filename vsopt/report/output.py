@@ -135,10 +135,13 @@ class Owner:
         blob = json.dumps(ls.study.model_dump(mode="json"), sort_keys=True) + ls.base.hash
         return cls("study", str(Path(ls.source).resolve()), hashlib.sha256(blob.encode()).hexdigest()[:16], ls.name)
 
-    def marker(self) -> bytes:
+    def marker(self, files: Optional[list[str]] = None) -> bytes:
+        """The marker's content; ``files``: the entries vsopt wrote (None for a folder written in place)."""
         data = {"written_by": f"vsopt {__version__}", "command": self.kind, "name": self.name,
                 "source": self.source, "config_hash": self.digest,
                 "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        if files is not None:
+            data["files"] = sorted(files)
         return (json.dumps(data, indent=2) + "\n").encode()
 
 
@@ -222,6 +225,13 @@ def check_replaceable(target: str | Path, owner: Owner, force: bool = False,
         raise OutputRefused(f"{target} holds the results of another config ({marker.get('source')}, content hash "
                             f"{marker.get('config_hash')}), not of {owner.source} (hash {owner.digest}); give this "
                             f"config its own name: (or --out), or add --force to replace them")
+    if isinstance(marker.get("files"), list):  # files put into vsopt's folder since: the user's
+        known = {*marker["files"], *keep, MARKER}
+        added = sorted(p.name for p in target.iterdir() if p.name not in known and not _OWN.fullmatch(p.name))
+        if added:
+            shown = ", ".join(added[:3]) + (", ..." if len(added) > 3 else "")
+            raise OutputRefused(f"{target} holds {len(added)} {'entry' if len(added) == 1 else 'entries'} that vsopt "
+                                f"did not write ({shown}); move them elsewhere, or add --force to replace the folder")
 
 
 #: vsopt's own lock files and temporaries (those of a subfolder's writer lie inside a run folder).
@@ -346,7 +356,7 @@ def atomic_directory(target: str | Path, owner: Owner, force: bool = False, keep
         token, tmp = _new_folder(target)
         try:
             yield tmp
-            write_atomic(tmp / MARKER, owner.marker())  # last: a tmp with a marker is complete
+            write_atomic(tmp / MARKER, owner.marker(os.listdir(tmp)))  # last: a tmp with a marker is complete
         except BaseException as exc:
             shutil.rmtree(tmp, ignore_errors=True)
             if isinstance(exc, OSError):
