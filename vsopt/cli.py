@@ -137,10 +137,10 @@ def _optimize(loaded, out: Path, quiet: bool, force: bool) -> int:
 def _study(args) -> int:
     from tqdm import tqdm
 
+    from .report.output import Owner, results_folder, study_folder
     from .study.cases import load_study
     from .study.executors import DaskCluster, ProcessPool
     from .study.report import write_study
-    from .report.output import Owner, results_folder, study_folder
     from .study.runner import run_study
 
     ls = load_study(args.study)

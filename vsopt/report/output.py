@@ -176,8 +176,9 @@ def _never_replaced(target: Path, owner: Owner) -> Optional[str]:
     cwd = Path.cwd().resolve()
     if target == cwd or target in cwd.parents:
         return "it is or contains the working directory"
-    if target == Path.home().resolve() or target.parent == target:
-        return "it is the home or the root folder"
+    home = Path.home().resolve()
+    if target == home or target in home.parents:
+        return "it is or contains the home folder"
     if Path(owner.source) == target or target in Path(owner.source).parents:
         return f"it holds the file being run ({owner.source})"
     return None
