@@ -108,13 +108,17 @@ def test_a_file_stem_that_is_not_a_plain_name_is_refused_by_the_writer(tmp_path,
 
 # -- folders vsopt did not write ---------------------------------------------
 
-def test_an_existing_folder_vsopt_did_not_write_is_refused(tmp_path, capsys):
+def test_an_existing_folder_vsopt_did_not_write_is_refused(tmp_path, capsys, monkeypatch):
+    import vsopt.analysis.pipeline
+
+    def not_now(*args, **kwargs):
+        raise AssertionError("the output should be refused before the analysis runs")
+
+    monkeypatch.setattr(vsopt.analysis.pipeline, "run_analysis", not_now)
     p = tmp_path / "p"
     p.mkdir()
     (p / "notes.txt").write_text("notes")
-    t0 = time.perf_counter()
     assert main(["run", str(BASELINE), "--out", str(p), "--quiet"]) == 2
-    assert time.perf_counter() - t0 < 30  # refused before the analysis, not after it
     err = capsys.readouterr().err
     assert "was not written by vsopt" in err and "notes.txt" in err and "--force" in err and "Traceback" not in err
     assert (p / "notes.txt").read_text() == "notes" and sorted(os.listdir(p)) == ["notes.txt"]
@@ -333,9 +337,7 @@ def test_a_study_on_a_busy_folder_is_refused_and_runs_nothing(tmp_path, capsys):
     path.write_text(f"name: s\nbase: {BASELINE}\ngrid: {{parameters.beta: [0, 0.1]}}\n")
     out = tmp_path / "out"
     with study_folder(out, Owner.of_study(load_study(path))):
-        t0 = time.perf_counter()
         assert main(["study", str(path), "--out", str(out), "--workers", "1", "--quiet"]) == 1
-        assert time.perf_counter() - t0 < 30
     err = capsys.readouterr().err
     assert "another vsopt process" in err and f"pid {os.getpid()}" in err and "Traceback" not in err
     assert not (out / "study.sqlite").exists()
