@@ -7,6 +7,7 @@ import numpy as np
 from ..analysis.pipeline import DOMINANT_MOTION, METHODS, motion_at_springs
 from ..model.parameters import COORDINATES, Parameters
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
+from .machine_life import foundation_section, springs_section, transient_section
 from .units import DISPLAY_UNIT, SCALE
 
 
@@ -180,4 +181,7 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         f"![frequency response]({figures['frequency_response']})",
         "",
     ]
+    lines += foundation_section(s)
+    lines += transient_section(s, figures)
+    lines += springs_section(s)
     return "\n".join(lines)
