@@ -8,11 +8,13 @@ say the unit.
 from __future__ import annotations
 
 import difflib
+import re
 from typing import Annotated, Literal, Optional
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
 
-from ..model.parameters import COORDINATES, PARAMETER_UNITS
+from ..model.parameters import COORDINATES, PARAMETER_INFO, PARAMETER_UNITS
+from .text import excerpt
 from .units import to_si
 
 
@@ -29,19 +31,60 @@ def _quantity(unit: str, *, positive: bool = False, nonnegative: bool = False, n
     return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), AfterValidator(check)]
 
 
-Mass = _quantity("kg", positive=True)
-Inertia = _quantity("kg*m^2", positive=True)
-Stiffness = _quantity("N/m", nonnegative=True)
-Damping = _quantity("N*s/m", nonnegative=True)
+#: The longest results-folder name (well inside every file system's 255 bytes).
+NAME_MAX = 100
+
+
+def plain_name_problem(name) -> str | None:
+    """Why ``name`` cannot be one plain folder name, or None (no ``.``/``..``, no separator, not hidden)."""
+    if not isinstance(name, str) or not name:
+        return "expected a non-empty folder name"
+    if name in (".", ".."):
+        return f"{name!r} names a folder itself, not a new one"
+    if any(c in name for c in "/\\\0") or not name.isprintable():
+        return "a name is one folder name: no path separators or control characters"
+    if name.startswith("."):
+        return "a name may not start with '.' (a hidden folder)"
+    if len(name) > NAME_MAX:
+        return f"a name has at most {NAME_MAX} characters, got {len(name)}"
+    return None
+
+
+def _folder_name(v: str) -> str:
+    problem = plain_name_problem(v)
+    if problem is None and not re.fullmatch(r"[A-Za-z0-9_][A-Za-z0-9_.-]*", v):
+        problem = "expected letters, digits, '_', '-' and '.', starting with a letter, digit or '_'"
+    if problem is not None:
+        raise ValueError(f"not a plain folder name for the results: {problem}")
+    return v
+
+
+#: The ``name:`` of a config or study: the folder results/<name>/, so one plain folder name.
+FolderName = Annotated[str, AfterValidator(_folder_name)]
+
+
+def _parameter(name: str):
+    """A model parameter's field: its unit and plausible range from the one parameter table."""
+    info = PARAMETER_INFO[name]
+
+    def check(v: float) -> float:
+        problem = info.problem(v)
+        if problem is not None:
+            raise ValueError(problem)
+        return v
+
+    return Annotated[float, BeforeValidator(lambda v: to_si(v, info.unit)), AfterValidator(check)]
+
+
 Length = _quantity("m")
 PositiveLength = _quantity("m", positive=True)
-NonnegativeLength = _quantity("m", nonnegative=True)
 Angle = _quantity("rad")
-AngularVelocity = _quantity("rad/s", positive=True)
 Duration = _quantity("s", positive=True)
 NonnegativeTime = _quantity("s", nonnegative=True)
 Frequency = _quantity("Hz", positive=True)
 PositiveNumber = _quantity("1", positive=True)
+AngularVelocity = _quantity("rad/s", positive=True)
+Inertia = _quantity("kg*m^2", positive=True)
 
 
 class Strict(BaseModel):
@@ -60,29 +103,29 @@ class ModelSettings(Strict):
 class MachineParameters(Strict):
     """Section 5 of the paper. SI units; strings with units accepted."""
 
-    M: Mass = Field(description="mass of the frame, kg")
-    Jx1: Inertia = Field(description="moment of inertia about x1, kg m^2")
-    Jy1: Inertia = Field(description="moment of inertia about y1, kg m^2")
-    Jz1: Inertia = Field(description="moment of inertia about z1, kg m^2")
-    kx: Stiffness = Field(description="leaf-spring stiffness along x_sp, N/m")
-    ky: Stiffness = Field(description="leaf-spring stiffness along y_sp, N/m")
-    kz: Stiffness = Field(description="leaf-spring stiffness along z_sp, N/m")
-    bx: Damping = Field(description="leaf-spring damping along x_sp, N s/m")
-    by: Damping = Field(description="leaf-spring damping along y_sp, N s/m")
-    bz: Damping = Field(description="leaf-spring damping along z_sp, N s/m")
-    kx5: Stiffness = Field(description="coupling stiffness along x, N/m")
-    ky5: Stiffness = Field(description="coupling stiffness along y, N/m")
-    kz5: Stiffness = Field(description="coupling stiffness along z, N/m")
-    bx5: Damping = Field(description="coupling damping along x, N s/m")
-    by5: Damping = Field(description="coupling damping along y, N s/m")
-    bz5: Damping = Field(description="coupling damping along z, N s/m")
-    y1: PositiveLength = Field(description="leaf-spring attachment half-spacing along y1, m")
-    z1: PositiveLength = Field(description="leaf-spring attachment half-spacing along z1, m")
-    r_c: Optional[NonnegativeLength] = Field(None, description="coupling distance from O1 on the shaft line, m")
-    x5: Optional[Length] = Field(None, description="coupling point x, m (instead of r_c)")
-    y5: Optional[Length] = Field(None, description="coupling point y, m (instead of r_c)")
-    z5: Length = Field(description="coupling point z, m")
-    beta: Angle = Field(description="inclination of the force from O1y1 towards O1x1, rad (0 to 90 deg)")
+    M: _parameter("M") = Field(description="mass of the frame, kg")
+    Jx1: _parameter("Jx1") = Field(description="moment of inertia about x1, kg m^2")
+    Jy1: _parameter("Jy1") = Field(description="moment of inertia about y1, kg m^2")
+    Jz1: _parameter("Jz1") = Field(description="moment of inertia about z1, kg m^2")
+    kx: _parameter("kx") = Field(description="leaf-spring stiffness along x_sp, N/m")
+    ky: _parameter("ky") = Field(description="leaf-spring stiffness along y_sp, N/m")
+    kz: _parameter("kz") = Field(description="leaf-spring stiffness along z_sp, N/m")
+    bx: _parameter("bx") = Field(description="leaf-spring damping along x_sp, N s/m")
+    by: _parameter("by") = Field(description="leaf-spring damping along y_sp, N s/m")
+    bz: _parameter("bz") = Field(description="leaf-spring damping along z_sp, N s/m")
+    kx5: _parameter("kx5") = Field(description="coupling stiffness along x, N/m")
+    ky5: _parameter("ky5") = Field(description="coupling stiffness along y, N/m")
+    kz5: _parameter("kz5") = Field(description="coupling stiffness along z, N/m")
+    bx5: _parameter("bx5") = Field(description="coupling damping along x, N s/m")
+    by5: _parameter("by5") = Field(description="coupling damping along y, N s/m")
+    bz5: _parameter("bz5") = Field(description="coupling damping along z, N s/m")
+    y1: _parameter("y1") = Field(description="leaf-spring attachment half-spacing along y1, m")
+    z1: _parameter("z1") = Field(description="leaf-spring attachment half-spacing along z1, m")
+    r_c: Optional[_parameter("r_c")] = Field(None, description="coupling distance from O1 on the shaft line, m")
+    x5: Optional[_parameter("x5")] = Field(None, description="coupling point x, m (instead of r_c)")
+    y5: Optional[_parameter("y5")] = Field(None, description="coupling point y, m (instead of r_c)")
+    z5: _parameter("z5") = Field(description="coupling point z, m")
+    beta: _parameter("beta") = Field(description="inclination of the force from O1y1 towards O1x1, rad (0 to 90 deg)")
 
     @model_validator(mode="after")
     def _coupling_point(self):
@@ -91,17 +134,15 @@ class MachineParameters(Strict):
             raise ValueError("give either r_c (coupling on the shaft line) or x5 and y5 (coupling point), not both")
         if self.r_c is None and not all(direct):
             raise ValueError("missing coupling position: give r_c, or both x5 and y5")
-        if not (-1e-12 <= self.beta <= 1.5707963267948966 + 1e-12):
-            raise ValueError(f"beta = {self.beta:.6g} rad is outside the paper's range 0 to 90 deg")
         return self
 
 
 class Drive(Strict):
     """The unbalanced shafts (eq. 14): F = m_d e omega^2."""
 
-    m_d: _quantity("kg", nonnegative=True) = Field(description="unbalanced mass, kg")
-    e: NonnegativeLength = Field(description="eccentricity, m")
-    omega: AngularVelocity = Field(description="shaft angular velocity, rad/s")
+    m_d: _parameter("m_d") = Field(description="unbalanced mass, kg")
+    e: _parameter("e") = Field(description="eccentricity, m")
+    omega: _parameter("omega") = Field(description="shaft angular velocity, rad/s")
 
 
 Coordinate = Literal["x", "y", "z", "psi", "theta", "phi"]
@@ -112,11 +153,13 @@ def _state_map(unit_for: dict[str, str]):
         if v is None:
             return {}
         if not isinstance(v, dict):
-            raise ValueError(f"expected a mapping of coordinates ({', '.join(COORDINATES)}) to values, got {v!r}")
+            raise ValueError(
+                f"expected a mapping of coordinates ({', '.join(COORDINATES)}) to values, got {excerpt(v)}"
+            )
         out = {}
         for k, val in v.items():
             if k not in unit_for:
-                raise ValueError(f"unknown coordinate {k!r}; expected one of {', '.join(COORDINATES)}")
+                raise ValueError(f"unknown coordinate {excerpt(k)}; expected one of {', '.join(COORDINATES)}")
             try:
                 out[k] = to_si(val, unit_for[k])
             except ValueError as exc:
@@ -161,13 +204,26 @@ class Simulation(Strict):
     max_angle: Angle = Field(0.5, description="an orbit beyond this angle (rad) is reported as diverged")
 
 
+#: The most sieve points: the grid's 50 x 50 (each point is a column of every metric's CasADi Function).
+MAX_SIEVE_POINTS = 2500
+
+
+def _bounded_points(v):
+    # Before the items are validated one by one: a million points are refused at once.
+    if isinstance(v, (list, tuple)) and len(v) > MAX_SIEVE_POINTS:
+        raise ValueError(f"{len(v):,} points, more than the {MAX_SIEVE_POINTS:,} allowed (the 50 x 50 grid's)")
+    return v
+
+
 class SieveGrid(Strict):
     """Points on the sifting surface (body frame)."""
 
     grid: Optional[tuple[Annotated[int, Field(ge=2, le=50)], Annotated[int, Field(ge=2, le=50)]]] = Field(
         (5, 5), description="ny x nz grid over the rectangle of the leaf-spring attachment points (x = 0)"
     )
-    points: Optional[list[tuple[Length, Length, Length]]] = Field(None, description="explicit points [x, y, z], m")
+    points: Annotated[Optional[list[tuple[Length, Length, Length]]], BeforeValidator(_bounded_points)] = Field(
+        None, description=f"explicit points [x, y, z], m (at most {MAX_SIEVE_POINTS})"
+    )
 
     @model_validator(mode="after")
     def _one_kind(self):
@@ -188,10 +244,26 @@ class FrequencyResponse(Strict):
         return self
 
 
+#: The most output samples of one simulation (1,000 s at 1 ms; the paper's runs are 10,000): each
+#: holds 18 numbers of the states and accelerations, and every figure and spectrum reads them all.
+MAX_SAMPLES = 1_000_000
+
+
+def _sample_problem(section: str, duration: float, step: float) -> str | None:
+    """Why ``duration`` cannot be simulated at the output ``step``, or None."""
+    n = duration / step
+    if n > MAX_SAMPLES:
+        return (f"{section}.duration / simulation.output_step = {duration:g} s / {step:g} s = {n:.3g} samples, "
+                f"more than the {MAX_SAMPLES:,} allowed")
+    if round(n) < 2 or abs(round(n) * step - duration) > 1e-9 * duration:
+        return f"{section}.duration ({duration:g} s) must be a whole number (>= 2) of output steps ({step:g} s)"
+    return None
+
+
 class Config(Strict):
     """A whole vsopt configuration file."""
 
-    name: Optional[Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")]] = None
+    name: Optional[FolderName] = None
     model: ModelSettings = Field(default_factory=ModelSettings)
     parameters: MachineParameters
     drive: Drive
@@ -202,11 +274,25 @@ class Config(Strict):
     frequency_response: FrequencyResponse = Field(default_factory=FrequencyResponse)
     optimize: Optional["Optimize"] = None
     sensitivity: Optional["SensitivitySettings"] = None
+    transient: Optional["TransientSettings"] = None
+    springs: Optional["LeafSprings"] = None
 
     @model_validator(mode="after")
-    def _verification_needs_forced(self):
+    def _whole_file_rules(self):
+        for section in ("free", "forced"):
+            run = getattr(self, section)
+            problem = None if run is None else _sample_problem(section, run.duration, self.simulation.output_step)
+            if problem is not None:
+                raise ValueError(problem)
         if self.optimize is not None and self.forced is None:
             raise ValueError("an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation")
+        moving = [n for n in ("y1", "z1") if self.optimize is not None and n in self.optimize.variables]
+        if moving and self.sieve.points is None:
+            raise ValueError(
+                f"optimize.variables.{moving[0]}: the sieve grid spans |y| <= y1, |z| <= z1 at the config's values and "
+                f"would not move with {moving[0]}, so the optimizer would judge the wrong surface; "
+                f"keep {moving[0]} fixed, or give explicit sieve.points (points fixed on the frame)"
+            )
         return self
 
 
@@ -232,18 +318,27 @@ def _known_parameter(name) -> None:
     if name not in PARAMETER_UNITS:
         hint = difflib.get_close_matches(str(name), PARAMETER_UNITS, n=1)
         extra = f" (did you mean {hint[0]!r}?)" if hint else ""
-        raise ValueError(f"unknown parameter {name!r}{extra}; expected one of {', '.join(PARAMETER_UNITS)}")
+        raise ValueError(f"unknown parameter {excerpt(name)}{extra}; expected one of {', '.join(PARAMETER_UNITS)}")
+
+
+def _in_range(name: str, what: str, value: float) -> None:
+    """A value given for parameter ``name`` obeys the parameter's own rules (one table)."""
+    problem = PARAMETER_INFO[name].problem(value)
+    if problem is not None:
+        raise ValueError(f"{name}.{what}: {problem}")
 
 
 def _design_variables(v):
-    """Convert each variable's bounds with the unit of the parameter it names."""
+    """Convert each variable's bounds with the unit of the parameter it names; check them like the parameter."""
     if not isinstance(v, dict) or not v:
         raise ValueError("expected a non-empty mapping of parameter names to {lower, upper[, initial]}")
     out = {}
     for name, spec in v.items():
         _known_parameter(name)
         if not isinstance(spec, dict):
-            raise ValueError(f"{name}: expected a mapping with lower, upper and optionally initial, got {spec!r}")
+            raise ValueError(
+                f"{name}: expected a mapping with lower, upper and optionally initial, got {excerpt(spec)}"
+            )
         conv = {}
         for key, val in spec.items():
             if key in ("lower", "upper", "initial") and val is not None:
@@ -251,6 +346,7 @@ def _design_variables(v):
                     conv[key] = to_si(val, PARAMETER_UNITS[name])
                 except ValueError as exc:
                     raise ValueError(f"{name}.{key}: {exc}") from None
+                _in_range(name, key, conv[key])
             else:
                 conv[key] = val
         out[name] = conv
@@ -334,11 +430,13 @@ def _ranges(v):
     for name, pair in v.items():
         _known_parameter(name)
         if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-            raise ValueError(f"{name}: expected [low, high], got {pair!r}")
+            raise ValueError(f"{name}: expected [low, high], got {excerpt(pair)}")
         try:
             lo, hi = (to_si(x, PARAMETER_UNITS[name]) for x in pair)
         except ValueError as exc:
             raise ValueError(f"{name}: {exc}") from None
+        _in_range(name, "low", lo)
+        _in_range(name, "high", hi)
         if not lo < hi:
             raise ValueError(f"{name}: low ({lo:.6g}) must be below high ({hi:.6g})")
         out[name] = (lo, hi)
@@ -376,6 +474,111 @@ class SensitivitySettings(Strict):
     def _power_of_two(self):
         if self.samples & (self.samples - 1):
             raise ValueError(f"samples ({self.samples}) must be a power of 2 for Sobol' sequences, e.g. 1024")
+        return self
+
+
+# -- the machine's whole life (issue 12) --------------------------------------------
+
+NonnegativeSpeed = _quantity("rad/s", nonnegative=True)
+Torque = _quantity("N*m", nonnegative=True)
+Pressure = _quantity("Pa", positive=True)
+
+
+class SpeedProfileSettings(Strict):
+    """A prescribed shaft speed: a linear ramp up from rest, down from the steady orbit, or knots."""
+
+    kind: Literal["ramp_up", "ramp_down", "piecewise"] = Field(description="ramp_up, ramp_down or piecewise")
+    ramp: Optional[Duration] = Field(None, description="ramp time (ramp_up, ramp_down), s")
+    speed: Optional[AngularVelocity] = Field(None, description="speed ramped to or from (default drive.omega), rad/s")
+    points: Optional[list[tuple[NonnegativeTime, NonnegativeSpeed]]] = Field(
+        None, description="piecewise: [[t, Omega], ...] from t = 0, times increasing; a start above 0 starts on its steady orbit"
+    )
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.kind == "piecewise":
+            if not self.points or len(self.points) < 2:
+                raise ValueError("a piecewise profile needs points: [[t, Omega], ...] with at least two knots")
+            times = [t for t, _ in self.points]
+            if times[0] != 0 or any(b <= a for a, b in zip(times, times[1:])):
+                raise ValueError(f"piecewise profile times must start at 0 s and increase, got {times}")
+            if self.ramp is not None or self.speed is not None:
+                raise ValueError("a piecewise profile takes points only (no ramp or speed)")
+        else:
+            if self.ramp is None:
+                raise ValueError(f"a {self.kind} profile needs ramp (the ramp time, e.g. 10 s)")
+            if self.points is not None:
+                raise ValueError(f"a {self.kind} profile takes ramp (and speed), not points")
+        return self
+
+
+class MotorSettings(Strict):
+    """A motor whose torque curve drives the shafts; the speed is solved for. ``none``: coast-down on friction."""
+
+    kind: Literal["dc", "induction", "none"] = Field(description="dc (L0 (1 - Omega/Omega_idle)), induction (Kloss) or none")
+    stall_torque: Optional[Torque] = Field(None, description="DC: torque at rest L0, N m")
+    idle_speed: Optional[AngularVelocity] = Field(None, description="DC: no-load speed, rad/s")
+    breakdown_torque: Optional[Torque] = Field(None, description="induction: Kloss breakdown torque, N m")
+    synchronous_speed: Optional[AngularVelocity] = Field(None, description="induction: synchronous speed, rad/s")
+    breakdown_slip: Optional[Annotated[float, Field(gt=0, lt=1)]] = Field(None, description="induction: breakdown slip")
+    inertia: Inertia = Field(description="rotor and shafts referred to the shaft line, kg m^2")
+    friction_torque: Torque = Field(0.0, description="bearing friction, Coulomb part, N m")
+    viscous_friction: _quantity("N*m*s", nonnegative=True) = Field(0.0, description="bearing friction, viscous part, N m s")
+    start: Literal["rest", "steady"] = Field("rest", description="from rest, or from the steady orbit at drive.omega")
+
+    @model_validator(mode="after")
+    def _complete(self):
+        need = {"dc": ("stall_torque", "idle_speed"), "induction": ("breakdown_torque", "synchronous_speed", "breakdown_slip"),
+                "none": ()}[self.kind]
+        missing = [k for k in need if getattr(self, k) is None]
+        if missing:
+            raise ValueError(f"a {self.kind} motor needs {', '.join(missing)}")
+        if self.kind == "none" and self.start == "rest":
+            raise ValueError("a coast-down (motor kind none) starts from the steady orbit: set start: steady")
+        return self
+
+
+class TransientSettings(Strict):
+    """Start-up, run-down or a motor drive with the shaft angle as a state (issue 12, section 1)."""
+
+    duration: Duration = Field(description="simulated time, s")
+    profile: Optional[SpeedProfileSettings] = Field(None, description="a prescribed speed profile")
+    motor: Optional[MotorSettings] = Field(None, description="a motor torque curve (speed solved for)")
+    excitation: Literal["unbalance", "constant"] = Field(
+        "unbalance", description="unbalance m_d e (Omega^2 sin phi - Omega' cos phi), or constant amplitude m_d e omega^2 sin phi"
+    )
+    near_band: Annotated[float, Field(gt=0, lt=0.5)] = Field(
+        0.05, description="the speed counts as near a natural frequency within this fraction of it"
+    )
+
+    @model_validator(mode="after")
+    def _one_drive(self):
+        if (self.profile is None) == (self.motor is None):
+            raise ValueError("a transient: section needs exactly one of profile (a prescribed speed) or motor (a torque curve)")
+        return self
+
+
+class LeafSprings(Strict):
+    """Leaf-spring geometry and material (issue 12, section 3); bending about the thin side gives ky."""
+
+    length: PositiveLength = Field(description="free length of each leaf, m")
+    width: PositiveLength = Field(description="width (along z_sp), m")
+    thickness: PositiveLength = Field(description="thickness (along y_sp, the soft direction), m")
+    youngs_modulus: Pressure = Field(description="Young's modulus, Pa")
+    ends: Literal["fixed-guided", "cantilever"] = Field("fixed-guided", description="end conditions of each leaf")
+    ultimate_strength: Pressure = Field(description="ultimate tensile strength, Pa")
+    endurance_limit: Pressure = Field(description="fatigue endurance limit (fully reversed bending), Pa")
+    mean_stress: _quantity("Pa", nonnegative=True) = Field(0.0, description="static (preload) bending stress, Pa")
+    stiffness_rtol: Annotated[float, Field(gt=0, lt=1)] = Field(
+        0.05, description="beam stiffness vs configured ky, kz: relative difference reported as disagreeing above this"
+    )
+
+    @model_validator(mode="after")
+    def _strengths(self):
+        if self.endurance_limit >= self.ultimate_strength:
+            raise ValueError(f"endurance_limit ({self.endurance_limit:.4g} Pa) must be below ultimate_strength ({self.ultimate_strength:.4g} Pa)")
+        if self.mean_stress >= self.ultimate_strength:
+            raise ValueError("mean_stress must be below ultimate_strength")
         return self
 
 

@@ -14,7 +14,7 @@ from pathlib import Path
 from ..model.parameters import PARAMETER_UNITS
 from ..optimize.limits import METHOD, missed
 from ..optimize.run import OptimizationResult
-from .output import atomic_directory, write_json
+from .output import Owner, atomic_directory, write_json
 from .summary import analysis_summary, meta
 
 
@@ -94,10 +94,11 @@ def infeasible_report(s: dict) -> str:
     return "\n".join(lines)
 
 
-def write_infeasible(r: OptimizationResult, out_dir: str | Path) -> Path:
-    """Write the infeasible optimization's results folder whole (atomically)."""
+def write_infeasible(r: OptimizationResult, out_dir: str | Path, force: bool = False) -> Path:
+    """Write the infeasible optimization's results folder whole (atomically; only over a folder vsopt wrote,
+    unless ``force``: the rule of :func:`vsopt.report.optimization.write_optimization`)."""
     summary = infeasible_summary(r)
-    with atomic_directory(out_dir) as tmp:
+    with atomic_directory(out_dir, Owner.of_config("run", r.loaded), force) as tmp:
         write_json(tmp / "summary.json", summary)
         (tmp / "report.md").write_text(infeasible_report(summary), encoding="utf-8")
     return Path(out_dir)
