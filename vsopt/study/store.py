@@ -29,7 +29,7 @@ CREATE TABLE IF NOT EXISTS cases (
     study TEXT NOT NULL,
     mode TEXT NOT NULL,
     overrides TEXT NOT NULL,
-    status TEXT NOT NULL CHECK (status IN ('ok', 'failed')),
+    status TEXT NOT NULL CHECK (status IN ('ok', 'infeasible', 'failed')),
     result TEXT,
     error TEXT,
     seconds REAL,
@@ -165,6 +165,8 @@ class Store:
             conn.execute("ROLLBACK")
             conn.execute("PRAGMA journal_mode=WAL")
             conn.execute("PRAGMA synchronous=FULL")
+            with conn:
+                _admit_infeasible(conn)
         except StoreError:
             conn.close()
             raise
@@ -223,3 +225,19 @@ class Store:
             r["result"] = json.loads(r["result"]) if r["result"] else None
             out.append(r)
         return out
+
+
+def _admit_infeasible(conn: sqlite3.Connection) -> None:
+    """A store written before the status 'infeasible' existed (its CHECK admits only ok and failed):
+    rebuild the table with the current schema, rows unchanged, in one transaction (the caller commits)."""
+    (sql,) = conn.execute("SELECT sql FROM sqlite_master WHERE type = 'table' AND name = 'cases'").fetchone()
+    if "'infeasible'" in sql:
+        return
+    conn.execute("BEGIN IMMEDIATE")  # DDL opens no transaction by itself: all four steps or none
+    conn.execute("ALTER TABLE cases RENAME TO cases_before_infeasible")
+    conn.execute(SCHEMA)
+    new = [r[1] for r in conn.execute("PRAGMA table_info(cases)")]
+    old = {r[1] for r in conn.execute("PRAGMA table_info(cases_before_infeasible)")}
+    cols = ", ".join(c for c in new if c in old)
+    conn.execute(f"INSERT INTO cases ({cols}) SELECT {cols} FROM cases_before_infeasible")
+    conn.execute("DROP TABLE cases_before_infeasible")
