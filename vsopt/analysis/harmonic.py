@@ -70,9 +70,22 @@ class FrequencyResponse:
 
     frequency_hz: np.ndarray
     amplitude: np.ndarray  # (n, 6), m and rad
+    phase_lag_deg: np.ndarray | None = None  # (n, 6), how far each coordinate lags the force F sin(w t), deg
 
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"frf_frequency_hz": self.frequency_hz, "frf_amplitude": self.amplitude}
+        out = {"frf_frequency_hz": self.frequency_hz, "frf_amplitude": self.amplitude}
+        if self.phase_lag_deg is not None:
+            out["frf_phase_lag_deg"] = self.phase_lag_deg
+        return out
+
+
+def phase_lag(X: np.ndarray) -> np.ndarray:
+    """Phase lag (deg) of q = Re(X e^{i w t}) behind the force F sin(w t) = Re(-i F e^{i w t}), unwrapped along axis 0.
+
+    A lightly damped oscillator lags by 0 well below resonance, 90 deg at it and 180 deg above:
+    its X = -i F / (k - m w^2 + i c w), so i X / F has angle -atan2(c w, k - m w^2).
+    """
+    return np.degrees(np.unwrap(-np.angle(1j * X), axis=0))
 
 
 def frequency_response(harmonic: ca.Function, params: Parameters, f_min: float, f_max: float, n: int) -> FrequencyResponse:
@@ -81,5 +94,5 @@ def frequency_response(harmonic: ca.Function, params: Parameters, f_min: float, 
     P = np.repeat(params.vector()[:, None], n, axis=1)
     P[PARAMETER_INDEX["omega"], :] = 2 * np.pi * f
     Xr, Xi = harmonic.map(n)(P)
-    amp = np.hypot(np.array(Xr), np.array(Xi)).T
-    return FrequencyResponse(frequency_hz=f, amplitude=amp)
+    X = (np.array(Xr) + 1j * np.array(Xi)).T
+    return FrequencyResponse(frequency_hz=f, amplitude=np.abs(X), phase_lag_deg=phase_lag(X))

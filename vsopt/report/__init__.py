@@ -13,8 +13,20 @@ from .output import atomic_directory, write_json
 from .summary import analysis_summary
 
 
-def write_analysis(result: AnalysisResult, out_dir: str | Path) -> Path:
-    """Write summary.json, timeseries.npz, figures and report.md; replaces ``out_dir`` whole."""
+#: What a run can draw: static PNG figures and the interactive report.html.
+FIGURE_KINDS = ("png", "html")
+
+
+def write_analysis(result: AnalysisResult, out_dir: str | Path, figures: tuple[str, ...] = FIGURE_KINDS,
+                   model=None) -> Path:
+    """Write summary.json, timeseries.npz, report.md and the figures asked for; replaces ``out_dir`` whole.
+
+    ``figures`` holds any of :data:`FIGURE_KINDS`: ``"png"`` the static figures (linked from report.md),
+    ``"html"`` the interactive report.html; ``model`` (the run's SeparatorModel) saves rebuilding it for the 3D view.
+    """
+    unknown = set(figures) - set(FIGURE_KINDS)
+    if unknown:
+        raise ValueError(f"unknown figure kinds {sorted(unknown)}; expected any of {FIGURE_KINDS}")
     summary = analysis_summary(result)
     with atomic_directory(out_dir) as tmp:
         write_json(tmp / "summary.json", summary)
@@ -26,9 +38,13 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path) -> Path:
         if result.transient is not None:
             arrays.update(transient_t=result.transient.run.t, transient_x=result.transient.run.x)
         np.savez_compressed(tmp / "timeseries.npz", **arrays)
-        figures = analysis_figures(result, tmp)
-        (tmp / "report.md").write_text(analysis_report(summary, figures), encoding="utf-8")
+        drawn = analysis_figures(result, tmp, model) if "png" in figures else {}
+        if "html" in figures:
+            from .html import write_analysis_html  # plotly and jinja2 only when a page is written
+
+            drawn["html"] = write_analysis_html(result, tmp / "report.html", model)
+        (tmp / "report.md").write_text(analysis_report(summary, drawn), encoding="utf-8")
     return Path(out_dir)
 
 
-__all__ = ["write_analysis", "analysis_summary"]
+__all__ = ["FIGURE_KINDS", "write_analysis", "analysis_summary"]

@@ -94,7 +94,7 @@ def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> s
     return save_figure(fig, path)
 
 
-def mode_shapes(r: AnalysisResult, path: Path) -> str:
+def mode_shapes(r: AnalysisResult, path: Path, model=None) -> str:
     fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharey=True)
     for ax, mode in zip(axes.ravel(), r.modal.modes):
         ax.bar(range(6), mode.energy_share, color="C0")
@@ -126,9 +126,9 @@ def frequency_response(r: AnalysisResult, path: Path) -> str:
     return save_figure(fig, path)
 
 
-def analysis_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
+def analysis_figures(r: AnalysisResult, folder: Path, model=None) -> dict[str, str]:
     figs = {
-        "mode_shapes": mode_shapes(r, folder / "mode_shapes.png"),
+        "mode_shapes": mode_shapes(r, folder / "mode_shapes.png", model),
         "frequency_response": frequency_response(r, folder / "frequency_response.png"),
         "sieve_trajectories": sieve_trajectories(r, folder / "sieve_trajectories.png", f"sieve ({r.steady_method})"),
     }

@@ -23,12 +23,19 @@ def _ratio(a: float, b: float) -> str:
     return f"{a / b:.3g}" if b > 0 else "-"
 
 
+def image(figures: dict[str, str], key: str, alt: str) -> list[str]:
+    """A Markdown image and a blank line, or nothing where the figure was not drawn (``--no-figures``)."""
+    return [f"![{alt}]({figures[key]})", ""] if key in figures else []
+
+
 def analysis_report(summary: dict, figures: dict[str, str]) -> str:
     s = summary
     p = s["parameters"]
     lines = [
         f"# vsopt analysis: {s['name']}",
         "",
+        *(["The interactive report: [report.html](report.html) (the machine in 3D, every mode animated, zoomable "
+           "plots).", ""] if "html" in figures else []),
         f"Model: `{s['model']['kinematics']}` kinematics, `{s['model']['spring_frame']}` spring frame; "
         f"beta = {np.degrees(p['beta']):.2f} deg; drive m_d = {p['m_d']:g} kg, e = {p['e'] * 1e3:g} mm, "
         f"omega = {p['omega']:g} rad/s ({s['excitation']['frequency_hz']:.3f} Hz), "
@@ -60,17 +67,14 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         f"The drive at {s['excitation']['frequency_hz']:.3f} Hz lies {100 * rm['relative']:.1f} % from the nearest "
         f"natural frequency ({rm['nearest_mode_hz']:.3f} Hz).",
         "",
-        f"![mode shapes]({figures['mode_shapes']})",
-        "",
+        *image(figures, "mode_shapes", "mode shapes"),
     ]
     if "free_peaks_vs_modal" in s:
         lines += [
             "## Free vibration (paper section 6.1, figures 8 and 9)",
             "",
-            f"![free vibration]({figures['free_time']})",
-            "",
-            f"![free spectrum]({figures['free_spectrum']})",
-            "",
+            *image(figures, "free_time", "free vibration"),
+            *image(figures, "free_spectrum", "free spectrum"),
             f"Spectrum: {s['spectrum_windows']['free']['record']}, {s['spectrum_windows']['free']['window']} window, "
             f"resolution {s['spectrum_windows']['free']['resolution_hz']:.4g} Hz.",
             "",
@@ -103,10 +107,8 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         lines += [
             "## Forced vibration (paper section 6.2, figures 10 and 11)",
             "",
-            f"![forced vibration]({figures['forced_time']})",
-            "",
-            f"![forced spectrum]({figures['forced_spectrum']})",
-            "",
+            *image(figures, "forced_time", "forced vibration"),
+            *image(figures, "forced_spectrum", "forced spectrum"),
             f"Spectrum of the steady motion: {w['record']}, {w['window']} window, resolution {w['resolution_hz']:.4g} Hz. "
             + (f"Its line at the drive reads {top} = {_fmt(line[top] * SCALE, 7)} {DISPLAY_UNIT[top]} against the steady "
                f"amplitude {_fmt(amp[top] * SCALE, 7)} {DISPLAY_UNIT[top]} ({_rel(line[top], amp[top])})."
@@ -151,8 +153,7 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "",
         "## Sifting surface",
         "",
-        f"![sieve trajectories]({figures['sieve_trajectories']})",
-        "",
+        *image(figures, "sieve_trajectories", "sieve trajectories"),
     ]
     g = s["sieve"]
     lines += [
@@ -178,8 +179,7 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "",
         f"The steady amplitude over a band of drive frequencies, by the {METHODS['harmonic']}.",
         "",
-        f"![frequency response]({figures['frequency_response']})",
-        "",
+        *image(figures, "frequency_response", "frequency response"),
     ]
     lines += foundation_section(s)
     lines += transient_section(s, figures)
