@@ -19,6 +19,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
     run.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>)")
     run.add_argument("--quiet", action="store_true", help="no progress output")
+    drawn = run.add_mutually_exclusive_group()
+    drawn.add_argument("--figures", type=_figure_kinds, default=FIGURE_KINDS, metavar="KINDS",
+                       help="what to draw: png (static figures), html (interactive report.html) or png,html (default)")
+    drawn.add_argument("--no-figures", dest="figures", action="store_const", const=(), help="draw nothing")
 
     st = sub.add_parser("study", help="run a batch study (many analyses or optimizations)",
                         description="Run the cases of STUDY; finished cases are kept and skipped on a rerun.")
@@ -36,6 +40,20 @@ def _parser() -> argparse.ArgumentParser:
     se.add_argument("--samples", type=_positive_int, metavar="N", help="Sobol' base samples (a power of 2; overrides the config)")
     se.add_argument("--quiet", action="store_true", help="no progress output")
     return ap
+
+
+#: What `vsopt run --figures` accepts (vsopt.report.FIGURE_KINDS, kept here so that parsing imports no report code).
+FIGURE_KINDS = ("png", "html")
+
+
+def _figure_kinds(text: str) -> tuple[str, ...]:
+    kinds = tuple(k.strip() for k in text.split(",") if k.strip())
+    for k in kinds:
+        if k not in FIGURE_KINDS:
+            raise argparse.ArgumentTypeError(f"unknown kind {k!r}; expected png, html or both (png,html)")
+    if not kinds:
+        raise argparse.ArgumentTypeError("expected png, html or both (png,html); for none use --no-figures")
+    return kinds
 
 
 def _positive_int(text: str) -> int:
@@ -81,7 +99,7 @@ def _run(args) -> int:
     try:
         result = run_analysis(loaded, progress)
         progress("writing results")
-        write_analysis(result, out)
+        write_analysis(result, out, figures=args.figures)
     finally:
         progress.close()
     for warning in result.warnings:

@@ -94,17 +94,56 @@ def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> s
     return save_figure(fig, path)
 
 
+#: Corners of the box faces drawn by the mode-shape figure, in outline order (corner i has bits x, y, z):
+#: the top face z = +z1 seen from above (y across, x up) and the front face x = +depth (y across, z up).
+TOP_FACE = (1, 3, 7, 5, 1)
+FRONT_FACE = (4, 6, 7, 5, 4)
+
+
+def mode_shape_figure(r: AnalysisResult, model=None):
+    """The displaced frame of every mode (top and front views) beside its signed modal coordinates.
+
+    The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement
+    Function at q = amplitude x shape, so in-phase and anti-phase modes (x = y vs x = -y) move the
+    frame in different directions here.
+    """
+    from .scene import build_scene
+
+    scene = build_scene(r, model, frames=4)
+    modes = [m for m in scene.motions if m.key.startswith("mode")]
+    box = scene.points[scene.box]
+    span = float(np.ptp(box, axis=0).max())
+    fig, axes = plt.subplots(len(modes), 3, figsize=(11, 2.6 * len(modes)), gridspec_kw={"width_ratios": (1, 1.3, 1.3)})
+    for row, (motion, mode) in zip(axes, zip(modes, r.modal.modes)):
+        d = motion.displacement[0][scene.box]  # phase 0: the shape at its largest
+        k = 0.12 * span / max(float(np.abs(d).max()), 1e-300)
+        moved = box + k * d
+        for ax, face, (i, j), names in ((row[0], TOP_FACE, (1, 0), ("y", "x")), (row[1], FRONT_FACE, (1, 2), ("y", "z"))):
+            f = list(face)
+            ax.plot(box[f, i], box[f, j], color="0.6", ls="--", lw=0.8, gid="rest")
+            ax.plot(moved[f, i], moved[f, j], color="C0", lw=1.8, gid="displaced")
+            ax.set_aspect("equal")
+            ax.set_xlabel(f"{names[0]} [m]")
+            ax.set_ylabel(f"{names[1]} [m]")
+            lim = 0.65 * span
+            ax.set_xlim(-lim, lim)
+            ax.set_ylim(-lim, lim)
+        row[0].set_title(f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, top view (x{k:.0f})", fontsize=9)
+        row[1].set_title(f"front view, damping ratio {mode.damping_ratio:.3f}", fontsize=9)
+        shape = np.array(mode.shape)
+        row[2].bar(range(6), shape, color=["C0" if v >= 0 else "C3" for v in shape], gid="shape")
+        row[2].axhline(0, color="k", lw=0.6)
+        row[2].set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
+        row[2].set_ylim(-1.1, 1.1)
+        row[2].set_ylabel("modal coordinate\n(largest +1)", fontsize=8)
+        row[2].set_title("dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant), fontsize=9)
+    fig.suptitle("mode shapes: the frame displaced by each undamped mode (dashed: at rest; enlarged as marked) and its "
+                 "signed modal coordinates (translations in m, rotations in rad, largest +1)", fontsize=10)
+    return fig
+
+
 def mode_shapes(r: AnalysisResult, path: Path, model=None) -> str:
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharey=True)
-    for ax, mode in zip(axes.ravel(), r.modal.modes):
-        ax.bar(range(6), mode.energy_share, color="C0")
-        ax.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
-        ax.set_title(f"{mode.frequency_hz:.2f} Hz, ζ = {mode.damping_ratio:.3f}", fontsize=10)
-        ax.set_ylim(0, 1.05)
-    axes[0, 0].set_ylabel("kinetic-energy share")
-    axes[1, 0].set_ylabel("kinetic-energy share")
-    fig.suptitle("mode shapes (share of each coordinate in the mode's kinetic energy)")
-    return save_figure(fig, path)
+    return save_figure(mode_shape_figure(r, model), path)
 
 
 def frequency_response(r: AnalysisResult, path: Path) -> str:
