@@ -227,7 +227,7 @@ def test_report_in_a_browser(baseline_result, model, tmp_path):
     try:
         driver.get("about:blank")
         driver.get_log("performance")  # the browser's own start-up pages are not the report's
-        driver.get((out / "report.html").as_uri())
+        driver.get((out / "report.html").as_uri() + "#paused")  # still: software WebGL redraws slowly
         wait_for(driver, "return document.body.dataset.plots === 'drawn' && document.body.dataset.machine === 'drawn'")
         errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
         assert not errors, f"console errors: {errors}"
@@ -241,11 +241,22 @@ def test_report_in_a_browser(baseline_result, model, tmp_path):
             assert ink(shot(driver, pid)) > 0.01, f"{pid}: nothing drawn"
         assert driver.execute_script("return document.getElementById('machine').querySelector('canvas') !== null")
 
-        driver.find_element("id", "play").click()  # pause: the animation alone no longer changes the picture
-        time.sleep(0.3)
         still = shot(driver, "machine")
         time.sleep(0.3)
         assert changed(still, shot(driver, "machine")) < 0.002, "paused, yet the picture moves"
+        play = driver.find_element("id", "play")
+        assert play.text == "Play"
+        x_rest = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
+        play.click()  # the drawn frame moves (read from the plot's data: a screenshot of a playing WebGL view is slow)
+        wait_for(driver, "return window.vsoptScene.state.frame >= 1")
+        assert driver.execute_script("return document.getElementById('machine').data[1].x.slice()") != x_rest, \
+            "playing, yet the frame does not move"
+        # pause again (a DOM click: a native click waits for the busy software renderer); from here only the
+        # controls change the picture
+        driver.execute_script("document.getElementById('play').click()")
+        wait_for(driver, "return !window.vsoptScene.state.playing")
+        time.sleep(0.3)
+        still = shot(driver, "machine")
         x0 = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
         from selenium.webdriver.support.ui import Select
 

@@ -6,7 +6,8 @@
   const slider = document.getElementById("scale");
   const button = document.getElementById("play");
   const FRAMES = S.motions[0].d.length;
-  const state = {motion: 0, frame: 0, scale: S.motions[0].scale, playing: true};
+  // report.html#paused opens the page with the animation stopped (slow machines, screenshots).
+  const state = {motion: 0, frame: 0, scale: S.motions[0].scale, playing: location.hash !== "#paused"};
 
   function positions(k) {
     const m = S.motions[state.motion], d = m.d[k], u = m.unit * state.scale;
@@ -116,14 +117,20 @@
     state.playing = !state.playing;
     button.textContent = state.playing ? "Pause" : "Play";
   });
-  let busy = false;
-  setInterval(function () {
-    if (!state.playing || busy) return;
-    state.frame = (state.frame + 1) % FRAMES;
-    busy = true;
-    moveFrame().then(function () { busy = false; }, function () { busy = false; });
-  }, 2000 / FRAMES);
+  // Driven by requestAnimationFrame, which waits for the previous picture: a slow renderer drops frames
+  // instead of queueing them, and the controls stay responsive. One period takes 2 s.
+  let last = 0;
+  function tick(now) {
+    if (state.playing && now - last >= 2000 / FRAMES) {
+      last = now;
+      state.frame = (state.frame + 1) % FRAMES;
+      moveFrame();
+    }
+    requestAnimationFrame(tick);
+  }
+  requestAnimationFrame(tick);
 
+  button.textContent = state.playing ? "Pause" : "Play";
   showMotion();
   window.vsoptScene = {state: state, drawn: redraw().then(function () { document.body.dataset.machine = "drawn"; })};
 })();
