@@ -273,3 +273,24 @@ def test_report_in_a_browser(baseline_result, model, tmp_path):
     finally:
         driver.quit()
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def test_frf_legend_lists_only_drawn_lines(baseline_result):
+    """At beta = 0 the drive moves no x, z or theta: those are named in the title, not listed in a legend."""
+    from vsopt.report.figures import frequency_response_figure
+
+    fig = frequency_response_figure(baseline_result)
+    for ax in fig.axes:
+        bottom, top = ax.get_ylim()
+        for line in ax.get_legend().get_lines():
+            label = line.get_label()
+            drawn = [ln for ln in ax.get_lines() if ln.get_label() == label]
+            assert drawn, f"legend entry {label!r} has no line"
+            y = np.asarray(drawn[0].get_ydata(), dtype=float)
+            assert np.any((y >= bottom) & (y <= top)), f"legend entry {label!r} is drawn outside the axes"
+    labels = {t.get_text() for ax in fig.axes for t in ax.get_legend().get_texts()}
+    assert {"y", "ψ"} <= labels and not {"x", "z", "θ"} & labels
+    assert "no response in x, z, θ" in fig._suptitle.get_text()
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)

@@ -11,10 +11,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..analysis.pipeline import AnalysisResult, Spectrum  # noqa: E402
+from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum  # noqa: E402
 from ..analysis.simulate import TimeSeries  # noqa: E402
 from ..model.parameters import COORDINATES  # noqa: E402
 from .output import write_atomic  # noqa: E402
+from .plots import moving_coordinates  # noqa: E402
 from .units import DISPLAY_UNIT, SCALE, SYMBOL  # noqa: E402
 
 LABELS = {c: f"{SYMBOL[c]} [{DISPLAY_UNIT[c]}]" for c in COORDINATES}
@@ -44,7 +45,16 @@ def _six_panels(title: str, xlabel: str, draw, path: Path) -> str:
 
 
 def time_histories(ts: TimeSeries, title: str, path: Path) -> str:
-    return _six_panels(title, "t [s]", lambda ax, i, c: ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7), path)
+    return _six_panels(title, "time [s]", lambda ax, i, c: ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7), path)
+
+
+def spaced(peaks, width: float) -> list:
+    """The peaks to label: strongest first, none within ``width`` of a stronger labelled one (no overlapping text)."""
+    kept: list = []
+    for f, a in sorted(peaks, key=lambda fa: -fa[1]):
+        if all(abs(f - g) >= width for g, _ in kept):
+            kept.append((f, a))
+    return kept
 
 
 def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 80.0) -> str:
@@ -55,12 +65,12 @@ def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 8
         ax.plot(spec.frequency_hz[keep], spec.amplitude[keep, i] * SCALE, lw=0.8)
         for fn in natural_hz:
             ax.axvline(fn, color="0.6", ls="--", lw=0.6)
-        for f, a in spec.peaks[c]:
-            if f <= f_max:
-                ax.annotate(f"{f:.2f}", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points")
+        for f, a in spaced([(f, a) for f, a in spec.peaks[c] if f <= f_max], 0.06 * f_max):
+            ax.annotate(f"{f:.2f} Hz", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points")
 
     title = title + "\n" + spec.description(sep="\n")
-    return _six_panels(title, "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
+    return _six_panels(title, "frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least "
+                       f"{0.06 * f_max:.1f} Hz apart)", draw, path)
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
@@ -75,13 +85,15 @@ def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> s
     k = 0.08 * span / amp
     for j, pt in enumerate(m.points):
         d = np.outer(np.cos(tau), m.a[j]) + np.outer(np.sin(tau), m.b[j])
-        axes[0].plot(pt[1] + k * d[:, 1], pt[2] + k * d[:, 2], lw=1)
+        axes[0].plot((pt[1] + k * d[:, 1]) * SCALE, (pt[2] + k * d[:, 2]) * SCALE, lw=1)
         axes[1].plot(d[:, 0] * SCALE, d[:, 1] * SCALE, lw=0.8)
-    axes[0].set(xlabel="y [m] (body)", ylabel="z [m] (body)", title=f"trajectories in the y-z plane (x{k:.0f})")
+    axes[0].set(xlabel="y on the frame [mm]", ylabel="z on the frame [mm]",
+                title=f"paths about each point in the y-z plane (displacements x{k:.0f})")
     axes[0].set_aspect("equal")
     lim = 1.2 * amp * SCALE
     axes[1].plot([-lim * e[0], lim * e[0]], [-lim * e[1], lim * e[1]], "k--", lw=0.8, label="excitation direction")
-    axes[1].set(xlabel="x [mm]", ylabel="y [mm]", title="displacement in the x-y plane, all points")
+    axes[1].set(xlabel="displacement along x [mm]", ylabel="displacement along y [mm]",
+                title="displacement in the x-y plane, all points")
     axes[1].set_xlim(-lim, lim)
     axes[1].set_ylim(-lim, lim)
     axes[1].set_aspect("equal")
@@ -147,11 +159,17 @@ def mode_shapes(r: AnalysisResult, path: Path, model=None) -> str:
 
 
 def frequency_response(r: AnalysisResult, path: Path) -> str:
+    return save_figure(frequency_response_figure(r), path)
+
+
+def frequency_response_figure(r: AnalysisResult):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharex=True)
     f, A = r.frf.frequency_hz, r.frf.amplitude
-    for i, c in enumerate(COORDINATES):
+    moving = moving_coordinates(A, max(r.params.y1, r.params.z1))
+    for i in moving:  # a coordinate that does not respond is named in the title, not listed in a legend
         ax = axes[0] if i < 3 else axes[1]
-        ax.semilogy(f, np.maximum(A[:, i] * SCALE, 1e-12), label=SYMBOL[c])
+        ax.semilogy(f, np.maximum(A[:, i] * SCALE, 1e-300), label=SYMBOL[COORDINATES[i]])
+    still = [SYMBOL[c] for i, c in enumerate(COORDINATES) if i not in moving]
     fe = r.params.omega / (2 * np.pi)
     for ax, unit in zip(axes, ("mm", "mrad")):
         for fn in r.modal.natural_frequencies_hz:
@@ -161,8 +179,9 @@ def frequency_response(r: AnalysisResult, path: Path) -> str:
         ax.set_ylim(bottom=max(ax.get_ylim()[1] * 1e-8, 1e-9))
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3, which="both")
-    fig.suptitle("frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)")
-    return save_figure(fig, path)
+    fig.suptitle("frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)"
+                 + (f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn" if still else ""))
+    return fig
 
 
 def analysis_figures(r: AnalysisResult, folder: Path, model=None) -> dict[str, str]:

@@ -114,7 +114,7 @@ def analysis_plots(result: AnalysisResult) -> list[dict]:
                           "note": f"{METHODS['simulated']}; {decimation_note(len(ts.t))}."})
             spec = getattr(result, f"{name}_spectrum")
             plots.append({"id": f"{name}_spectrum", "heading": f"Spectrum of the {name} vibration",
-                          "figure": spectrum_figure(spec, result, f"{name} vibration spectrum"),
+                          "figure": spectrum_figure(spec, result, f"{name} vibration spectrum", drive=name == "forced"),
                           "note": f"{METHODS['fft']}; {spec.description()}; hover a dashed line for its mode."})
     if result.transient is not None:
         plots.append({"id": "transient", "heading": "Transient", "figure": transient_figure(result),

@@ -19,7 +19,7 @@ PAGE_SAMPLES = 2000
 
 COLORS = ("#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b")
 NATURAL = {"color": "#888", "dash": "dash", "width": 1}
-DRIVE = {"color": "#d62728", "width": 1.5}
+DRIVE = {"color": "black", "width": 1.5}
 
 
 def decimate(t: np.ndarray, y: np.ndarray, samples: int = PAGE_SAMPLES) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -73,13 +73,14 @@ def grid(rows: int, cols: int, gap: float = 0.08, titles=None, x_title: str = ""
             bottom = cols * (rows - 1) + c + 1
             x = [c * (w + gap), c * (w + gap) + w]
             y = [1 - r * (h + gap) - h, 1 - r * (h + gap)]
-            xa = {"domain": x, "anchor": f"y{sx}", "showgrid": True}
+            xa = {"domain": x, "anchor": f"y{sx}", "showgrid": True, "exponentformat": "e"}
             if k != bottom:
                 xa.update(matches=f"x{'' if bottom == 1 else bottom}", showticklabels=False)
             elif x_title:
                 xa["title"] = {"text": x_title}
             layout[f"xaxis{sx}"] = xa
-            layout[f"yaxis{sx}"] = {"domain": y, "anchor": f"x{sx}", "showgrid": True}
+            # "e" not SI prefixes: "200n" on an axis in mm would read as nanometres of millimetres
+            layout[f"yaxis{sx}"] = {"domain": y, "anchor": f"x{sx}", "showgrid": True, "exponentformat": "e"}
             if titles is not None:
                 layout["annotations"].append({"text": titles[k - 1], "x": sum(x) / 2, "y": y[1], "xref": "paper",
                                               "yref": "paper", "showarrow": False, "yanchor": "bottom"})
@@ -112,7 +113,7 @@ def six_panel_layout(title: str, x_title: str) -> dict:
     # translations left, rotations right: panel order row-major is x, psi, y, theta, z, phi
     order = [titles[i] for i in (0, 3, 1, 4, 2, 5)]
     lay = grid(3, 2, titles=order, x_title=x_title)
-    lay["title"] = {"text": title}
+    lay["title"] = {"text": title, "x": 0.02}
     lay["showlegend"] = False
     return lay
 
@@ -131,8 +132,8 @@ def time_history(ts: TimeSeries, title: str) -> dict:
     return {"data": data, "layout": six_panel_layout(title, "time [s]")}
 
 
-def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float = 80.0) -> dict:
-    """Six amplitude spectra with the natural frequencies (dashed) and the drive (red) marked; hover names them."""
+def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float = 80.0, drive: bool = True) -> dict:
+    """Six amplitude spectra with the natural frequencies (dashed) and, where it acts, the drive marked; hover names them."""
     keep = spec.frequency_hz <= f_max
     f = spec.frequency_hz[keep]
     fe = r.params.omega / (2 * np.pi)
@@ -146,8 +147,9 @@ def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float 
         top = float(np.max(y)) if len(y) else 1.0
         data.append(markers(r.modal.natural_frequencies_hz, mode_names(r), 0, top, PANEL[c], NATURAL,
                             "natural frequencies (undamped)", i == 0))
-        data.append(markers([fe], [f"drive {fe:.3f} Hz"], 0, top, PANEL[c], DRIVE, "drive", i == 0))
-    lay = six_panel_layout(title + "<br><sub>" + spec.description() + "</sub>", "frequency [Hz]")
+        if drive:
+            data.append(markers([fe], [f"drive {fe:.3f} Hz"], 0, top, PANEL[c], DRIVE, "drive", i == 0))
+    lay = six_panel_layout(title, "frequency [Hz]")
     lay["showlegend"] = True
     return {"data": data, "layout": lay}
 
@@ -200,9 +202,8 @@ def frf_figure(r: AnalysisResult) -> dict:
                                 panel + 3, NATURAL, "natural frequencies (undamped)", False))
             data.append(markers([fe], [f"drive {fe:.3f} Hz"], float(ph.min()), float(ph.max()), panel + 3, DRIVE,
                                 "drive", False))
-    note = f"; no response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest), not drawn" if still else ""
-    lay["title"] = {"text": "frequency response (harmonic solution of the linearized model), unbalance drive "
-                            f"F = m<sub>d</sub> e ω²{note}"}
+    note = f"<br><sub>no response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn</sub>" if still else ""
+    lay["title"] = {"text": f"frequency response, unbalance drive F = m<sub>d</sub> e ω²{note}", "x": 0.02}
     return {"data": data, "layout": lay}
 
 

@@ -85,7 +85,7 @@
     scene: {aspectmode: "manual", aspectratio: {x: aspect[0], y: aspect[1], z: aspect[2]},
             xaxis: {range: ranges[0], title: {text: "x [m]"}}, yaxis: {range: ranges[1], title: {text: "y [m]"}},
             zaxis: {range: ranges[2], title: {text: "z [m]"}},
-            camera: {eye: {x: -2.0, y: 1.6, z: 1.1}}},
+            camera: {eye: {x: -1.5, y: 1.2, z: 0.8}}},
   };
 
   function redraw() { return Plotly.react(div, traces(), layout, {displaylogo: false, showSendToCloud: false, showEditInChartStudio: false}); }
