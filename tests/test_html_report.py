@@ -31,9 +31,18 @@ from vsopt.report.scene import build_scene, first_harmonic
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMEDRIVER = Path("/usr/bin/chromedriver")
-FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-         "--disable-background-networking", "--disable-component-update", "--disable-sync",
-         "--enable-unsafe-swiftshader", "--window-size=1300,1100")
+FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--enable-unsafe-swiftshader",
+    "--window-size=1300,1100",
+)
 
 
 def harmonic_config(tmp_path: Path, name: str, **parameters) -> Path:
@@ -46,7 +55,9 @@ def harmonic_config(tmp_path: Path, name: str, **parameters) -> Path:
 
 @pytest.fixture(scope="module")
 def beta45(tmp_path_factory, model):
-    return run_analysis(load_config(harmonic_config(tmp_path_factory.mktemp("b45"), "beta45", beta="45 deg")), model=model)
+    return run_analysis(
+        load_config(harmonic_config(tmp_path_factory.mktemp("b45"), "beta45", beta="45 deg")), model=model
+    )
 
 
 def test_mode_shapes_tell_in_phase_from_anti_phase(beta45, model):
@@ -59,8 +70,10 @@ def test_mode_shapes_tell_in_phase_from_anti_phase(beta45, model):
         if {"x", "y"} <= set(mode.dominant):
             top = rows[j, 0]
             rest, moved = (next(ln for ln in top.lines if ln.get_gid() == g) for g in ("rest", "displaced"))
-            dy, dx = (np.mean(moved.get_xdata()) - np.mean(rest.get_xdata()),
-                      np.mean(moved.get_ydata()) - np.mean(rest.get_ydata()))
+            dy, dx = (
+                np.mean(moved.get_xdata()) - np.mean(rest.get_xdata()),
+                np.mean(moved.get_ydata()) - np.mean(rest.get_ydata()),
+            )
             bars = [p.get_height() for p in rows[j, 2].patches]
             pairs.append((np.sign(dx * dy), np.sign(bars[0] * bars[1]), mode.shape))
     assert len(pairs) == 2, f"expected two modes dominated by x and y at beta = 45 deg, got {len(pairs)}"
@@ -79,8 +92,9 @@ def test_phase_lag_closed_form(single_mass_params):
     w = 2 * np.pi * fr.frequency_hz
     expected = np.degrees(np.arctan2(c * w, k - p.M * w**2))
     i = COORDINATES.index("y")
-    np.testing.assert_allclose(fr.phase_lag_deg[:, i], expected, atol=1e-7,
-                               err_msg="phase lag of the single mass vs atan2(c w, k - M w^2)")
+    np.testing.assert_allclose(
+        fr.phase_lag_deg[:, i], expected, atol=1e-7, err_msg="phase lag of the single mass vs atan2(c w, k - M w^2)"
+    )
 
 
 @pytest.fixture(scope="module")
@@ -142,10 +156,14 @@ def test_cli_figures_choice(tmp_path):
     assert (tmp_path / "png" / "mode_shapes.png").exists() and not (tmp_path / "png" / "report.html").exists()
 
 
-@pytest.mark.parametrize("argv, message", [
-    (["--figures", "pdf"], "--figures: unknown kind 'pdf'; expected png, html or both (png,html)"),
-    (["--figures", "png", "--no-figures"], "not allowed with argument"),
-], ids=["unknown-kind", "both-flags"])
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["--figures", "pdf"], "--figures: unknown kind 'pdf'; expected png, html or both (png,html)"),
+        (["--figures", "png", "--no-figures"], "not allowed with argument"),
+    ],
+    ids=["unknown-kind", "both-flags"],
+)
 def test_cli_bad_figures(tmp_path, capsys, argv, message):
     cfg = harmonic_config(tmp_path, "bad")
     with pytest.raises(SystemExit) as exc:
@@ -161,8 +179,10 @@ def test_cli_bad_figures(tmp_path, capsys, argv, message):
 def browser():
     """A headless Chromium driven by selenium, or pytest.skip saying what is missing."""
     if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
-        pytest.skip(f"no browser to test the page in: {CHROMIUM} or {CHROMEDRIVER} missing "
-                    "(apt-get install chromium chromium-driver; .ci/run installs them where apt-get exists)")
+        pytest.skip(
+            f"no browser to test the page in: {CHROMIUM} or {CHROMEDRIVER} missing "
+            "(apt-get install chromium chromium-driver; .ci/run installs them where apt-get exists)"
+        )
     try:
         from selenium import webdriver
         from selenium.webdriver.chrome.service import Service
@@ -249,8 +269,9 @@ def test_report_in_a_browser(baseline_result, model, tmp_path):
         x_rest = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
         play.click()  # the drawn frame moves (read from the plot's data: a screenshot of a playing WebGL view is slow)
         wait_for(driver, "return window.vsoptScene.state.frame >= 1")
-        assert driver.execute_script("return document.getElementById('machine').data[1].x.slice()") != x_rest, \
+        assert driver.execute_script("return document.getElementById('machine').data[1].x.slice()") != x_rest, (
             "playing, yet the frame does not move"
+        )
         # pause again (a DOM click: a native click waits for the busy software renderer); from here only the
         # controls change the picture
         driver.execute_script("document.getElementById('play').click()")
@@ -266,8 +287,9 @@ def test_report_in_a_browser(baseline_result, model, tmp_path):
         x1 = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
         assert x1 != x0
         before = shot(driver, "machine")
-        driver.execute_script("const s = document.getElementById('scale'); s.value = 3.5;"
-                              "s.dispatchEvent(new Event('input'));")
+        driver.execute_script(
+            "const s = document.getElementById('scale'); s.value = 3.5;s.dispatchEvent(new Event('input'));"
+        )
         assert redrawn(driver, "machine", before) > 0.002, "moving the scale slider did not change the picture"
         assert not [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
     finally:

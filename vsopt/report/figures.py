@@ -66,7 +66,8 @@ def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 8
         for fn in natural_hz:
             ax.axvline(fn, color="0.6", ls="--", lw=0.6)
         for f, a in spaced([(f, a) for f, a in spec.peaks[c] if f <= f_max], 0.06 * f_max):
-            ax.annotate(f"{f:.2f} Hz", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points")
+            ax.annotate(f"{f:.2f} Hz", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2),
+                        textcoords="offset points")
 
     title = title + "\n" + spec.description(sep="\n")
     return _six_panels(title, "frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least "
@@ -130,14 +131,15 @@ def mode_shape_figure(r: AnalysisResult, model=None):
         d = motion.displacement[0][scene.box]  # phase 0: the shape at its largest
         k = 0.12 * span / max(float(np.abs(d).max()), 1e-300)
         moved = box + k * d
-        for ax, face, (i, j), names in ((row[0], TOP_FACE, (1, 0), ("y", "x")), (row[1], FRONT_FACE, (1, 2), ("y", "z"))):
+        views = ((row[0], TOP_FACE, (1, 0), ("y", "x")), (row[1], FRONT_FACE, (1, 2), ("y", "z")))
+        for ax, face, (i, j), names in views:
             f = list(face)
-            ax.plot(box[f, i], box[f, j], color="0.6", ls="--", lw=0.8, gid="rest")
-            ax.plot(moved[f, i], moved[f, j], color="C0", lw=1.8, gid="displaced")
+            ax.plot(box[f, i] * SCALE, box[f, j] * SCALE, color="0.6", ls="--", lw=0.8, gid="rest")
+            ax.plot(moved[f, i] * SCALE, moved[f, j] * SCALE, color="C0", lw=1.8, gid="displaced")
             ax.set_aspect("equal")
-            ax.set_xlabel(f"{names[0]} [m]")
-            ax.set_ylabel(f"{names[1]} [m]")
-            lim = 0.65 * span
+            ax.set_xlabel(f"{names[0]} [mm]")
+            ax.set_ylabel(f"{names[1]} [mm]")
+            lim = 0.65 * span * SCALE
             ax.set_xlim(-lim, lim)
             ax.set_ylim(-lim, lim)
         row[0].set_title(f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, top view (x{k:.0f})", fontsize=9)
@@ -149,8 +151,10 @@ def mode_shape_figure(r: AnalysisResult, model=None):
         row[2].set_ylim(-1.1, 1.1)
         row[2].set_ylabel("modal coordinate\n(largest +1)", fontsize=8)
         row[2].set_title("dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant), fontsize=9)
-    fig.suptitle("mode shapes: the frame displaced by each undamped mode (dashed: at rest; enlarged as marked) and its "
-                 "signed modal coordinates (translations in m, rotations in rad, largest +1)", fontsize=10)
+    fig.suptitle("mode shapes: the frame displaced by each undamped mode (dashed: at rest; displacements enlarged as "
+                 "marked)\nand its signed modal coordinates (translations in m, rotations in rad, scaled to a largest "
+                 "entry of +1)",
+                 fontsize=10)
     return fig
 
 
@@ -180,7 +184,8 @@ def frequency_response_figure(r: AnalysisResult):
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3, which="both")
     fig.suptitle("frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)"
-                 + (f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn" if still else ""))
+                 + (f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn"
+                    if still else ""))
     return fig
 
 

@@ -31,9 +31,13 @@ DEFAULT_SHOW = 0.06
 @functools.lru_cache(maxsize=1)
 def environment() -> jinja2.Environment:
     """The templates of vsopt/report/templates, HTML-escaped, failing on an undefined name."""
-    return jinja2.Environment(loader=jinja2.PackageLoader("vsopt.report", "templates"),
-                              autoescape=jinja2.select_autoescape(("html", "j2")), undefined=jinja2.StrictUndefined,
-                              trim_blocks=True, lstrip_blocks=True)
+    return jinja2.Environment(
+        loader=jinja2.PackageLoader("vsopt.report", "templates"),
+        autoescape=jinja2.select_autoescape(("html", "j2")),
+        undefined=jinja2.StrictUndefined,
+        trim_blocks=True,
+        lstrip_blocks=True,
+    )
 
 
 @functools.lru_cache(maxsize=1)
@@ -68,9 +72,11 @@ def compact(fig):
 
 def point_hover(scene: Scene, k: int) -> list[str]:
     m = scene.motions[k].metrics
-    return [f"sieve point y = {p[1] * 1e3:.0f} mm, z = {p[2] * 1e3:.0f} mm<br>along amplitude {a * SCALE:.4f} mm<br>"
-            f"transverse ratio {tr:.4f}<br>ellipticity {el:.4f}<br>direction error {np.degrees(de):.2f} deg"
-            for p, a, tr, el, de in zip(m.points, m.along, m.transverse_ratio, m.ellipticity, m.direction_error)]
+    return [
+        f"sieve point y = {p[1] * 1e3:.0f} mm, z = {p[2] * 1e3:.0f} mm<br>along amplitude {a * SCALE:.4f} mm<br>"
+        f"transverse ratio {tr:.4f}<br>ellipticity {el:.4f}<br>direction error {np.degrees(de):.2f} deg"
+        for p, a, tr, el, de in zip(m.points, m.along, m.transverse_ratio, m.ellipticity, m.direction_error)
+    ]
 
 
 def scene_data(scene: Scene, result: AnalysisResult) -> dict:
@@ -79,55 +85,103 @@ def scene_data(scene: Scene, result: AnalysisResult) -> dict:
     motions = []
     for k, m in enumerate(scene.motions):
         top = float(np.abs(m.displacement).max()) or 1.0
-        entry = {"key": m.key, "label": m.label, "info": m.info, "unit": top,
-                 "d": rounded(m.displacement / top), "along": rounded(m.metrics.along * SCALE),
-                 "hover": point_hover(scene, k), "scale": DEFAULT_SHOW * span / top,
-                 "largest_mm": top * 1e3}
+        entry = {
+            "key": m.key,
+            "label": m.label,
+            "info": m.info,
+            "unit": top,
+            "d": rounded(m.displacement / top),
+            "along": rounded(m.metrics.along * SCALE),
+            "hover": point_hover(scene, k),
+            "scale": DEFAULT_SHOW * span / top,
+            "largest_mm": top * 1e3,
+        }
         if m.key.startswith("mode"):
             mode = result.modal.modes[int(m.key[4:]) - 1]
-            entry["facts"] = (f"undamped {mode.frequency_hz:.4f} Hz, damped {mode.damped_frequency_hz:.4f} Hz, "
-                              f"damping ratio {mode.damping_ratio:.4f}, dominant coordinates "
-                              + ", ".join(SYMBOL[c] for c in mode.dominant))
+            entry["facts"] = (
+                f"undamped {mode.frequency_hz:.4f} Hz, damped {mode.damped_frequency_hz:.4f} Hz, "
+                f"damping ratio {mode.damping_ratio:.4f}, dominant coordinates "
+                + ", ".join(SYMBOL[c] for c in mode.dominant)
+            )
         else:
             g = m.metrics.as_dict()
-            entry["facts"] = (f"along amplitude {g['along_mean'] * SCALE:.4f} mm (mean), spread {g['along_spread']:.4f}, "
-                              f"transverse ratio <= {g['transverse_ratio_max']:.4f}, ellipticity <= "
-                              f"{g['ellipticity_max']:.4f}, direction error <= {g['direction_error_max_deg']:.2f} deg")
+            entry["facts"] = (
+                f"along amplitude {g['along_mean'] * SCALE:.4f} mm (mean), spread {g['along_spread']:.4f}, "
+                f"transverse ratio <= {g['transverse_ratio_max']:.4f}, ellipticity <= "
+                f"{g['ellipticity_max']:.4f}, direction error <= {g['direction_error_max_deg']:.2f} deg"
+            )
         motions.append(entry)
-    return {"rest": rounded(scene.points, 6), "anchors": rounded(scene.anchors, 6), "edges": BOX_EDGES,
-            "box": [scene.box.start, scene.box.stop], "attachments": [scene.attachments.start, scene.attachments.stop],
-            "sieve": [scene.sieve.start, scene.sieve.stop], "motions": motions, "span": span,
-            "excitation": rounded(scene.excitation)}
+    return {
+        "rest": rounded(scene.points, 6),
+        "anchors": rounded(scene.anchors, 6),
+        "edges": BOX_EDGES,
+        "box": [scene.box.start, scene.box.stop],
+        "attachments": [scene.attachments.start, scene.attachments.stop],
+        "sieve": [scene.sieve.start, scene.sieve.stop],
+        "motions": motions,
+        "span": span,
+        "excitation": rounded(scene.excitation),
+    }
 
 
 def analysis_plots(result: AnalysisResult) -> list[dict]:
     """The page's figures in order: id, heading, a note, the figure dict."""
     plots = []
     f = result.frf.frequency_hz
-    plots.append({"id": "frf", "heading": "Frequency response", "figure": frf_figure(result),
-                  "note": f"{METHODS['harmonic']}, {len(f)} frequencies {f[0]:.3g}-{f[-1]:.3g} Hz. "
-                          "Drag to zoom, double-click to reset; hover a dashed line for its mode."})
+    plots.append(
+        {
+            "id": "frf",
+            "heading": "Frequency response",
+            "figure": frf_figure(result),
+            "note": f"{METHODS['harmonic']}, {len(f)} frequencies {f[0]:.3g}-{f[-1]:.3g} Hz. "
+            "Drag to zoom, double-click to reset; hover a dashed line for its mode.",
+        }
+    )
     for name, title in (("free", "free vibration (paper fig. 8)"), ("forced", "forced vibration (paper fig. 10)")):
         ts = getattr(result, name)
         if ts is not None:
-            plots.append({"id": f"{name}_time", "heading": title[0].upper() + title[1:], "figure": time_history(ts, title),
-                          "note": f"{METHODS['simulated']}; {decimation_note(len(ts.t))}."})
+            plots.append(
+                {
+                    "id": f"{name}_time",
+                    "heading": title[0].upper() + title[1:],
+                    "figure": time_history(ts, title),
+                    "note": f"{METHODS['simulated']}; {decimation_note(len(ts.t))}.",
+                }
+            )
             spec = getattr(result, f"{name}_spectrum")
-            plots.append({"id": f"{name}_spectrum", "heading": f"Spectrum of the {name} vibration",
-                          "figure": spectrum_figure(spec, result, f"{name} vibration spectrum", drive=name == "forced"),
-                          "note": f"{METHODS['fft']}; {spec.description()}; hover a dashed line for its mode."})
+            plots.append(
+                {
+                    "id": f"{name}_spectrum",
+                    "heading": f"Spectrum of the {name} vibration",
+                    "figure": spectrum_figure(spec, result, f"{name} vibration spectrum", drive=name == "forced"),
+                    "note": f"{METHODS['fft']}; {spec.description()}; hover a dashed line for its mode.",
+                }
+            )
     if result.transient is not None:
-        plots.append({"id": "transient", "heading": "Transient", "figure": transient_figure(result),
-                      "note": "time simulation with the shaft angle as a state; the bands are each bucket's minimum "
-                              "and maximum, the envelope of the motion."})
+        plots.append(
+            {
+                "id": "transient",
+                "heading": "Transient",
+                "figure": transient_figure(result),
+                "note": "time simulation with the shaft angle as a state; the bands are each bucket's minimum "
+                "and maximum, the envelope of the motion.",
+            }
+        )
     return [dict(p, figure=compact(p["figure"])) for p in plots]
 
 
 def mode_rows(result: AnalysisResult) -> list[dict]:
-    return [{"n": j + 1, "f": f"{m.frequency_hz:.4f}", "fd": f"{m.damped_frequency_hz:.4f}", "zeta": f"{m.damping_ratio:.4f}",
-             "dominant": ", ".join(SYMBOL[c] for c in m.dominant),
-             "shape": ", ".join(f"{SYMBOL[c]} {v:+.3f}" for c, v in zip(COORDINATES, m.shape))}
-            for j, m in enumerate(result.modal.modes)]
+    return [
+        {
+            "n": j + 1,
+            "f": f"{m.frequency_hz:.4f}",
+            "fd": f"{m.damped_frequency_hz:.4f}",
+            "zeta": f"{m.damping_ratio:.4f}",
+            "dominant": ", ".join(SYMBOL[c] for c in m.dominant),
+            "shape": ", ".join(f"{SYMBOL[c]} {v:+.3f}" for c, v in zip(COORDINATES, m.shape)),
+        }
+        for j, m in enumerate(result.modal.modes)
+    ]
 
 
 def analysis_html(result: AnalysisResult, model: SeparatorModel | None = None) -> str:
@@ -140,9 +194,10 @@ def analysis_html(result: AnalysisResult, model: SeparatorModel | None = None) -
         "title": f"vsopt analysis: {result.loaded.name}",
         "plotly_js": plotly_js(),
         "facts": [
-            f"model: {result.loaded.config.model.kinematics} kinematics, {result.loaded.config.model.spring_frame} spring frame",
+            f"model: {result.loaded.config.model.kinematics} kinematics, "
+            f"{result.loaded.config.model.spring_frame} spring frame",
             f"beta = {np.degrees(p.beta):.2f} deg; drive {p.omega / (2 * np.pi):.3f} Hz, force amplitude "
-            f"{p.m_d * p.e * p.omega ** 2:.1f} N",
+            f"{p.m_d * p.e * p.omega**2:.1f} N",
             f"steady motion ({METHODS[result.steady_method]}): along amplitude {g['along_mean'] * SCALE:.4f} mm, "
             f"spread {g['along_spread']:.4f}, transverse ratio <= {g['transverse_ratio_max']:.4f}",
         ],

@@ -56,14 +56,21 @@ def min_max_line(t: np.ndarray, y: np.ndarray, samples: int = PAGE_SAMPLES) -> t
 def decimation_note(n: int, samples: int = PAGE_SAMPLES) -> str:
     if n <= samples:
         return f"all {n} samples drawn"
-    return (f"decimated for the page: {samples} of {n} samples a curve (each of {samples // 2} buckets' minimum and "
-            "maximum, so peaks and envelopes are kept); every sample is in timeseries.npz")
+    return (
+        f"decimated for the page: {samples} of {n} samples a curve (each of {samples // 2} buckets' minimum and "
+        "maximum, so peaks and envelopes are kept); every sample is in timeseries.npz"
+    )
 
 
 def grid(rows: int, cols: int, gap: float = 0.08, titles=None, x_title: str = "", height: int = 650) -> dict:
     """A layout with rows x cols axes (row-major names xaxis, xaxis2, ...), x shared down each column."""
-    layout = {"height": height, "margin": {"l": 70, "r": 20, "t": 60, "b": 50}, "hovermode": "closest",
-              "legend": {"orientation": "h", "y": -0.12}, "annotations": []}
+    layout = {
+        "height": height,
+        "margin": {"l": 70, "r": 20, "t": 60, "b": 50},
+        "hovermode": "closest",
+        "legend": {"orientation": "h", "y": -0.12},
+        "annotations": [],
+    }
     w = (1 - gap * (cols - 1)) / cols
     h = (1 - gap * (rows - 1)) / rows
     for r in range(rows):
@@ -82,8 +89,17 @@ def grid(rows: int, cols: int, gap: float = 0.08, titles=None, x_title: str = ""
             # "e" not SI prefixes: "200n" on an axis in mm would read as nanometres of millimetres
             layout[f"yaxis{sx}"] = {"domain": y, "anchor": f"x{sx}", "showgrid": True, "exponentformat": "e"}
             if titles is not None:
-                layout["annotations"].append({"text": titles[k - 1], "x": sum(x) / 2, "y": y[1], "xref": "paper",
-                                              "yref": "paper", "showarrow": False, "yanchor": "bottom"})
+                layout["annotations"].append(
+                    {
+                        "text": titles[k - 1],
+                        "x": sum(x) / 2,
+                        "y": y[1],
+                        "xref": "paper",
+                        "yref": "paper",
+                        "showarrow": False,
+                        "yanchor": "bottom",
+                    }
+                )
     return layout
 
 
@@ -100,8 +116,20 @@ def markers(freqs, names, y_lo: float, y_hi: float, k: int, style: dict, group: 
         ys += [y_lo, y_hi, None]
         text += [name, name, None]
     xa, ya = axis_ref(k)
-    return {"type": "scatter", "mode": "lines", "x": xs, "y": ys, "xaxis": xa, "yaxis": ya, "line": style,
-            "name": group, "legendgroup": group, "showlegend": show, "hovertext": text, "hoverinfo": "text"}
+    return {
+        "type": "scatter",
+        "mode": "lines",
+        "x": xs,
+        "y": ys,
+        "xaxis": xa,
+        "yaxis": ya,
+        "line": style,
+        "name": group,
+        "legendgroup": group,
+        "showlegend": show,
+        "hovertext": text,
+        "hoverinfo": "text",
+    }
 
 
 def mode_names(r: AnalysisResult) -> list[str]:
@@ -126,14 +154,24 @@ def time_history(ts: TimeSeries, title: str) -> dict:
     for i, c in enumerate(COORDINATES):
         t, y = min_max_line(ts.t, ts.q[:, i] * SCALE)
         xa, ya = axis_ref(PANEL[c])
-        data.append({"type": "scatter", "mode": "lines", "x": t, "y": y, "xaxis": xa, "yaxis": ya, "name": SYMBOL[c],
-                     "line": {"width": 1, "color": COLORS[i]}, "hovertemplate": f"t %{{x:.4f}} s<br>{SYMBOL[c]} %{{y:.4g}} "
-                     f"{DISPLAY_UNIT[c]}<extra></extra>"})
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "lines",
+                "x": t,
+                "y": y,
+                "xaxis": xa,
+                "yaxis": ya,
+                "name": SYMBOL[c],
+                "line": {"width": 1, "color": COLORS[i]},
+                "hovertemplate": f"t %{{x:.4f}} s<br>{SYMBOL[c]} %{{y:.4g}} {DISPLAY_UNIT[c]}<extra></extra>",
+            }
+        )
     return {"data": data, "layout": six_panel_layout(title, "time [s]")}
 
 
 def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float = 80.0, drive: bool = True) -> dict:
-    """Six amplitude spectra with the natural frequencies (dashed) and, where it acts, the drive marked; hover names them."""
+    """Six amplitude spectra, the natural frequencies (dashed) and, where it acts, the drive marked; hover names them."""
     keep = spec.frequency_hz <= f_max
     f = spec.frequency_hz[keep]
     fe = r.params.omega / (2 * np.pi)
@@ -141,12 +179,32 @@ def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float 
     for i, c in enumerate(COORDINATES):
         y = spec.amplitude[keep, i] * SCALE
         xa, ya = axis_ref(PANEL[c])
-        data.append({"type": "scatter", "mode": "lines", "x": f, "y": y, "xaxis": xa, "yaxis": ya, "name": SYMBOL[c],
-                     "line": {"width": 1, "color": COLORS[i]},
-                     "hovertemplate": f"%{{x:.3f}} Hz<br>%{{y:.4g}} {DISPLAY_UNIT[c]}<extra></extra>"})
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "lines",
+                "x": f,
+                "y": y,
+                "xaxis": xa,
+                "yaxis": ya,
+                "name": SYMBOL[c],
+                "line": {"width": 1, "color": COLORS[i]},
+                "hovertemplate": f"%{{x:.3f}} Hz<br>%{{y:.4g}} {DISPLAY_UNIT[c]}<extra></extra>",
+            }
+        )
         top = float(np.max(y)) if len(y) else 1.0
-        data.append(markers(r.modal.natural_frequencies_hz, mode_names(r), 0, top, PANEL[c], NATURAL,
-                            "natural frequencies (undamped)", i == 0))
+        data.append(
+            markers(
+                r.modal.natural_frequencies_hz,
+                mode_names(r),
+                0,
+                top,
+                PANEL[c],
+                NATURAL,
+                "natural frequencies (undamped)",
+                i == 0,
+            )
+        )
         if drive:
             data.append(markers([fe], [f"drive {fe:.3f} Hz"], 0, top, PANEL[c], DRIVE, "drive", i == 0))
     lay = six_panel_layout(title, "frequency [Hz]")
@@ -162,14 +220,23 @@ def moving_coordinates(amplitude: np.ndarray, length: float) -> list[int]:
 
 
 def frf_figure(r: AnalysisResult) -> dict:
-    """Magnitude and phase lag of the harmonic solution over the band; coordinates that do not move are named, not drawn."""
+    """Magnitude and phase lag of the harmonic solution; coordinates that do not move are named, not drawn."""
     fr = r.frf
     f = fr.frequency_hz
     moving = moving_coordinates(fr.amplitude, max(r.params.y1, r.params.z1))
     still = [SYMBOL[COORDINATES[i]] for i in range(6) if i not in moving]
-    lay = grid(2, 2, titles=["translations: amplitude [mm]", "rotations: amplitude [mrad]",
-                             "translations: phase lag behind the force [deg]", "rotations: phase lag behind the force [deg]"],
-               x_title="excitation frequency [Hz]", height=700)
+    lay = grid(
+        2,
+        2,
+        titles=[
+            "translations: amplitude [mm]",
+            "rotations: amplitude [mrad]",
+            "translations: phase lag behind the force [deg]",
+            "rotations: phase lag behind the force [deg]",
+        ],
+        x_title="excitation frequency [Hz]",
+        height=700,
+    )
     lay["yaxis"]["type"] = lay["yaxis2"]["type"] = "log"
     data = []
     fe = r.params.omega / (2 * np.pi)
@@ -183,26 +250,75 @@ def frf_figure(r: AnalysisResult) -> dict:
         for i in cols:
             c = COORDINATES[i]
             xa, ya = axis_ref(panel + 1)
-            data.append({"type": "scatter", "mode": "lines", "x": f, "y": fr.amplitude[:, i] * SCALE, "xaxis": xa,
-                         "yaxis": ya, "name": SYMBOL[c], "legendgroup": c, "line": {"color": COLORS[i], "width": 1.2},
-                         "hovertemplate": f"%{{x:.3f}} Hz<br>{SYMBOL[c]} %{{y:.4g}} {DISPLAY_UNIT[c]}<extra></extra>"})
+            data.append(
+                {
+                    "type": "scatter",
+                    "mode": "lines",
+                    "x": f,
+                    "y": fr.amplitude[:, i] * SCALE,
+                    "xaxis": xa,
+                    "yaxis": ya,
+                    "name": SYMBOL[c],
+                    "legendgroup": c,
+                    "line": {"color": COLORS[i], "width": 1.2},
+                    "hovertemplate": f"%{{x:.3f}} Hz<br>{SYMBOL[c]} %{{y:.4g}} {DISPLAY_UNIT[c]}<extra></extra>",
+                }
+            )
             if fr.phase_lag_deg is not None:
                 xa, ya = axis_ref(panel + 3)
-                data.append({"type": "scatter", "mode": "lines", "x": f, "y": fr.phase_lag_deg[:, i], "xaxis": xa,
-                             "yaxis": ya, "name": SYMBOL[c], "legendgroup": c, "showlegend": False,
-                             "line": {"color": COLORS[i], "width": 1.2},
-                             "hovertemplate": f"%{{x:.3f}} Hz<br>{SYMBOL[c]} lags %{{y:.1f}} deg<extra></extra>"})
-        data.append(markers(r.modal.natural_frequencies_hz, mode_names(r), lo, hi, panel + 1, NATURAL,
-                            "natural frequencies (undamped)", not shown))
+                data.append(
+                    {
+                        "type": "scatter",
+                        "mode": "lines",
+                        "x": f,
+                        "y": fr.phase_lag_deg[:, i],
+                        "xaxis": xa,
+                        "yaxis": ya,
+                        "name": SYMBOL[c],
+                        "legendgroup": c,
+                        "showlegend": False,
+                        "line": {"color": COLORS[i], "width": 1.2},
+                        "hovertemplate": f"%{{x:.3f}} Hz<br>{SYMBOL[c]} lags %{{y:.1f}} deg<extra></extra>",
+                    }
+                )
+        data.append(
+            markers(
+                r.modal.natural_frequencies_hz,
+                mode_names(r),
+                lo,
+                hi,
+                panel + 1,
+                NATURAL,
+                "natural frequencies (undamped)",
+                not shown,
+            )
+        )
         data.append(markers([fe], [f"drive {fe:.3f} Hz"], lo, hi, panel + 1, DRIVE, "drive", not shown))
         shown = True
         if fr.phase_lag_deg is not None:
             ph = fr.phase_lag_deg[:, cols]
-            data.append(markers(r.modal.natural_frequencies_hz, mode_names(r), float(ph.min()), float(ph.max()),
-                                panel + 3, NATURAL, "natural frequencies (undamped)", False))
-            data.append(markers([fe], [f"drive {fe:.3f} Hz"], float(ph.min()), float(ph.max()), panel + 3, DRIVE,
-                                "drive", False))
-    note = f"<br><sub>no response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn</sub>" if still else ""
+            data.append(
+                markers(
+                    r.modal.natural_frequencies_hz,
+                    mode_names(r),
+                    float(ph.min()),
+                    float(ph.max()),
+                    panel + 3,
+                    NATURAL,
+                    "natural frequencies (undamped)",
+                    False,
+                )
+            )
+            data.append(
+                markers(
+                    [fe], [f"drive {fe:.3f} Hz"], float(ph.min()), float(ph.max()), panel + 3, DRIVE, "drive", False
+                )
+            )
+    note = (
+        f"<br><sub>no response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn</sub>"
+        if still
+        else ""
+    )
     lay["title"] = {"text": f"frequency response, unbalance drive F = m<sub>d</sub> e ω²{note}", "x": 0.02}
     return {"data": data, "layout": lay}
 
@@ -211,26 +327,72 @@ def transient_figure(r: AnalysisResult) -> dict:
     """The transient's envelope (each bucket's min-max band) of the translations, rotations and foundation force."""
     tr = r.transient
     run = tr.run
-    lay = grid(4, 1, gap=0.05, titles=["translations [mm]", "rotations [mrad]", "force on the foundation [N]",
-                                       "shaft speed [Hz]"], x_title="time [s]", height=900)
+    lay = grid(
+        4,
+        1,
+        gap=0.05,
+        titles=["translations [mm]", "rotations [mrad]", "force on the foundation [N]", "shaft speed [Hz]"],
+        x_title="time [s]",
+        height=900,
+    )
     data = []
     for i, c in enumerate(COORDINATES):
         t, lo, hi = decimate(run.t, run.q[:, i] * SCALE)
         xa, ya = axis_ref(1 if i < 3 else 2)
-        band = {"x": np.concatenate([t, t[::-1]]), "y": np.concatenate([hi, lo[::-1]]), "xaxis": xa, "yaxis": ya,
-                "type": "scatter", "mode": "lines", "fill": "toself", "name": f"{SYMBOL[c]} envelope",
-                "line": {"color": COLORS[i], "width": 0.6}, "hoverinfo": "skip", "opacity": 0.6}
+        band = {
+            "x": np.concatenate([t, t[::-1]]),
+            "y": np.concatenate([hi, lo[::-1]]),
+            "xaxis": xa,
+            "yaxis": ya,
+            "type": "scatter",
+            "mode": "lines",
+            "fill": "toself",
+            "name": f"{SYMBOL[c]} envelope",
+            "line": {"color": COLORS[i], "width": 0.6},
+            "hoverinfo": "skip",
+            "opacity": 0.6,
+        }
         data.append(band)
     t, lo, hi = decimate(run.t, tr.foundation_force)
-    data.append({"type": "scatter", "mode": "lines", "x": t, "y": hi, "xaxis": "x3", "yaxis": "y3",
-                 "name": "|force on foundation| (upper envelope)", "line": {"color": "#d62728", "width": 1},
-                 "hovertemplate": "t %{x:.3f} s<br>%{y:.1f} N<extra></extra>"})
-    data.append({"type": "scatter", "mode": "lines", "x": [run.t[0], run.t[-1]], "y": [tr.steady_foundation_force] * 2,
-                 "xaxis": "x3", "yaxis": "y3", "name": "steady force at the drive speed",
-                 "line": {"color": "black", "dash": "dot", "width": 1}})
+    data.append(
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "x": t,
+            "y": hi,
+            "xaxis": "x3",
+            "yaxis": "y3",
+            "name": "|force on foundation| (upper envelope)",
+            "line": {"color": "#d62728", "width": 1},
+            "hovertemplate": "t %{x:.3f} s<br>%{y:.1f} N<extra></extra>",
+        }
+    )
+    data.append(
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "x": [run.t[0], run.t[-1]],
+            "y": [tr.steady_foundation_force] * 2,
+            "xaxis": "x3",
+            "yaxis": "y3",
+            "name": "steady force at the drive speed",
+            "line": {"color": "black", "dash": "dot", "width": 1},
+        }
+    )
     t, lo, hi = decimate(run.t, run.speed / (2 * np.pi))
-    data.append({"type": "scatter", "mode": "lines", "x": t, "y": hi, "xaxis": "x4", "yaxis": "y4", "name": "shaft speed",
-                 "line": {"color": "black", "width": 1}, "hovertemplate": "t %{x:.3f} s<br>%{y:.3f} Hz<extra></extra>"})
+    data.append(
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "x": t,
+            "y": hi,
+            "xaxis": "x4",
+            "yaxis": "y4",
+            "name": "shaft speed",
+            "line": {"color": "black", "width": 1},
+            "hovertemplate": "t %{x:.3f} s<br>%{y:.3f} Hz<extra></extra>",
+        }
+    )
     top = float(np.max(run.speed)) / (2 * np.pi)
     fn = [f for f in r.modal.natural_frequencies_hz if f <= 1.1 * top]
     names = [n for f, n in zip(r.modal.natural_frequencies_hz, mode_names(r)) if f <= 1.1 * top]
@@ -239,8 +401,22 @@ def transient_figure(r: AnalysisResult) -> dict:
         xs += [run.t[0], run.t[-1], None]
         ys += [f, f, None]
         text += [n, n, None]
-    data.append({"type": "scatter", "mode": "lines", "x": xs, "y": ys, "xaxis": "x4", "yaxis": "y4",
-                 "name": "natural frequencies (undamped)", "line": NATURAL, "hovertext": text, "hoverinfo": "text"})
-    lay["title"] = {"text": f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N"
-                            f"<br><sub>{decimation_note(len(run.t))}</sub>"}
+    data.append(
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "x": xs,
+            "y": ys,
+            "xaxis": "x4",
+            "yaxis": "y4",
+            "name": "natural frequencies (undamped)",
+            "line": NATURAL,
+            "hovertext": text,
+            "hoverinfo": "text",
+        }
+    )
+    lay["title"] = {
+        "text": f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N"
+        f"<br><sub>{decimation_note(len(run.t))}</sub>"
+    }
     return {"data": data, "layout": lay}

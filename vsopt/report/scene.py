@@ -101,10 +101,13 @@ def rest_geometry(result: AnalysisResult, points: np.ndarray) -> tuple[np.ndarra
     leaf = result.loaded.config.springs
     length = leaf.length if leaf is not None else ANCHOR_LENGTH * min(params.y1, params.z1)
     anchors = np.vstack([springs - length * axis, coupling - length * np.array([1.0, 0.0, 0.0])])
-    note = (f"leaf springs drawn {length * 1e3:.0f} mm long along the spring frame's x axis"
-            + (" (the config's leaf length)" if leaf is not None else " (display length; the config gives none)")
-            + f", the coupling {length * 1e3:.0f} mm along -x; the box is {2e3 * BOX_DEPTH * min(params.y1, params.z1):.0f} mm "
-            "deep for visibility (the model's attachment rectangle lies in x = 0)")
+    note = (
+        f"leaf springs drawn {length * 1e3:.0f} mm long along the spring frame's x axis"
+        + (" (the config's leaf length)" if leaf is not None else " (display length; the config gives none)")
+        + f", the coupling {length * 1e3:.0f} mm along -x; the box is "
+        f"{2e3 * BOX_DEPTH * min(params.y1, params.z1):.0f} mm "
+        "deep for visibility (the model's attachment rectangle lies in x = 0)"
+    )
     return np.vstack([box, springs, coupling[None, :], points]), anchors, note
 
 
@@ -147,17 +150,43 @@ def build_scene(result: AnalysisResult, model: SeparatorModel | None = None, fra
     motions = []
     q, phase, how = steady_states(result, frames)
     d = model.displacement(q, params, points)
-    motions.append(Motion("steady", f"steady motion at the drive ({params.omega / (2 * np.pi):.2f} Hz)", how, phase, d, q,
-                          result.steady()[1]))
+    motions.append(
+        Motion(
+            "steady",
+            f"steady motion at the drive ({params.omega / (2 * np.pi):.2f} Hz)",
+            how,
+            phase,
+            d,
+            q,
+            result.steady()[1],
+        )
+    )
     cos = np.cos(2 * np.pi * phase)
     for j, mode in enumerate(result.modal.modes):
         qm = MODE_AMPLITUDE * np.outer(cos, mode.shape)
         dm = model.displacement(qm, params, points)
         a, b = first_harmonic(dm[:, sl], phase)
-        info = (f"undamped mode shape of the linearized model (modal analysis), drawn with its largest coordinate at "
-                f"{MODE_AMPLITUDE * 1e3:g} mm or mrad; shape " + ", ".join(
-                    f"{c} {v:+.3f}" for c, v in zip(COORDINATES, mode.shape)))
-        motions.append(Motion(f"mode{j + 1}", f"mode {j + 1}: {mode.frequency_hz:.3f} Hz", info, phase, dm, qm,
-                              evaluate_metrics(sieve_pts, a, b, params.beta)))
-    return Scene(points=points, anchors=anchors, n_sieve=len(sieve_pts), motions=tuple(motions),
-                 excitation=excitation_direction(params.beta), anchor_note=note)
+        info = (
+            f"undamped mode shape of the linearized model (modal analysis), drawn with its largest coordinate at "
+            f"{MODE_AMPLITUDE * 1e3:g} mm or mrad; shape "
+            + ", ".join(f"{c} {v:+.3f}" for c, v in zip(COORDINATES, mode.shape))
+        )
+        motions.append(
+            Motion(
+                f"mode{j + 1}",
+                f"mode {j + 1}: {mode.frequency_hz:.3f} Hz",
+                info,
+                phase,
+                dm,
+                qm,
+                evaluate_metrics(sieve_pts, a, b, params.beta),
+            )
+        )
+    return Scene(
+        points=points,
+        anchors=anchors,
+        n_sieve=len(sieve_pts),
+        motions=tuple(motions),
+        excitation=excitation_direction(params.beta),
+        anchor_note=note,
+    )
