@@ -139,7 +139,7 @@ def test_report_html_is_self_contained(baseline_result, model, tmp_path):
     assert not list(out.glob("*.png")), "html only: no static figures"
     head, _, rest = page.partition("</head>")
     assert "<script src" not in page and "<link" not in page, "the page loads nothing from outside"
-    data = json.loads(rest.split('<script type="application/json" id="scene-data">')[1].split("</script>")[0])
+    data = json.loads(rest.split('<script type="application/json" id="machine-data">')[1].split("</script>")[0])
     assert [m["key"] for m in data["motions"]] == ["steady"] + [f"mode{j}" for j in range(1, 7)]
     assert "mode_shapes.png" not in (out / "report.md").read_text() and "report.html" in (out / "report.md").read_text()
 
@@ -264,31 +264,31 @@ def test_report_in_a_browser(baseline_result, model, tmp_path):
         still = shot(driver, "machine")
         time.sleep(0.3)
         assert changed(still, shot(driver, "machine")) < 0.002, "paused, yet the picture moves"
-        play = driver.find_element("id", "play")
+        play = driver.find_element("id", "machine-play")
         assert play.text == "Play"
         x_rest = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
         play.click()  # the drawn frame moves (read from the plot's data: a screenshot of a playing WebGL view is slow)
-        wait_for(driver, "return window.vsoptScene.state.frame >= 1")
+        wait_for(driver, "return window.vsoptScenes.machine.state.frame >= 1")
         assert driver.execute_script("return document.getElementById('machine').data[1].x.slice()") != x_rest, (
             "playing, yet the frame does not move"
         )
         # pause again (a DOM click: a native click waits for the busy software renderer); from here only the
         # controls change the picture
-        driver.execute_script("document.getElementById('play').click()")
-        wait_for(driver, "return !window.vsoptScene.state.playing")
+        driver.execute_script("document.getElementById('machine-play').click()")
+        wait_for(driver, "return !window.vsoptScenes.machine.state.playing")
         time.sleep(0.3)
         still = shot(driver, "machine")
         x0 = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
         from selenium.webdriver.support.ui import Select
 
-        Select(driver.find_element("id", "motion")).select_by_index(3)  # mode 3: psi, the rocking
+        Select(driver.find_element("id", "machine-motion")).select_by_index(3)  # mode 3: psi, the rocking
         assert redrawn(driver, "machine", still) > 0.002, "choosing mode 3 did not change the picture"
-        assert "mode 3" in driver.find_element("id", "motion-facts").text
+        assert "mode 3" in driver.find_element("id", "machine-facts").text
         x1 = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
         assert x1 != x0
         before = shot(driver, "machine")
         driver.execute_script(
-            "const s = document.getElementById('scale'); s.value = 3.5;s.dispatchEvent(new Event('input'));"
+            "const s = document.getElementById('machine-scale'); s.value = 3.5;s.dispatchEvent(new Event('input'));"
         )
         assert redrawn(driver, "machine", before) > 0.002, "moving the scale slider did not change the picture"
         assert not [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]

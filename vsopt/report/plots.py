@@ -171,7 +171,7 @@ def time_history(ts: TimeSeries, title: str) -> dict:
 
 
 def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float = 80.0, drive: bool = True) -> dict:
-    """Six amplitude spectra, the natural frequencies (dashed) and, where it acts, the drive marked; hover names them."""
+    """Six amplitude spectra, the natural frequencies (dashed) and, where it acts, the drive marked (hover names)."""
     keep = spec.frequency_hz <= f_max
     f = spec.frequency_hz[keep]
     fe = r.params.omega / (2 * np.pi)

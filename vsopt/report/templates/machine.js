@@ -1,10 +1,13 @@
-// The 3D view: rest geometry + scale * displacement of the chosen motion, frame by frame.
-(function () {
-  const S = JSON.parse(document.getElementById("scene-data").textContent);
-  const div = document.getElementById("machine");
-  const select = document.getElementById("motion");
-  const slider = document.getElementById("scale");
-  const button = document.getElementById("play");
+// A 3D view: rest geometry + scale * displacement of the chosen motion, frame by frame. One call per view;
+// the view's elements are named by its id: ID (the plot), ID-data, ID-motion, ID-play, ID-scale, ID-facts, ...
+window.vsoptScenes = {};
+window.vsoptMachine = function (id) {
+  const el = function (name) { return document.getElementById(id + "-" + name); };
+  const S = JSON.parse(el("data").textContent);
+  const div = document.getElementById(id);
+  const select = el("motion");
+  const slider = el("scale");
+  const button = el("play");
   const FRAMES = S.motions[0].d.length;
   // report.html#paused opens the page with the animation stopped (slow machines, screenshots).
   const state = {motion: 0, frame: 0, scale: S.motions[0].scale, playing: location.hash !== "#paused"};
@@ -80,7 +83,7 @@
     ];
   }
   const layout = {
-    height: 640, margin: {l: 0, r: 0, t: 10, b: 0}, showlegend: true, legend: {x: 0, y: 1},
+    height: div.clientHeight || 640, margin: {l: 0, r: 0, t: 10, b: 0}, showlegend: true, legend: {x: 0, y: 1},
     uirevision: "keep",
     scene: {aspectmode: "manual", aspectratio: {x: aspect[0], y: aspect[1], z: aspect[2]},
             xaxis: {range: ranges[0], title: {text: "x [m]"}}, yaxis: {range: ranges[1], title: {text: "y [m]"}},
@@ -95,11 +98,11 @@
   }
   function showMotion() {
     const m = S.motions[state.motion];
-    document.getElementById("motion-facts").textContent = m.label + ": " + m.facts;
-    document.getElementById("motion-info").textContent = m.info + "; largest displacement of a drawn point " +
+    el("facts").textContent = m.label + ": " + m.facts;
+    el("info").textContent = m.info + "; largest displacement of a drawn point " +
       m.largest_mm.toPrecision(4) + " mm.";
     slider.value = Math.log10(state.scale);
-    document.getElementById("scale-value").textContent = "\u00d7" + state.scale.toPrecision(3);
+    el("scale-value").textContent = "\u00d7" + state.scale.toPrecision(3);
   }
 
   select.addEventListener("change", function () {
@@ -110,7 +113,7 @@
   });
   slider.addEventListener("input", function () {
     state.scale = Math.pow(10, Number(slider.value));
-    document.getElementById("scale-value").textContent = "\u00d7" + state.scale.toPrecision(3);
+    el("scale-value").textContent = "\u00d7" + state.scale.toPrecision(3);
     redraw();
   });
   button.addEventListener("click", function () {
@@ -132,5 +135,5 @@
 
   button.textContent = state.playing ? "Pause" : "Play";
   showMotion();
-  window.vsoptScene = {state: state, drawn: redraw().then(function () { document.body.dataset.machine = "drawn"; })};
-})();
+  window.vsoptScenes[id] = {state: state, drawn: redraw()};
+};
