@@ -94,7 +94,7 @@ def _run(args) -> int:
     loaded = load_config(args.config)
     out = Path(args.out) if args.out else Path("results") / loaded.name
     if loaded.config.optimize is not None:
-        return _optimize(loaded, out, args.quiet)
+        return _optimize(loaded, out, args.quiet, args.figures)
     progress = _Progress(stage_count(loaded.config) + 1, args.quiet)  # + writing results
     try:
         result = run_analysis(loaded, progress)
@@ -116,7 +116,7 @@ def _run(args) -> int:
     return 0
 
 
-def _optimize(loaded, out: Path, quiet: bool) -> int:
+def _optimize(loaded, out: Path, quiet: bool, figures: tuple[str, ...]) -> int:
     from .optimize.run import run_optimization, stage_count
     from .report.optimization import write_optimization
 
@@ -124,7 +124,7 @@ def _optimize(loaded, out: Path, quiet: bool) -> int:
     try:
         result = run_optimization(loaded, progress)
         progress("writing results")
-        write_optimization(result, out)
+        write_optimization(result, out, figures)
     finally:
         progress.close()
     v = result.verification

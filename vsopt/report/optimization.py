@@ -13,6 +13,7 @@ import numpy as np  # noqa: E402
 from ..model.parameters import PARAMETER_UNITS  # noqa: E402
 from ..optimize.run import OptimizationResult, margin_check, paths_difference  # noqa: E402
 from .figures import save_figure, sieve_trajectories  # noqa: E402
+from .markdown import image  # noqa: E402
 from .output import atomic_directory, write_json  # noqa: E402
 from .summary import analysis_summary, meta  # noqa: E402
 
@@ -152,7 +153,7 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
             f"{pdiff['design_scaled_max']:.2e} of its bound range, the along amplitude by {pdiff['along_mean_rel']:.2e}: "
             "the nonlinear terms the harmonic path leaves out move the optimum by this much.",
         ]
-    lines += ["", f"![convergence]({figures['convergence']})", "", "## Verification", ""]
+    lines += ["", *image(figures, "convergence", "convergence"), "## Verification", ""]
     d = v["differences"]
     lines += [
         "The optimized design was simulated from rest with the time integrator; the steady window's sieve metrics "
@@ -169,32 +170,36 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         f"Metrics agree: {'yes' if v['metrics_agree'] else 'NO'}; frequency margin by eigen-analysis: "
         f"{'met' if v['frequency_margin']['passed'] else 'NOT met'}; angles within the limit: {'yes' if v['angles_within_limit'] else 'NO'}.",
         "",
-        f"![natural frequencies]({figures['frequencies']})",
-        "",
+        *image(figures, "frequencies", "natural frequencies"),
         "## Sieve motion before and after",
         "",
-        f"![baseline]({figures['sieve_baseline']})",
-        "",
-        f"![optimized]({figures['sieve_optimized']})",
-        "",
+        *image(figures, "sieve_baseline", "baseline"),
+        *image(figures, "sieve_optimized", "optimized"),
+        *(["The interactive report: [report.html](report.html) (both machines in 3D, every mode, convergence, "
+           "design within bounds).", ""] if "html" in figures else []),
         "`optimized.yaml` is the optimized design as a complete config: `vsopt run optimized.yaml` analyses it.",
         "",
     ]
     return "\n".join(lines)
 
 
-def write_optimization(r: OptimizationResult, out_dir: str | Path) -> Path:
-    """Write the optimization's results folder whole (atomically)."""
+def write_optimization(r: OptimizationResult, out_dir: str | Path, figures: tuple[str, ...] = ("png", "html")) -> Path:
+    """Write the optimization's results folder whole (atomically); ``figures`` as for
+    :func:`vsopt.report.write_analysis` (png: the static figures, html: report.html)."""
     summary = optimization_summary(r)
     with atomic_directory(out_dir) as tmp:
         write_json(tmp / "summary.json", summary)
         (tmp / "optimized.yaml").write_text(r.optimized_loaded.text, encoding="utf-8")
         np.savez_compressed(tmp / "timeseries.npz", **r.optimized.forced.arrays("optimized_forced"))
-        figures = {
+        drawn = {
             "convergence": convergence(r, tmp / "convergence.png"),
             "frequencies": frequencies(r, tmp / "natural_frequencies.png"),
             "sieve_baseline": sieve_trajectories(r.baseline, tmp / "sieve_baseline.png", "baseline"),
             "sieve_optimized": sieve_trajectories(r.optimized, tmp / "sieve_optimized.png", "optimized"),
-        }
-        (tmp / "report.md").write_text(optimization_report(summary, figures), encoding="utf-8")
+        } if "png" in figures else {}
+        if "html" in figures:
+            from .optimization_html import write_optimization_html  # plotly and jinja2 only for a page
+
+            drawn["html"] = write_optimization_html(r, tmp / "report.html")
+        (tmp / "report.md").write_text(optimization_report(summary, drawn), encoding="utf-8")
     return Path(out_dir)
