@@ -239,62 +239,95 @@ def redrawn(driver, element_id: str, before: bytes, timeout: float = 10.0) -> fl
     return 0.0
 
 
-def test_report_in_a_browser(baseline_result, model, tmp_path):
-    """Loads offline with no console error and no network request; the 3D view and every plot draw; the mode
-    selector and the scale slider change the picture."""
-    out = write_analysis(baseline_result, tmp_path / "run", figures=("html",), model=model)
+def open_page(driver, page: Path) -> list[str]:
+    """Load ``page`` (animation paused); assert no console error and no request beyond the file itself.
+
+    Returns the ids of the page's plots.
+    """
+    driver.get("about:blank")
+    driver.get_log("performance")  # the browser's own start-up pages are not the report's
+    driver.get(page.as_uri() + "#paused")  # still: software WebGL redraws slowly
+    wait_for(driver, "return document.body.dataset.plots === 'drawn' && document.body.dataset.machine === 'drawn'")
+    errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
+    assert not errors, f"console errors: {errors}"
+    events = [json.loads(e["message"])["message"] for e in driver.get_log("performance")]
+    urls = [m["params"]["request"]["url"] for m in events if m["method"] == "Network.requestWillBeSent"]
+    outside = [u for u in urls if not u.startswith(("file:", "data:", "about:"))]
+    assert not outside, f"network requests: {outside}"
+    return driver.execute_script("return Array.from(document.querySelectorAll('div.plot')).map(d => d.id)")
+
+
+def check_view(driver, sid: str, mode_index: int = 3) -> None:
+    """The 3D view ``sid`` draws, stands still when paused, moves when playing, and its mode selector and
+    scale slider change the picture."""
+    from selenium.webdriver.support.ui import Select
+
+    data = f"document.getElementById('{sid}').data[1].x.slice()"
+    assert driver.execute_script(f"return document.getElementById('{sid}').querySelector('canvas') !== null")
+    still = shot(driver, sid)
+    assert ink(still) > 0.01, f"{sid}: nothing drawn"
+    time.sleep(0.3)
+    assert changed(still, shot(driver, sid)) < 0.002, f"{sid}: paused, yet the picture moves"
+    play = driver.find_element("id", f"{sid}-play")
+    assert play.text == "Play"
+    x_rest = driver.execute_script(f"return {data}")
+    play.click()  # the drawn frame moves (read from the plot's data: a screenshot of a playing WebGL view is slow)
+    wait_for(driver, f"return window.vsoptScenes['{sid}'].state.frame >= 1")
+    assert driver.execute_script(f"return {data}") != x_rest, f"{sid}: playing, yet the frame does not move"
+    # pause again (a DOM click: a native click waits for the busy software renderer)
+    driver.execute_script(f"document.getElementById('{sid}-play').click()")
+    wait_for(driver, f"return !window.vsoptScenes['{sid}'].state.playing")
+    time.sleep(0.3)
+    still = shot(driver, sid)
+    x0 = driver.execute_script(f"return {data}")
+    Select(driver.find_element("id", f"{sid}-motion")).select_by_index(mode_index)
+    assert redrawn(driver, sid, still) > 0.002, f"{sid}: choosing mode {mode_index} did not change the picture"
+    assert f"mode {mode_index}" in driver.find_element("id", f"{sid}-facts").text
+    assert driver.execute_script(f"return {data}") != x0
+    before = shot(driver, sid)
+    driver.execute_script(
+        f"const s = document.getElementById('{sid}-scale'); s.value = 3.5;s.dispatchEvent(new Event('input'));"
+    )
+    assert redrawn(driver, sid, before) > 0.002, f"{sid}: moving the scale slider did not change the picture"
+
+
+def check_page(page: Path, plots: set[str], views: list[str]) -> None:
     driver, profile = browser()
     try:
-        driver.get("about:blank")
-        driver.get_log("performance")  # the browser's own start-up pages are not the report's
-        driver.get((out / "report.html").as_uri() + "#paused")  # still: software WebGL redraws slowly
-        wait_for(driver, "return document.body.dataset.plots === 'drawn' && document.body.dataset.machine === 'drawn'")
-        errors = [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
-        assert not errors, f"console errors: {errors}"
-        events = [json.loads(e["message"])["message"] for e in driver.get_log("performance")]
-        urls = [m["params"]["request"]["url"] for m in events if m["method"] == "Network.requestWillBeSent"]
-        outside = [u for u in urls if not u.startswith(("file:", "data:", "about:"))]
-        assert not outside, f"network requests: {outside}"
-        plots = driver.execute_script("return Array.from(document.querySelectorAll('div.plot')).map(d => d.id)")
-        assert {"frf", "free_time", "free_spectrum", "forced_time", "forced_spectrum"} <= set(plots)
-        for pid in plots + ["machine"]:
+        found = open_page(driver, page)
+        assert plots <= set(found), f"missing plots: {plots - set(found)}"
+        for pid in found:
             assert ink(shot(driver, pid)) > 0.01, f"{pid}: nothing drawn"
-        assert driver.execute_script("return document.getElementById('machine').querySelector('canvas') !== null")
-
-        still = shot(driver, "machine")
-        time.sleep(0.3)
-        assert changed(still, shot(driver, "machine")) < 0.002, "paused, yet the picture moves"
-        play = driver.find_element("id", "machine-play")
-        assert play.text == "Play"
-        x_rest = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
-        play.click()  # the drawn frame moves (read from the plot's data: a screenshot of a playing WebGL view is slow)
-        wait_for(driver, "return window.vsoptScenes.machine.state.frame >= 1")
-        assert driver.execute_script("return document.getElementById('machine').data[1].x.slice()") != x_rest, (
-            "playing, yet the frame does not move"
-        )
-        # pause again (a DOM click: a native click waits for the busy software renderer); from here only the
-        # controls change the picture
-        driver.execute_script("document.getElementById('machine-play').click()")
-        wait_for(driver, "return !window.vsoptScenes.machine.state.playing")
-        time.sleep(0.3)
-        still = shot(driver, "machine")
-        x0 = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
-        from selenium.webdriver.support.ui import Select
-
-        Select(driver.find_element("id", "machine-motion")).select_by_index(3)  # mode 3: psi, the rocking
-        assert redrawn(driver, "machine", still) > 0.002, "choosing mode 3 did not change the picture"
-        assert "mode 3" in driver.find_element("id", "machine-facts").text
-        x1 = driver.execute_script("return document.getElementById('machine').data[1].x.slice()")
-        assert x1 != x0
-        before = shot(driver, "machine")
-        driver.execute_script(
-            "const s = document.getElementById('machine-scale'); s.value = 3.5;s.dispatchEvent(new Event('input'));"
-        )
-        assert redrawn(driver, "machine", before) > 0.002, "moving the scale slider did not change the picture"
+        for sid in views:
+            check_view(driver, sid)
         assert not [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
     finally:
         driver.quit()
         shutil.rmtree(profile, ignore_errors=True)
+
+
+def test_report_in_a_browser(baseline_result, model, tmp_path):
+    """Loads offline with no console error and no network request; the 3D view and every plot draw; play/pause,
+    the mode selector and the scale slider change the picture."""
+    out = write_analysis(baseline_result, tmp_path / "run", figures=("html",), model=model)
+    check_page(
+        out / "report.html", {"frf", "free_time", "free_spectrum", "forced_time", "forced_spectrum"}, ["machine"]
+    )
+
+
+def test_optimization_report_in_a_browser(tmp_path):
+    """The optimization's page: both machines side by side, design within bounds, convergence, the same checks."""
+    from conftest import OPTIMIZE
+    from vsopt.optimize.run import run_optimization
+    from vsopt.report.optimization import write_optimization
+
+    if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
+        browser()  # skips, saying why, before the optimization is run for nothing
+    out = write_optimization(run_optimization(load_config(OPTIMIZE)), tmp_path / "opt", figures=("html",))
+    assert not list(out.glob("*.png"))
+    check_page(
+        out / "report.html", {"design", "convergence", "frequencies", "optimized_frf"}, ["baseline", "optimized"]
+    )
 
 
 def test_frf_legend_lists_only_drawn_lines(baseline_result):

@@ -21,8 +21,9 @@ from .units import SCALE
 
 def convergence_figure(r: OptimizationResult) -> dict:
     """Objective and primal/dual infeasibility per IPOPT iteration, each path."""
-    lay = grid(1, 2, gap=0.1, titles=["objective", "primal and dual infeasibility"], x_title="IPOPT iteration",
-               height=420)
+    lay = grid(
+        1, 2, gap=0.1, titles=["objective", "primal and dual infeasibility"], x_title="IPOPT iteration", height=420
+    )
     lay["xaxis"]["matches"] = None
     lay["xaxis"]["showticklabels"] = True
     lay["xaxis"]["title"] = {"text": "IPOPT iteration"}
@@ -32,12 +33,29 @@ def convergence_figure(r: OptimizationResult) -> dict:
         h = s.best.history
         it = list(range(len(h["obj"])))
         c = COLORS[k % len(COLORS)]
-        data.append({"type": "scatter", "mode": "lines+markers", "x": it, "y": h["obj"], "name": f"{name}: objective",
-                     "line": {"color": c}})
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "lines+markers",
+                "x": it,
+                "y": h["obj"],
+                "name": f"{name}: objective",
+                "line": {"color": c},
+            }
+        )
         for key, dash in (("inf_pr", "solid"), ("inf_du", "dash")):
-            data.append({"type": "scatter", "mode": "lines+markers", "x": it, "y": np.maximum(h[key], 1e-16),
-                         "xaxis": "x2", "yaxis": "y2", "line": {"color": c, "dash": dash},
-                         "name": f"{name}: {'primal' if key == 'inf_pr' else 'dual'} infeasibility"})
+            data.append(
+                {
+                    "type": "scatter",
+                    "mode": "lines+markers",
+                    "x": it,
+                    "y": np.maximum(h[key], 1e-16),
+                    "xaxis": "x2",
+                    "yaxis": "y2",
+                    "line": {"color": c, "dash": dash},
+                    "name": f"{name}: {'primal' if key == 'inf_pr' else 'dual'} infeasibility",
+                }
+            )
     lay["title"] = {"text": "convergence of IPOPT (the best start of each path)", "x": 0.02}
     return {"data": data, "layout": lay}
 
@@ -46,20 +64,41 @@ def design_figure(r: OptimizationResult) -> dict:
     """Each design variable's start and optimum as a fraction of its bounds (0 lower, 1 upper)."""
     d, sol = r.design, r.final
     z_opt, z_start = d.to_scaled(sol.values), d.to_scaled(d.start)
-    text = [f"{n}: {v:.6g} {PARAMETER_UNITS[n]} in [{lo:.6g}, {hi:.6g}]" + (f", active {a} bound" if a else "")
-            for n, v, lo, hi, a in zip(d.names, sol.values, d.lower, d.upper, sol.active)]
+    text = [
+        f"{n}: {v:.6g} {PARAMETER_UNITS[n]} in [{lo:.6g}, {hi:.6g}]" + (f", active {a} bound" if a else "")
+        for n, v, lo, hi, a in zip(d.names, sol.values, d.lower, d.upper, sol.active)
+    ]
     start_text = [f"{n} start: {v:.6g} {PARAMETER_UNITS[n]}" for n, v in zip(d.names, d.start)]
     names = list(d.names)
     data = [
-        {"type": "bar", "orientation": "h", "y": names, "x": z_opt, "name": "optimum", "hovertext": text,
-         "hoverinfo": "text", "marker": {"color": ["#d62728" if a else "#1f77b4" for a in sol.active]}},
-        {"type": "scatter", "mode": "markers", "y": names, "x": z_start, "name": "start", "hovertext": start_text,
-         "hoverinfo": "text", "marker": {"symbol": "diamond", "size": 10, "color": "black"}},
+        {
+            "type": "bar",
+            "orientation": "h",
+            "y": names,
+            "x": z_opt,
+            "name": "optimum",
+            "hovertext": text,
+            "hoverinfo": "text",
+            "marker": {"color": ["#d62728" if a else "#1f77b4" for a in sol.active]},
+        },
+        {
+            "type": "scatter",
+            "mode": "markers",
+            "y": names,
+            "x": z_start,
+            "name": "start",
+            "hovertext": start_text,
+            "hoverinfo": "text",
+            "marker": {"symbol": "diamond", "size": 10, "color": "black"},
+        },
     ]
-    lay = {"height": 120 + 40 * len(names), "margin": {"l": 90, "r": 20, "t": 50, "b": 50},
-           "xaxis": {"range": [0, 1], "title": {"text": "position within the bounds (0 lower, 1 upper)"}},
-           "title": {"text": "design variables within their bounds (red: an active bound)", "x": 0.02},
-           "legend": {"orientation": "h", "y": -0.3}}
+    lay = {
+        "height": 120 + 40 * len(names),
+        "margin": {"l": 90, "r": 20, "t": 50, "b": 50},
+        "xaxis": {"range": [0, 1], "title": {"text": "position within the bounds (0 lower, 1 upper)"}},
+        "title": {"text": "design variables within their bounds (red: an active bound)", "x": 0.02},
+        "legend": {"orientation": "h", "y": -0.3},
+    }
     return {"data": data, "layout": lay}
 
 
@@ -70,42 +109,105 @@ def frequencies_figure(r: OptimizationResult) -> dict:
     data = []
     for k, (label, res) in enumerate((("baseline", r.baseline), ("optimized", r.optimized))):
         f = res.modal.natural_frequencies_hz
-        names = [f"{label} mode {j + 1}: {m.frequency_hz:.3f} Hz ({', '.join(m.dominant)})"
-                 for j, m in enumerate(res.modal.modes)]
-        data.append({"type": "scatter", "mode": "markers", "x": f, "y": [label] * len(f), "name": label,
-                     "hovertext": names, "hoverinfo": "text", "marker": {"size": 12, "color": COLORS[k]}})
-    data.append({"type": "scatter", "mode": "lines", "x": [fe, fe], "y": ["baseline", "optimized"],
-                 "name": f"drive {fe:.3f} Hz", "line": {"color": "black", "width": 2}})
+        names = [
+            f"{label} mode {j + 1}: {m.frequency_hz:.3f} Hz ({', '.join(m.dominant)})"
+            for j, m in enumerate(res.modal.modes)
+        ]
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "markers",
+                "x": f,
+                "y": [label] * len(f),
+                "name": label,
+                "hovertext": names,
+                "hoverinfo": "text",
+                "marker": {"size": 12, "color": COLORS[k]},
+            }
+        )
+    data.append(
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "x": [fe, fe],
+            "y": ["baseline", "optimized"],
+            "name": f"drive {fe:.3f} Hz",
+            "line": {"color": "black", "width": 2},
+        }
+    )
     shapes = []
     if margin is not None:
-        shapes.append({"type": "rect", "xref": "x", "yref": "paper", "x0": (1 - margin) * fe, "x1": (1 + margin) * fe,
-                       "y0": 0, "y1": 1, "fillcolor": "rgba(214,39,40,0.12)", "line": {"width": 0}})
-    lay = {"height": 300, "margin": {"l": 90, "r": 20, "t": 50, "b": 50}, "shapes": shapes,
-           "xaxis": {"title": {"text": "natural frequency [Hz]"}},
-           "title": {"text": "natural frequencies against the drive"
-                     + (f" and its ±{100 * margin:.0f} % band (shaded)" if margin is not None else ""), "x": 0.02}}
+        shapes.append(
+            {
+                "type": "rect",
+                "xref": "x",
+                "yref": "paper",
+                "x0": (1 - margin) * fe,
+                "x1": (1 + margin) * fe,
+                "y0": 0,
+                "y1": 1,
+                "fillcolor": "rgba(214,39,40,0.12)",
+                "line": {"width": 0},
+            }
+        )
+    lay = {
+        "height": 300,
+        "margin": {"l": 90, "r": 20, "t": 50, "b": 50},
+        "shapes": shapes,
+        "xaxis": {"title": {"text": "natural frequency [Hz]"}},
+        "title": {
+            "text": "natural frequencies against the drive"
+            + (f" and its ±{100 * margin:.0f} % band (shaded)" if margin is not None else ""),
+            "x": 0.02,
+        },
+    }
     return {"data": data, "layout": lay}
 
 
 def optimization_html(r: OptimizationResult) -> str:
     t0 = time.perf_counter()
     views = []
-    for sid, label, res in (("baseline", "baseline", r.baseline), ("optimized", "optimized (re-simulated)", r.optimized)):
+    for sid, label, res in (
+        ("baseline", "baseline", r.baseline),
+        ("optimized", "optimized (re-simulated)", r.optimized),
+    ):
         scene = build_scene(res)
         g = res.steady()[1].as_dict()
-        views.append({"sid": sid, "label": label, "scene": scene_data(scene, res), "anchor_note": scene.anchor_note,
-                      "facts": f"along amplitude {g['along_mean'] * SCALE:.4f} mm, spread {g['along_spread']:.4f}, "
-                               f"transverse ratio <= {g['transverse_ratio_max']:.4f}, ellipticity <= "
-                               f"{g['ellipticity_max']:.4f}", "modes": mode_rows(res)})
-    solver = [f"{name} path: {s.best.status}, {s.best.iterations} iterations, objective {s.best.objective:.6g}"
-              for name, s in r.solutions.items()]
+        views.append(
+            {
+                "sid": sid,
+                "label": label,
+                "scene": scene_data(scene, res),
+                "anchor_note": scene.anchor_note,
+                "facts": f"along amplitude {g['along_mean'] * SCALE:.4f} mm, spread {g['along_spread']:.4f}, "
+                f"transverse ratio <= {g['transverse_ratio_max']:.4f}, ellipticity <= "
+                f"{g['ellipticity_max']:.4f}",
+                "modes": mode_rows(res),
+            }
+        )
+    solver = [
+        f"{name} path: {s.best.status}, {s.best.iterations} iterations, objective {s.best.objective:.6g}"
+        for name, s in r.solutions.items()
+    ]
     plots = [
-        {"id": "design", "heading": "Design variables", "figure": design_figure(r),
-         "note": "the optimum and the start of every design variable, scaled to its bounds; hover for the values."},
-        {"id": "convergence", "heading": "Convergence", "figure": convergence_figure(r),
-         "note": "IPOPT's iterates; a path that did not converge is not reported as optimized."},
-        {"id": "frequencies", "heading": "Natural frequencies", "figure": frequencies_figure(r),
-         "note": "modal analysis of the baseline and of the optimized design."},
+        {
+            "id": "design",
+            "heading": "Design variables",
+            "figure": design_figure(r),
+            "note": "the optimum and the start of every design variable, scaled to its bounds; hover for the values.",
+        },
+        {
+            "id": "convergence",
+            "heading": "Convergence",
+            "figure": convergence_figure(r),
+            "note": "IPOPT's iterates; a path that did not converge is not reported as optimized.",
+        },
+        {
+            "id": "frequencies",
+            "heading": "Natural frequencies",
+            "figure": frequencies_figure(r),
+            "note": "modal analysis of the baseline and of the optimized design.",
+        },
     ]
     plots = [dict(p, figure=compact(p["figure"])) for p in plots]
     for p in analysis_plots(r.optimized):
@@ -115,8 +217,8 @@ def optimization_html(r: OptimizationResult) -> str:
         "title": f"vsopt optimization: {r.loaded.name}",
         "plotly_js": plotly_js(),
         "verified": r.verified,
-        "facts": solver + ["design: " + ", ".join(f"{k} = {v:.6g} {PARAMETER_UNITS[k]}"
-                                                  for k, v in r.final.design_dict().items())],
+        "facts": solver
+        + ["design: " + ", ".join(f"{k} = {v:.6g} {PARAMETER_UNITS[k]}" for k, v in r.final.design_dict().items())],
         "warnings": list(r.optimized.warnings),
         "views": views,
         "plots": plots,
