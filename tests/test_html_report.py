@@ -291,7 +291,8 @@ def check_view(driver, sid: str, mode_index: int = 3) -> None:
     assert redrawn(driver, sid, before) > 0.002, f"{sid}: moving the scale slider did not change the picture"
 
 
-def check_page(page: Path, plots: set[str], views: list[str]) -> None:
+def check_page(page: Path, plots: set[str], views: list[str], extra=None) -> None:
+    """Every check of a page in one browser session; ``extra(driver)`` adds the page's own."""
     driver, profile = browser()
     try:
         found = open_page(driver, page)
@@ -300,6 +301,8 @@ def check_page(page: Path, plots: set[str], views: list[str]) -> None:
             assert ink(shot(driver, pid)) > 0.01, f"{pid}: nothing drawn"
         for sid in views:
             check_view(driver, sid)
+        if extra is not None:
+            extra(driver)
         assert not [e for e in driver.get_log("browser") if e["level"] == "SEVERE"]
     finally:
         driver.quit()
@@ -349,3 +352,29 @@ def test_frf_legend_lists_only_drawn_lines(baseline_result):
     import matplotlib.pyplot as plt
 
     plt.close(fig)
+
+
+def test_sensitivity_report_in_a_browser(tmp_path):
+    """The sensitivity page on the same templates: loads offline, the elasticity map draws, the table sorts."""
+    from conftest import OPTIMIZE
+
+    if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
+        browser()  # skips, saying why
+    out = tmp_path / "sens"
+    assert main(["sensitivity", str(OPTIMIZE), "--samples", "64", "--out", str(out), "--quiet"]) == 0
+
+    def sorts(driver):
+        driver.find_elements("css selector", "table.sortable th")[2].click()
+        column = driver.execute_script(
+            "return Array.from(document.querySelectorAll('table.sortable tbody tr'))"
+            ".map(r => parseFloat(r.cells[2].textContent))"
+        )
+        assert column == sorted(column, reverse=True), "clicking a heading sorts by that column"
+        driver.find_elements("css selector", "table.sortable th")[2].click()
+        column = driver.execute_script(
+            "return Array.from(document.querySelectorAll('table.sortable tbody tr'))"
+            ".map(r => parseFloat(r.cells[2].textContent))"
+        )
+        assert column == sorted(column), "clicking it again reverses the order"
+
+    check_page(out / "report.html", {"elasticities"}, [], sorts)

@@ -160,7 +160,9 @@ def test_cli_writes_a_self_contained_report(tmp_path):
               "tornado.csv", "optimum.csv", "elasticities.png", "sobol.png", "optimum.png", "tornado_along_mean.png"):
         assert (out / f).stat().st_size > 0, f
     page = (out / "report.html").read_text()
-    assert page.count("data:image/png;base64,") >= 8 and "http" not in page.replace("http-equiv", "")
+    # self-contained: images embedded, nothing loaded from outside (plotly.js is embedded and names URLs in its
+    # own source, so the page is opened in a browser with its requests observed: tests/test_html_report.py)
+    assert page.count("data:image/png;base64,") >= 8 and "<script src" not in page and "<link" not in page
     s = json.loads((out / "sensitivity.json").read_text())
     assert {"local", "sobol", "morris", "tornado", "optimum", "findings"} <= set(s)
     assert len(s["findings"]) >= 4 and "transverse ratio" in " ".join(s["findings"])

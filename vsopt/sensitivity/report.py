@@ -2,9 +2,7 @@
 
 from __future__ import annotations
 
-import base64
 import csv
-import html
 from pathlib import Path
 
 import matplotlib
@@ -14,7 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..report.figures import save_figure  # noqa: E402
-from ..report.output import atomic_directory, to_jsonable, write_json  # noqa: E402
+from ..report.output import atomic_directory, to_jsonable, write_atomic, write_json  # noqa: E402
 from ..report.summary import meta  # noqa: E402
 from .run import SensitivityResult  # noqa: E402
 
@@ -76,7 +74,7 @@ def heatmap_figure(r: SensitivityResult, path: Path) -> str:
     fig, ax = plt.subplots(figsize=(1 + 0.8 * len(outs), 0.32 * len(pars) + 1.8))
     lim = max(np.abs(E).max(), 1e-12)
     im = ax.imshow(E, cmap="RdBu_r", vmin=-lim, vmax=lim, aspect="auto")
-    ax.set_xticks(range(len(outs)), outs, rotation=45, ha="right")
+    ax.set_xticks(range(len(outs)), [LABEL.get(o, o) for o in outs], rotation=45, ha="right")
     ax.set_yticks(range(len(pars)), pars)
     for i in range(len(pars)):
         for j in range(len(outs)):
@@ -97,7 +95,7 @@ def sobol_figure(r: SensitivityResult, path: Path) -> str:
         ax.bar(x - 0.2, [s["S1"][n] for n in names], 0.4, yerr=[s["S1_conf"][n] for n in names], label="first order S1", capsize=2)
         ax.bar(x + 0.2, [s["ST"][n] for n in names], 0.4, yerr=[s["ST_conf"][n] for n in names], label="total ST", capsize=2)
         ax.set_xticks(x, names, rotation=60, fontsize=7)
-        ax.set_ylabel(o, fontsize=8)
+        ax.set_ylabel(LABEL.get(o, o), fontsize=8)
         ax.grid(alpha=0.3, axis="y")
     axes[0, 0].legend(fontsize=8)
     axes[0, 0].set_title(f"Sobol' indices with {100 * r.settings.confidence:.0f} % bootstrap intervals "
@@ -114,7 +112,7 @@ def morris_figure(r: SensitivityResult, path: Path) -> str:
         ax.scatter(mu, sg, s=12)
         for k in np.argsort(-mu)[:4]:
             ax.annotate(r.ranges.names[k], (mu[k], sg[k]), fontsize=7)
-        ax.set(xlabel="mu*", ylabel="sigma", title=o)
+        ax.set(xlabel="mu* (mean |elementary effect|)", ylabel="sigma (its spread)", title=LABEL.get(o, o))
         ax.grid(alpha=0.3)
     fig.suptitle(f"Morris screening ({r.morris['trajectories']} trajectories)")
     return save_figure(fig, path)
@@ -196,27 +194,6 @@ def markdown(r: SensitivityResult, s: dict, figures: list[str], csvs: list[str])
     return "\n".join(lines)
 
 
-def to_html(md_text: str, folder: Path) -> str:
-    """A self-contained page: the Markdown's text, with each image embedded as base64."""
-    body = []
-    for line in md_text.splitlines():
-        if line.startswith("![") and line.endswith(")"):
-            name = line[line.index("(") + 1 : -1]
-            data = base64.b64encode((folder / name).read_bytes()).decode()
-            body.append(f'<p><img alt="{html.escape(name)}" src="data:image/png;base64,{data}" style="max-width:100%"></p>')
-        elif line.startswith("# "):
-            body.append(f"<h1>{html.escape(line[2:])}</h1>")
-        elif line.startswith("## "):
-            body.append(f"<h2>{html.escape(line[3:])}</h2>")
-        elif line.startswith("- "):
-            body.append(f"<ul><li>{html.escape(line[2:])}</li></ul>")
-        elif line.strip():
-            body.append(f"<p>{html.escape(line)}</p>")
-    return ("<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>vsopt sensitivity</title>"
-            "<style>body{font-family:sans-serif;max-width:1000px;margin:2em auto;line-height:1.4}</style></head><body>\n"
-            + "\n".join(body) + "\n</body></html>\n")
-
-
 def write_sensitivity(r: SensitivityResult, out_dir: str | Path) -> Path:
     s = summary(r)
     with atomic_directory(out_dir, keep=()) as tmp:
@@ -228,5 +205,7 @@ def write_sensitivity(r: SensitivityResult, out_dir: str | Path) -> Path:
         write_json(tmp / "sensitivity.json", to_jsonable(s))
         md = markdown(r, s, figures, csvs)
         (tmp / "report.md").write_text(md, encoding="utf-8")
-        (tmp / "report.html").write_text(to_html(md, tmp), encoding="utf-8")
+        from ..report.sensitivity_html import sensitivity_html  # plotly and jinja2 only for the page
+
+        write_atomic(tmp / "report.html", sensitivity_html(s, figures, tmp, LABEL).encode("utf-8"))
     return Path(out_dir)
