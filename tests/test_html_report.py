@@ -378,3 +378,12 @@ def test_sensitivity_report_in_a_browser(tmp_path):
         assert column == sorted(column), "clicking it again reverses the order"
 
     check_page(out / "report.html", {"elasticities"}, [], sorts)
+
+
+def test_no_browser_skips_saying_why(monkeypatch):
+    """Without Chromium the browser tests skip with the reason, never pass silently."""
+    import test_html_report as me
+
+    monkeypatch.setattr(me, "CHROMIUM", Path("/nonexistent/chromium"))
+    with pytest.raises(pytest.skip.Exception, match="no browser to test the page in"):
+        me.browser()
