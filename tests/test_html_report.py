@@ -387,3 +387,31 @@ def test_no_browser_skips_saying_why(monkeypatch):
     monkeypatch.setattr(me, "CHROMIUM", Path("/nonexistent/chromium"))
     with pytest.raises(pytest.skip.Exception, match="no browser to test the page in"):
         me.browser()
+
+
+def test_running_envelope_closed_form():
+    """A sinusoid of constant amplitude A: the largest |y| within one period lies in [A cos(w dt / 2), A]; an
+    amplitude step shows within half a window of where it happens."""
+    from vsopt.report.plots import running_envelope
+
+    t = np.arange(0, 2, 1e-3)
+    f = 5.0
+    A = np.where(t < 1, 2.0, 0.5)
+    y = A * np.sin(2 * np.pi * f * t)
+    at = np.linspace(0.1, 1.9, 181)
+    env = running_envelope(t, y, np.full(at.shape, 1 / f), at)
+    far = np.abs(at - 1) > 0.5 / f + 1e-3
+    expected = np.where(at < 1, 2.0, 0.5)[far]
+    assert np.all(env[far] <= expected + 1e-12)
+    assert np.all(env[far] >= expected * np.cos(np.pi * f * 1e-3) - 1e-12)
+
+
+def test_transient_page_in_a_browser(tmp_path, model):
+    """A run with a transient: its envelope plot draws beside the frequency response, offline, no console error."""
+    from conftest import ROOT
+
+    if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
+        browser()  # skips, saying why
+    r = run_analysis(load_config(ROOT / "configs" / "rundown.yaml"), model=model)
+    out = write_analysis(r, tmp_path / "rundown", figures=("html",), model=model)
+    check_page(out / "report.html", {"frf", "transient"}, [])

@@ -163,8 +163,9 @@ def analysis_plots(result: AnalysisResult) -> list[dict]:
                 "id": "transient",
                 "heading": "Transient",
                 "figure": transient_figure(result),
-                "note": "time simulation with the shaft angle as a state; the bands are each bucket's minimum "
-                "and maximum, the envelope of the motion.",
+                "note": "time simulation with the shaft angle as a state. Thick lines: the envelope, the largest "
+                "|q| within one shaft period about each time (at most one period of the lowest natural frequency); "
+                f"pale bands: the motion itself, {decimation_note(len(result.transient.run.t))}.",
             }
         )
     return [dict(p, figure=compact(p["figure"])) for p in plots]

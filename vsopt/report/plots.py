@@ -323,8 +323,19 @@ def frf_figure(r: AnalysisResult) -> dict:
     return {"data": data, "layout": lay}
 
 
+def running_envelope(t: np.ndarray, y: np.ndarray, window: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """Largest |y| within ``window[k]`` (s) centred on each time ``at[k]`` (y may have several columns)."""
+    lo = np.searchsorted(t, at - window / 2)
+    hi = np.maximum(np.searchsorted(t, at + window / 2, side="right"), lo + 1)
+    return np.array([np.abs(y[a:b]).max(axis=0) for a, b in zip(lo, hi)])
+
+
 def transient_figure(r: AnalysisResult) -> dict:
-    """The transient's envelope (each bucket's min-max band) of the translations, rotations and foundation force."""
+    """The transient's motion (each bucket's min-max band) and its envelope, the foundation force, the shaft speed.
+
+    The envelope is the largest |q| within one shaft period about each time, at most one period of the
+    lowest natural frequency (where the shaft has slowed beyond it, the frame rings at its own modes).
+    """
     tr = r.transient
     run = tr.run
     lay = grid(
@@ -336,9 +347,27 @@ def transient_figure(r: AnalysisResult) -> dict:
         height=900,
     )
     data = []
+    at = decimate(run.t, run.t)[0]
+    speed = np.interp(at, run.t, np.abs(run.speed))
+    longest = 1.0 / max(float(np.min(r.modal.natural_frequencies_hz)), 1e-9)
+    window = np.minimum(2 * np.pi / np.maximum(speed, 1e-12), longest)
+    env = running_envelope(run.t, run.q * SCALE, window, at)
     for i, c in enumerate(COORDINATES):
         t, lo, hi = decimate(run.t, run.q[:, i] * SCALE)
         xa, ya = axis_ref(1 if i < 3 else 2)
+        data.append(
+            {
+                "type": "scatter",
+                "mode": "lines",
+                "x": at,
+                "y": env[:, i],
+                "xaxis": xa,
+                "yaxis": ya,
+                "name": f"{SYMBOL[c]} envelope",
+                "line": {"color": COLORS[i], "width": 2},
+                "hovertemplate": f"t %{{x:.3f}} s<br>|{SYMBOL[c]}| up to %{{y:.4g}} {DISPLAY_UNIT[c]}<extra></extra>",
+            }
+        )
         band = {
             "x": np.concatenate([t, t[::-1]]),
             "y": np.concatenate([hi, lo[::-1]]),
@@ -347,13 +376,26 @@ def transient_figure(r: AnalysisResult) -> dict:
             "type": "scatter",
             "mode": "lines",
             "fill": "toself",
-            "name": f"{SYMBOL[c]} envelope",
+            "name": f"{SYMBOL[c]} (motion)",
             "line": {"color": COLORS[i], "width": 0.6},
             "hoverinfo": "skip",
-            "opacity": 0.6,
+            "opacity": 0.35,
         }
         data.append(band)
     t, lo, hi = decimate(run.t, tr.foundation_force)
+    data.append(
+        {
+            "type": "scatter",
+            "mode": "lines",
+            "x": at,
+            "y": running_envelope(run.t, tr.foundation_force, window, at),
+            "xaxis": "x3",
+            "yaxis": "y3",
+            "name": "force on the foundation, envelope",
+            "line": {"color": "#d62728", "width": 2},
+            "hovertemplate": "t %{x:.3f} s<br>up to %{y:.1f} N<extra></extra>",
+        }
+    )
     data.append(
         {
             "type": "scatter",
@@ -362,8 +404,9 @@ def transient_figure(r: AnalysisResult) -> dict:
             "y": hi,
             "xaxis": "x3",
             "yaxis": "y3",
-            "name": "|force on foundation| (upper envelope)",
-            "line": {"color": "#d62728", "width": 1},
+            "name": "|force on the foundation| (each bucket's largest)",
+            "line": {"color": "#d62728", "width": 0.6},
+            "opacity": 0.35,
             "hovertemplate": "t %{x:.3f} s<br>%{y:.1f} N<extra></extra>",
         }
     )
@@ -416,7 +459,8 @@ def transient_figure(r: AnalysisResult) -> dict:
         }
     )
     lay["title"] = {
-        "text": f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N"
-        f"<br><sub>{decimation_note(len(run.t))}</sub>"
+        "text": f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N",
+        "x": 0.02,
     }
+
     return {"data": data, "layout": lay}
