@@ -415,3 +415,13 @@ def test_transient_page_in_a_browser(tmp_path, model):
     r = run_analysis(load_config(ROOT / "configs" / "rundown.yaml"), model=model)
     out = write_analysis(r, tmp_path / "rundown", figures=("html",), model=model)
     check_page(out / "report.html", {"frf", "transient"}, [])
+
+
+def test_side_by_side_views_share_colours_and_enlargement():
+    from vsopt.report.optimization_html import share_view
+
+    a = {"motions": [{"along": [1.0, 2.0], "scale": 30.0, "unit": 1e-3}]}
+    b = {"motions": [{"along": [1.5, 3.0], "scale": 20.0, "unit": 2e-3}]}
+    share_view(a, b)
+    assert a["motions"][0]["crange"] == b["motions"][0]["crange"] == [1.0, 3.0]
+    assert a["motions"][0]["scale"] == b["motions"][0]["scale"] == 20.0

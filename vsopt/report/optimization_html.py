@@ -164,6 +164,17 @@ def frequencies_figure(r: OptimizationResult) -> dict:
     return {"data": data, "layout": lay}
 
 
+def share_view(a: dict, b: dict) -> None:
+    """Give the same motion of two scenes one colour range and one enlargement, so that they compare at a glance."""
+    for ma, mb in zip(a["motions"], b["motions"]):
+        along = [v for v in ma["along"] + mb["along"] if v is not None]
+        crange = [min(along), max(along)]
+        scale = min(ma["scale"], mb["scale"])  # the enlargement: drawn = rest + scale x true displacement
+        for m in (ma, mb):
+            m["crange"] = crange
+            m["scale"] = scale
+
+
 def optimization_html(r: OptimizationResult) -> str:
     t0 = time.perf_counter()
     views = []
@@ -185,6 +196,7 @@ def optimization_html(r: OptimizationResult) -> str:
                 "modes": mode_rows(res),
             }
         )
+    share_view(views[0]["scene"], views[1]["scene"])
     solver = [
         f"{name} path: {s.best.status}, {s.best.iterations} iterations, objective {s.best.objective:.6g}"
         for name, s in r.solutions.items()

@@ -48,7 +48,8 @@ window.vsoptMachine = function (id) {
     return out;
   }
   function colours() {
-    const a = S.motions[state.motion].along;
+    const m = S.motions[state.motion], a = m.along;
+    if (m.crange) return {cmin: m.crange[0], cmax: m.crange[1] + 1e-12};  // shared with a view beside it
     return {cmin: Math.min.apply(null, a), cmax: Math.max.apply(null, a) + 1e-12};
   }
 
