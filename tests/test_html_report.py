@@ -425,3 +425,31 @@ def test_side_by_side_views_share_colours_and_enlargement():
     share_view(a, b)
     assert a["motions"][0]["crange"] == b["motions"][0]["crange"] == [1.0, 3.0]
     assert a["motions"][0]["scale"] == b["motions"][0]["scale"] == 20.0
+
+
+def test_study_report_in_a_browser(tmp_path):
+    """A beta sweep's page: the swept metrics draw, the cases table sorts; offline, no console error."""
+    from test_study import study_file
+
+    if not CHROMIUM.exists() or not CHROMEDRIVER.exists():
+        browser()  # skips, saying why
+    path = study_file(tmp_path, "sweep", grid={"parameters.beta": ["0 deg", "20 deg", "40 deg"]})
+    out = tmp_path / "out"
+    assert main(["study", str(path), "--out", str(out), "--workers", "1", "--quiet"]) == 0
+    page = out / "report.html"
+    data = json.loads(
+        page.read_text().split('<script type="application/json" id="sweep-data">')[1].split("</script>")[0]
+    )
+    assert data["data"][0]["x"] == [0.0, 20.0, 40.0], "beta shown in degrees, in order"
+
+    def sorts(driver):
+        heads = driver.find_elements("css selector", "table.sortable th")
+        col = [h.text for h in heads].index("parameters.beta")
+        heads[col].click()
+        values = driver.execute_script(
+            "return Array.from(document.querySelectorAll('table.sortable tbody tr'))"
+            f".map(r => r.cells[{col}].textContent)"
+        )
+        assert [float(v) for v in values] == sorted((float(v) for v in values), reverse=True)
+
+    check_page(page, {"sweep"}, [], sorts)

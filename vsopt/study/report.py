@@ -234,3 +234,9 @@ def write_study(run: StudyRun) -> None:
     key = _swept_key(run)
     figures = plot_sweep(run, key, folder) if key else plot_histograms(run, folder) if run.study.study.samples else []
     write_atomic(folder / "report.md", study_report(run, summary, figures).encode())
+    from ..report.study_html import study_html  # plotly and jinja2 only for the page
+
+    swept = (key, f"{key} [{_display(key, 0.0)[1]}]", _display(key, 1.0)[0]) if key else None
+    c = summary["counts"]
+    counts = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in c.items() if isinstance(v, int))
+    write_atomic(folder / "report.html", study_html(run.study.name, header, rows, counts, swept).encode())
