@@ -453,3 +453,18 @@ def test_study_report_in_a_browser(tmp_path):
         assert [float(v) for v in values] == sorted((float(v) for v in values), reverse=True)
 
     check_page(page, {"sweep"}, [], sorts)
+
+
+def test_plotly_and_jinja2_load_only_for_a_page():
+    """The CLI, the reports and the static figures import neither plotly nor vsopt's page modules (which import
+    jinja2) in a fresh interpreter. (jinja2 itself may arrive with dask, which the study executors import.)"""
+    import subprocess
+    import sys
+
+    code = (
+        "import sys, vsopt.cli, vsopt.report, vsopt.report.figures, vsopt.report.optimization; "
+        "print(sorted(m for m in sys.modules if m == 'plotly' or m.startswith('plotly.') or m.endswith('_html') "
+        "or m == 'vsopt.report.html'))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout.strip()
+    assert out == "[]", f"imported at start: {out}"
