@@ -202,6 +202,7 @@ class Config(Strict):
     frequency_response: FrequencyResponse = Field(default_factory=FrequencyResponse)
     optimize: Optional["Optimize"] = None
     sensitivity: Optional["SensitivitySettings"] = None
+    process: Optional["Process"] = None
 
     @model_validator(mode="after")
     def _verification_needs_forced(self):
@@ -374,6 +375,62 @@ class SensitivitySettings(Strict):
     def _power_of_two(self):
         if self.samples & (self.samples - 1):
             raise ValueError(f"samples ({self.samples}) must be a power of 2 for Sobol' sequences, e.g. 1024")
+        return self
+
+
+# -- what the material does (issue 13) ------------------------------------------
+
+class ParticleSimulation(Strict):
+    """Method (b): the event-driven simulation of one particle on the deck's periodic motion."""
+
+    max_periods: Annotated[int, Field(ge=4, le=2000)] = Field(200, description="periods simulated at most")
+    average_periods: Annotated[int, Field(ge=1, le=200)] = Field(
+        4, description="periods averaged once periodic (and at the end when it never gets periodic)"
+    )
+    periodic_tol: Annotated[float, Field(gt=0, lt=1e-3)] = Field(
+        1e-11, description="relative change of the period's transport and flight that counts as periodic"
+    )
+
+
+class Process(Strict):
+    """How the machine stands and what the material is (issue 13); gravity acts on the material only.
+
+    The deck is the frame's y-z plane, normal x. ``inclination`` alpha turns it about z:
+    gravity in frame coordinates is g (-cos alpha, sin alpha, 0), so alpha > 0 means +y runs down
+    the slope and alpha < 0 up it. ``gravity_direction`` gives the direction explicitly instead.
+    """
+
+    inclination: Optional[Angle] = Field(None, description="deck inclination alpha about z, rad (+y down the slope)")
+    gravity_direction: Optional[tuple[float, float, float]] = Field(
+        None, description="direction of gravity in frame coordinates (normalized; x component < 0: the deck faces up)"
+    )
+    gravity: _quantity("m/s^2", positive=True) = Field(9.81, description="gravitational acceleration, m/s^2")
+    friction: _quantity("1", nonnegative=True) = Field(0.5, description="Coulomb friction coefficient material/deck")
+    restitution: Annotated[float, Field(ge=0, lt=1)] = Field(0.0, description="normal restitution (0 plastic)")
+    bed_mass: Optional[_quantity("kg", nonnegative=True)] = Field(
+        None, description="mass of the material bed on the sieve, kg (acts on the frame)"
+    )
+    bed_loads: tuple[Annotated[float, Field(ge=0, le=2)], ...] = Field(
+        (0.0, 0.1, 0.2), description="bed masses, as fractions of M, of the load comparison in the report"
+    )
+    particle: ParticleSimulation = Field(default_factory=ParticleSimulation)
+
+    @model_validator(mode="after")
+    def _orientation(self):
+        if self.inclination is not None and self.gravity_direction is not None:
+            raise ValueError("give either inclination (the deck turned about z) or gravity_direction, not both")
+        if self.inclination is not None and not abs(self.inclination) < 1.5707963267948966:
+            raise ValueError(f"inclination = {self.inclination:.6g} rad must lie strictly between -90 and 90 deg")
+        if self.gravity_direction is not None:
+            g = self.gravity_direction
+            norm = sum(c * c for c in g) ** 0.5
+            if norm == 0:
+                raise ValueError("gravity_direction must not be the zero vector")
+            if not g[0] / norm < -1e-9:
+                raise ValueError(
+                    f"gravity_direction {list(g)} has x component >= 0: the deck's normal x must point up "
+                    "(gravity's x component must be negative)"
+                )
         return self
 
 
