@@ -10,6 +10,7 @@ import numpy as np
 from ..config.loader import LoadedConfig
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, ModelVariant, SeparatorModel
+from .material.run import MaterialResult, run_material
 from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_function, frequency_response, harmonic_response
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
@@ -88,6 +89,7 @@ class AnalysisResult:
     forced_spectrum: Optional[Spectrum] = None
     steady_amplitude: Optional[dict] = None
     sieve: Optional[SieveMetrics] = None
+    material: Optional[MaterialResult] = None
 
 
 def model_variant(loaded: LoadedConfig) -> ModelVariant:
@@ -116,7 +118,7 @@ def steady_amplitudes(steady: TimeSeries, omega: float) -> dict[str, float]:
 
 def stage_count(config) -> int:
     """How many progress messages :func:`run_analysis` sends for ``config``."""
-    return 3 + (config.free is not None) + (config.forced is not None)
+    return 3 + (config.free is not None) + (config.forced is not None) + (config.process is not None)
 
 
 def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: SeparatorModel | None = None) -> AnalysisResult:
@@ -170,4 +172,13 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
             steady_amplitude=steady_amplitudes(steady, params.omega),
             sieve=sieve_from_timeseries(model, steady, params, points),
         )
+    if cfg.process is not None:
+        step("material on the sieve")
+        origin = np.zeros((1, 3))
+        if cfg.forced is not None:
+            centre, motion, source = sieve_from_timeseries(model, steady, params, origin), out["sieve"], "simulation"
+        else:
+            centre, motion, source = sieve_from_harmonic(model, harm, params, origin), sieve_h, "harmonic"
+        out["material"] = run_material(cfg.process, model, params, points, motion.a, motion.b,
+                                       (centre.a[0], centre.b[0]), source)
     return AnalysisResult(loaded=loaded, params=params, modal=modal, harmonic=harm, sieve_harmonic=sieve_h, frf=frf, **out)

@@ -385,7 +385,7 @@ class ParticleSimulation(Strict):
 
     max_periods: Annotated[int, Field(ge=4, le=2000)] = Field(200, description="periods simulated at most")
     average_periods: Annotated[int, Field(ge=1, le=200)] = Field(
-        4, description="periods averaged once periodic (and at the end when it never gets periodic)"
+        1, description="periods averaged once periodic (and at the end when it never gets periodic)"
     )
     periodic_tol: Annotated[float, Field(gt=0, lt=1e-3)] = Field(
         1e-11, description="relative change of the period's transport and flight that counts as periodic"

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
@@ -38,6 +40,9 @@ from .deck import Deck, PointMotion
 #: Relative sliding speed (m/s) at which a slide counts as stopped. The position error it
 #: causes is of order STOP_SPEED^2 / (mu g) (1e-23 m), far below everything reported.
 STOP_SPEED = 1e-11
+
+#: Relative sliding speed (m/s) below which a slide starting from rest is in its stiff layer.
+STIFF_SPEED = 1e-5
 
 #: Outgoing relative normal speed, as a fraction of A_n omega, below which a bounce ends in
 #: contact (ends the infinite sequence of ever smaller bounces with restitution > 0).
@@ -95,7 +100,7 @@ class ParticleResult:
 class ParticleSimulation:
     """The event-driven simulation of one particle on the periodic motion of one deck point."""
 
-    def __init__(self, motion: PointMotion, deck: Deck, max_periods: int = 200, average_periods: int = 4,
+    def __init__(self, motion: PointMotion, deck: Deck, max_periods: int = 200, average_periods: int = 1,
                  periodic_tol: float = 1e-11):
         self.m = motion
         self.deck = deck
@@ -114,6 +119,8 @@ class ParticleSimulation:
         self.scale = float(np.linalg.norm(motion.a) + np.linalg.norm(motion.b)) + np.linalg.norm(self.gt) / self.w**2
         # tangential motion u_t(t) = a_t cos(wt) + b_t sin(wt)
         self.at, self.bt = np.asarray(motion.a[1:], float), np.asarray(motion.b[1:], float)
+        self._a, self._b = tuple(map(float, motion.a)), tuple(map(float, motion.b))
+        self._gt = tuple(map(float, self.gt))
 
     # -- the deck --------------------------------------------------------------------------
     def u_t(self, t):
@@ -200,35 +207,125 @@ class ParticleSimulation:
         return t1, True, _Segment(t0, t1, "stick", rel)
 
     def _slide(self, t0, w0, s0, t_end):
-        """Slide from t0 with relative velocity w0 until it stops or t_end; returns (end time, w, s, stopped, segment)."""
+        """Slide from t0 with relative velocity w0 until it stops or t_end; returns (end time, w, s, stopped, segment).
+
+        A slide that starts from rest (slip onset) begins in a stiff layer: while |w| is tiny the
+        friction's direction w / |w| turns on the time scale |w| / (mu N). That layer is integrated
+        by Radau (implicit, with the exact Jacobian, rtol 1e-6: at most 1e-11 m/s absolute there) until
+        |w| reaches ``STIFF_SPEED``; the rest by DOP853 at rtol 1e-12.
+        """
         w0 = np.asarray(w0, float)
         if np.linalg.norm(w0) < 2 * STOP_SPEED:
             d = self.gt - self.acc_t(t0)
             w0 = 2 * STOP_SPEED * d / max(np.linalg.norm(d), 1e-300)
+        y0 = np.concatenate([w0, s0])
+        pieces = []
+        t = t0
+        if np.linalg.norm(w0) < STIFF_SPEED and t0 < t_end:
+            jump = self._layer(t0, s0, t_end)
+            if jump is not None:
+                t, y0 = jump
+                pieces.append(_Layer(t0, t, s0, y0))
+        if np.linalg.norm(y0[:2]) < STIFF_SPEED and t < t_end:
+            sol = self._integrate(t, t_end, y0, "Radau", leave_layer=True)
+            pieces.append(sol)
+            t, y0 = float(sol.t[-1]), sol.y[:, -1]
+            if sol.status == 1 and sol.t_events[0].size:  # stopped inside the layer
+                return self._slide_end(t0, pieces, t, True)
+        if t < t_end:
+            sol = self._integrate(t, t_end, y0, "DOP853")
+            pieces.append(sol)
+            t = float(sol.t[-1])
+            return self._slide_end(t0, pieces, t, sol.status == 1)
+        return self._slide_end(t0, pieces, t, False)
 
-        def rhs(t, y):
-            wv = y[:2]
-            speed = np.hypot(wv[0], wv[1])
-            acc = self.gt - self.acc_t(t) - self.mu * max(self.normal_force(t), 0.0) * wv / speed
-            return np.concatenate([acc, wv])
+    def _layer(self, t0, s0, t_end):
+        """Cross the stiff layer of a slide from rest in closed form; (t, y) where |w| = STIFF_SPEED, or None.
 
+        While |w| is small its direction follows a_rel = g_t - a_t (the friction turns it there on
+        the time scale |w| / (mu N)), so w(t) = integral of (|a_rel| - mu N) a_rel / |a_rel| from t0,
+        by Gauss-Legendre quadrature. The neglected lag of the direction changes w by about
+        |w|^2 |d(direction)/dt| / |a_rel| times the layer's length, below 1e-12 m/s here.
+        """
+        xi, wts = _GL
+
+        def drive(t):
+            c, sn = math.cos(self.w * t), math.sin(self.w * t)
+            w2 = self.w * self.w
+            ar = np.array([self._gt[0] + w2 * (self._a[1] * c + self._b[1] * sn),
+                           self._gt[1] + w2 * (self._a[2] * c + self._b[2] * sn)])
+            N = max(self.gn - w2 * (self._a[0] * c + self._b[0] * sn), 0.0)
+            size = math.hypot(ar[0], ar[1])
+            return ar - self.mu * N * ar / size if size > 0 else ar
+
+        def w_at(d):
+            ts = t0 + d * (1 + xi) / 2
+            return (d / 2) * sum(wt * drive(tt) for wt, tt in zip(wts, ts))
+
+        def excess(d):
+            return np.linalg.norm(w_at(d)) - STIFF_SPEED
+
+        cap = min(t_end - t0, self.T / 50)
+        if cap <= 0 or excess(cap) <= 0:
+            return None
+        d = brentq(excess, 0.0, cap, xtol=1e-16 * self.T, rtol=1e-14)
+        ts = t0 + d * (1 + xi) / 2
+        # s(t0 + d) = s0 + integral of w; w at the nodes by the same quadrature on sub-intervals
+        s1 = np.asarray(s0, float) + (d / 2) * sum(wt * w_at(tt - t0) for wt, tt in zip(wts, ts))
+        return t0 + d, np.concatenate([w_at(d), s1])
+
+    def _rhs(self, t, y):
+        # plain float arithmetic: this is called tens of thousands of times per point
+        c, sn = math.cos(self.w * t), math.sin(self.w * t)
+        w2 = self.w * self.w
+        ay = -w2 * (self._a[1] * c + self._b[1] * sn)
+        az = -w2 * (self._a[2] * c + self._b[2] * sn)
+        N = self.gn + w2 * (self._a[0] * c + self._b[0] * sn) * -1.0
+        f = self.mu * (N if N > 0.0 else 0.0) / math.hypot(y[0], y[1])
+        return np.array([self._gt[0] - ay - f * y[0], self._gt[1] - az - f * y[1], y[0], y[1]])
+
+    def _jac(self, t, y):
+        wv = y[:2]
+        speed = np.hypot(wv[0], wv[1])
+        u = wv / speed
+        J = np.zeros((4, 4))
+        J[:2, :2] = -self.mu * max(self.normal_force(t), 0.0) * (np.eye(2) - np.outer(u, u)) / speed
+        J[2:, :2] = np.eye(2)
+        return J
+
+    def _integrate(self, t0, t_end, y0, method, leave_layer=False):
         def stop(t, y):
             return np.hypot(y[0], y[1]) - STOP_SPEED
 
         stop.terminal, stop.direction = True, -1
-        sol = solve_ivp(rhs, (t0, t_end), np.concatenate([w0, s0]), method="DOP853", rtol=1e-12,
-                        atol=[1e-14, 1e-14, 1e-17, 1e-17], events=stop, dense_output=True)
+        events = [stop]
+        if leave_layer:
+            def layer(t, y):
+                return np.hypot(y[0], y[1]) - STIFF_SPEED
+
+            layer.terminal, layer.direction = True, 1
+            events.append(layer)
+        # in the stiff layer |w| < STIFF_SPEED, so a relative 1e-6 there is 1e-11 m/s absolute
+        extra = {"jac": self._jac, "rtol": 1e-6} if method == "Radau" else {"rtol": 1e-12}
+        sol = solve_ivp(self._rhs, (t0, t_end), y0, method=method, atol=[1e-14, 1e-14, 1e-17, 1e-17],
+                        events=events, dense_output=True, **extra)
         if sol.status < 0:
             raise RuntimeError(f"the slide integration failed: {sol.message}")
-        dense = sol.sol
+        return sol
+
+    def _slide_end(self, t0, pieces, t1, stopped):
+        spans = [(float(p.t[0]), float(p.t[-1]), p.sol) for p in pieces]
+        if spans and spans[-1][1] < t1:
+            raise ValueError("slide pieces end before the slide")
 
         def rel(t):
-            y = dense(t)
-            return y[2:], np.array([0.0, y[0], y[1]])
+            for a, b, dense in spans:
+                if t <= b or (a, b, dense) is spans[-1]:
+                    y = dense(t)
+                    return y[2:], np.array([0.0, y[0], y[1]])
+            raise ValueError(t)
 
-        stopped = sol.status == 1
-        t1 = float(sol.t_events[0][0]) if stopped else t_end
-        y1 = dense(t1)
+        y1 = spans[-1][2](t1) if spans else None
         return t1, y1[:2], y1[2:], stopped, _Segment(t0, t1, "slide", rel)
 
     # -- the whole run ---------------------------------------------------------------------
@@ -347,6 +444,20 @@ class ParticleSimulation:
         half = (t - sg.t0) / 2
         ts = sg.t0 + half * (1 + xi)
         return float(half * sum(wt * sg.rel(tt)[1][0] for wt, tt in zip(wts, ts)))
+
+
+class _Layer:
+    """The stiff layer crossed in closed form: w and s interpolated (|w| < STIFF_SPEED there)."""
+
+    def __init__(self, t0, t1, s0, y1):
+        self.t = np.array([t0, t1])
+        self.status = 0
+        self._s0, self._y1 = np.asarray(s0, float), np.asarray(y1, float)
+
+    def sol(self, t):
+        # w grows from 0 about quadratically (linearly after a reversal): an O(STIFF_SPEED) interpolation
+        r = (t - self.t[0]) / (self.t[1] - self.t[0])
+        return np.concatenate([self._y1[:2] * r * r, self._s0 + (self._y1[2:] - self._s0) * r**3])
 
 
 def _const_rel(s0):
