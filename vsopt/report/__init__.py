@@ -9,6 +9,7 @@ import numpy as np
 from ..analysis.pipeline import AnalysisResult
 from .figures import analysis_figures
 from .markdown import analysis_report
+from .process_figures import process_figures
 from .output import atomic_directory, write_json
 from .summary import analysis_summary
 
@@ -25,6 +26,8 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path) -> Path:
                 arrays.update(ts.arrays(name))
         np.savez_compressed(tmp / "timeseries.npz", **arrays)
         figures = analysis_figures(result, tmp)
+        if result.material is not None:
+            figures.update(process_figures(result, tmp))
         (tmp / "report.md").write_text(analysis_report(summary, figures), encoding="utf-8")
     return Path(out_dir)
 

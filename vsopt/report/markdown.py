@@ -6,6 +6,7 @@ import numpy as np
 
 from ..model.parameters import COORDINATES
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
+from .process_markdown import process_section
 from .units import DISPLAY_UNIT, SCALE
 
 
@@ -118,4 +119,6 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         f"![frequency response]({figures['frequency_response']})",
         "",
     ]
+    if "process" in s:
+        lines += process_section(s["process"], figures)
     return "\n".join(lines)

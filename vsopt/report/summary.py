@@ -65,6 +65,8 @@ def analysis_summary(r: AnalysisResult) -> dict:
     else:
         out["steady_amplitude"] = harm_amp
         out["sieve"] = r.sieve_harmonic.as_dict()
+    if r.material is not None:
+        out["process"] = r.material.as_dict()
     out["meta"] = meta(r.loaded.hash, r.loaded.source)
     return out
 

@@ -130,3 +130,20 @@ def classify(kv: float, stick: float) -> str:
     if kv > 1.0:
         return "throw"
     return "resting" if stick >= 0 else "sliding"
+
+
+def regime_map(deck: Deck, omega: float, betas: np.ndarray, strokes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Throw index and regime (index into :data:`REGIMES`) of a straight path along the excitation.
+
+    The point moves (stroke / 2) sin(omega t) along e = (sin beta, cos beta, 0); rows are strokes,
+    columns betas. This is the idealized machine (no rocking) that the regime map shows.
+    """
+    kv = np.empty((len(strokes), len(betas)))
+    reg = np.empty_like(kv, dtype=int)
+    for j, beta in enumerate(betas):
+        e = np.array([np.sin(beta), np.cos(beta), 0.0])
+        for i, s in enumerate(strokes):
+            m = PointMotion(np.zeros(3), 0.5 * s * e, omega)
+            kv[i, j] = throw_index(m, deck)
+            reg[i, j] = REGIMES.index(classify(kv[i, j], stick_margin(m, deck, samples=512)))
+    return kv, reg

@@ -89,7 +89,7 @@ class ParticleResult:
     periods: int  # periods simulated
     relative_velocity_harmonic: np.ndarray  # (3,) complex first harmonic of v_particle - v_deck
     path_t: np.ndarray = field(repr=False)  # one period's times (averaging window's last period)
-    path_particle: np.ndarray = field(repr=False)  # (n, 3) particle position relative to the deck's mean
+    path_particle: np.ndarray = field(repr=False)  # (n, 3) particle position (its start on the deck point)
     path_deck: np.ndarray = field(repr=False)  # (n, 3) deck point position
 
     @property
@@ -402,7 +402,7 @@ class ParticleSimulation:
         last_lo = [x for x in lift_offs if bounds[k1 - 1] <= x < bounds[k1]]
         lift_phase = float(np.mod(self.tau(last_lo[0]), 2 * np.pi)) if last_lo else None
         W = _first_harmonic(segments, ta, tb, self.w)
-        pt, pp, pd = self._path(segments, bounds[k1 - 1], bounds[k1], s_a, ta, transport)
+        pt, pp, pd = self._path(segments, bounds[k1 - 1], bounds[k1])
         return ParticleResult(transport=transport, flight_fraction=flight, lift_off_phase=lift_phase,
                               periodic=periodic, periods=checked, relative_velocity_harmonic=W,
                               path_t=pt, path_particle=pp, path_deck=pd)
@@ -426,16 +426,17 @@ class ParticleSimulation:
         k = len(per_period)
         return (k, k + self.average_periods)
 
-    def _path(self, segments, ta, tb, s_a, t_a, transport, n=241):
+    def _path(self, segments, ta, tb, n=241):
+        """One period of the particle's and the deck's positions (the particle's advance included)."""
         t = np.linspace(ta, tb, n)
         deck = self.m.displacement(t)
-        part = np.empty_like(deck)
+        part = deck.copy()
+        s_a = _rel_at(segments, ta)[0]
         for i, ti in enumerate(t):
-            s, _ = _rel_at(segments, ti)
             sg = _segment_at(segments, ti)
-            height = sg.rel(ti)[1][0] * 0.0 if sg.kind != "flight" else None
-            part[i, 1:] = deck[i, 1:] + s - s_a - transport * (ti - t_a)  # the advance removed: one period's loop
-            part[i, 0] = deck[i, 0] + (0.0 if height is not None else self._height(sg, ti))
+            part[i, 1:] += sg.rel(ti)[0] - s_a
+            if sg.kind == "flight":
+                part[i, 0] += self._height(sg, ti)
         return t - ta, part, deck
 
     def _height(self, sg, t):
