@@ -57,15 +57,14 @@ def describing_function(motion: PointMotion, W: np.ndarray, mass: float) -> tupl
     """Added mass and damping (3,) (frame x, y, z; y and z share the tangential value) of one point's share."""
     w = motion.omega
     U = motion.a - 1j * motion.b
-    F = mass * w**2 * U - 1j * w * mass * W
-    rigid = mass * w**2
     size = max(np.linalg.norm(U), 1e-300)
-    Zn = F[0] / U[0] if abs(U[0]) > _NO_MOTION * size else rigid
+    # F / U = m omega^2 (1 - i W / (omega U)): added mass m (1 + Im(W / (omega U))), damping m Re(W / U)
+    rn = W[0] / U[0] if abs(U[0]) > _NO_MOTION * size else 0.0
     Ut = U[1:]
     nt = np.vdot(Ut, Ut).real
-    Zt = np.vdot(Ut, F[1:]) / nt if nt > (_NO_MOTION * size) ** 2 else rigid
-    Z = np.array([Zn, Zt, Zt])
-    return Z.real / w**2, -Z.imag / w
+    rt = np.vdot(Ut, W[1:]) / nt if nt > (_NO_MOTION * size) ** 2 else 0.0
+    r = np.array([rn, rt, rt], dtype=complex)
+    return mass * (1 + (r / w).imag), mass * r.real
 
 
 @dataclass(frozen=True)
