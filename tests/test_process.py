@@ -106,14 +106,14 @@ def test_throw_solution_agrees_with_particle_simulation(beta, kv, alpha, phase, 
     assert b.periodic
     assert a["flight_fraction"] == pytest.approx(b.flight_fraction, rel=1e-4), "flight fraction (a) vs (b)"
     scale = np.linalg.norm(b.transport)
-    assert np.linalg.norm(a["transport"] - b.transport) <= 1e-4 * scale, f"transport (a) {a['transport']} vs (b) {b.transport}"
+    assert np.linalg.norm(a["transport"] - b.transport) <= 1e-4 * scale, f"transport {a['transport']} vs {b.transport}"
     assert a["lift_off_phase"] == pytest.approx(b.lift_off_phase, abs=1e-9)
     Wa, Wb = a["relative_velocity_harmonic"], b.relative_velocity_harmonic
     assert np.linalg.norm(Wa - Wb) <= 1e-4 * np.linalg.norm(Wb), "first harmonic of the relative velocity"
 
 
 def test_slip_before_lift_off_vanishes_as_one_over_mu():
-    """With finite friction the particle must slip before lift-off (N -> 0): the slip lasts ~ 1/mu, so does (b) - (a)."""
+    """With finite friction the particle must slip before lift-off (N -> 0): the slip and (b) - (a) scale as 1/mu."""
     m_of = lambda mu: straight(np.radians(45), 2.0, Deck.inclined(0.0, G, mu))  # noqa: E731
     a = throw_solution(m_of(1e3), Deck.inclined(0.0, G, 1e3))["transport"][0]
     d3 = simulate_particle(m_of(1e3), Deck.inclined(0.0, G, 1e3)).transport[0] - a

@@ -10,8 +10,8 @@ import numpy as np
 from ..config.loader import LoadedConfig
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, ModelVariant, SeparatorModel
-from .material.run import MaterialResult, run_material
 from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_function, frequency_response, harmonic_response
+from .material.run import MaterialResult, run_material
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
 from .simulate import IntegratorSettings, Simulator, TimeSeries

@@ -45,7 +45,8 @@ def process_section(p: dict, figures: dict[str, str]) -> list[str]:
         ]
     elif kv["min"] > 1.0:
         lines += [
-            f"Every point throws, but unevenly: Kv varies by {100 * (kv['max'] - kv['min']) / kv['min']:.1f} % over the "
+            f"Every point throws, but unevenly: Kv varies by {100 * (kv['max'] - kv['min']) / kv['min']:.1f} % over "
+            "the "
             f"surface (the rocking), and with it the flight and the transport speed ({_v(tv['min'])} to "
             f"{_v(tv['max'])} mm/s).",
             "",
@@ -72,7 +73,8 @@ def process_section(p: dict, figures: dict[str, str]) -> list[str]:
         "",
         "Per point (method b; phases of the normal motion):",
         "",
-        "| y [mm] | z [mm] | stroke [mm] | K | Kv | regime | lift-off [deg] | flight [T] | v [mm/s] | direction [deg] | (a) flight [T] | (a) v [mm/s] |",
+        "| y [mm] | z [mm] | stroke [mm] | K | Kv | regime | lift-off [deg] | flight [T] | v [mm/s] | direction [deg] "
+        "| (a) flight [T] | (a) v [mm/s] |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for q in p["per_point"]:
@@ -82,8 +84,9 @@ def process_section(p: dict, figures: dict[str, str]) -> list[str]:
         av = "-" if a is None else f"{np.linalg.norm(a['transport_velocity']) * 1e3:.3f}"
         af = "-" if a is None else f"{a['flight_fraction']:.4f}"
         lines.append(
-            f"| {q['point'][1] * 1e3:.0f} | {q['point'][2] * 1e3:.0f} | {q['stroke'] * 1e3:.4f} | {q['machine_factor']:.4f} | "
-            f"{q['throw_index']:.4f} | {q['regime']} | {lo} | {q['flight_fraction']:.4f} | {q['transport_speed'] * 1e3:.3f} | "
+            f"| {q['point'][1] * 1e3:.0f} | {q['point'][2] * 1e3:.0f} | {q['stroke'] * 1e3:.4f} | "
+            f"{q['machine_factor']:.4f} | {q['throw_index']:.4f} | {q['regime']} | {lo} | {q['flight_fraction']:.4f} | "
+            f"{q['transport_speed'] * 1e3:.3f} | "
             f"{dr} | {af} | {av} |"
         )
     lines += ["", *_bed_section(p)]
@@ -101,7 +104,8 @@ def _bed_section(p: dict) -> list[str]:
         "an added mass where it rides with the deck, added mass and damping where it throws (method a) or "
         "slides (method b); steady motion and bed state iterated to a fixed point on the harmonic path.",
         "",
-        "| bed [kg] | of M | natural frequencies [Hz] | y amplitude [mm] | along mean [mm] | Kv | regime | transport [mm/s] | spread | bed force | converged |",
+        "| bed [kg] | of M | natural frequencies [Hz] | y amplitude [mm] | along mean [mm] | Kv | regime "
+        "| transport [mm/s] | spread | bed force | converged |",
         "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for c in cases:
@@ -112,7 +116,8 @@ def _bed_section(p: dict) -> list[str]:
         lines.append(
             f"| {c['bed_mass']:.3f} | {fr} | {', '.join(f'{f:.3f}' for f in c['natural_frequencies_hz'])} | "
             f"{c['steady_amplitude']['y'] * 1e3:.4f} | {c['along_mean'] * 1e3:.4f} | "
-            f"{c['throw_index']['min']:.3f} to {c['throw_index']['max']:.3f} | {c['regime']} | {tv['mean'] * 1e3:.3f} | {sp} | "
+            f"{c['throw_index']['min']:.3f} to {c['throw_index']['max']:.3f} | {c['regime']} | "
+            f"{tv['mean'] * 1e3:.3f} | {sp} | "
             f"{how} | {'yes' if c['converged'] else 'NO (' + str(c['iterations']) + ' iterations)'} |"
         )
     lines.append("")

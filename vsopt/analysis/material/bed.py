@@ -40,7 +40,7 @@ _NO_MOTION = 1e-9
 
 
 def relative_velocity_harmonic(motion: PointMotion, deck: Deck, settings=None) -> tuple[np.ndarray, str]:
-    """W (3,) complex and the method: 0 (rigid) when the particle never leaves or slides, (a) when it throws, else (b)."""
+    """W (3,) complex and its method: 0 ("rigid") if the particle rides with the deck, (a) if it throws, else (b)."""
     kv = throw_index(motion, deck)
     if kv <= 1.0:
         from .deck import stick_margin
@@ -83,7 +83,8 @@ class LoadedMachine:
     converged: bool
 
 
-def loaded_machine(M, C, K, f, omega: float, S: np.ndarray, deck: Deck, bed_mass: float, settings=None) -> LoadedMachine:
+def loaded_machine(M, C, K, f, omega: float, S: np.ndarray, deck: Deck, bed_mass: float,
+                   settings=None) -> LoadedMachine:
     """Steady motion and natural frequencies with the bed; S (n, 3, 6) the points' Jacobians."""
     n = S.shape[0]
     share = bed_mass / n
