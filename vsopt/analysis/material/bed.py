@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..modal import undamped_modes
-from .deck import Deck, PointMotion, throw_index
+from .deck import Deck, PointMotion, stick_margin, throw_index
 from .particle import simulate_particle
 from .throw import throw_solution
 
@@ -42,11 +42,8 @@ _NO_MOTION = 1e-9
 def relative_velocity_harmonic(motion: PointMotion, deck: Deck, settings=None) -> tuple[np.ndarray, str]:
     """W (3,) complex and its method: 0 ("rigid") if the particle rides with the deck, (a) if it throws, else (b)."""
     kv = throw_index(motion, deck)
-    if kv <= 1.0:
-        from .deck import stick_margin
-
-        if stick_margin(motion, deck) >= 0:
-            return np.zeros(3, complex), "rigid"
+    if kv <= 1.0 and stick_margin(motion, deck) >= 0:
+        return np.zeros(3, complex), "rigid"
     a = throw_solution(motion, deck)
     if a is not None:
         return a["relative_velocity_harmonic"], "a"
