@@ -275,3 +275,39 @@ def test_run_writes_the_process_section(tmp_path):
     assert "## What the material does" in report
     for fig in ("particle_paths.png", "transport_surface.png", "regime_map.png"):
         assert (out / fig).stat().st_size > 0 and fig in report
+
+
+def test_throw_transport_is_differentiable_in_the_motion():
+    """The NLP-ready form: d(transport, flight)/d(a, b) by CasADi AD against central differences."""
+    from vsopt.analysis.material.throw import throw_expressions
+
+    a, b = ca.MX.sym("a", 3), ca.MX.sym("b", 3)
+    deck = Deck.inclined(np.radians(5), G, 0.5)
+    e = throw_expressions(a, b, OMEGA, ca.DM(deck.gravity))
+    out = ca.vertcat(e["transport"], e["flight_fraction"])
+    f = ca.Function("f", [a, b], [out])
+    jac = ca.Function("j", [a, b], [ca.jacobian(out, ca.vertcat(a, b))])
+    m = straight(np.radians(60), 1.6, deck, phase=0.8, z_share=0.1)
+    J = np.array(jac(m.a, m.b))
+    x0 = np.concatenate([m.a, m.b])
+    h = 1e-9
+    for k in range(6):
+        dx = np.zeros(6)
+        dx[k] = h
+        fd = (np.array(f((x0 + dx)[:3], (x0 + dx)[3:])) - np.array(f((x0 - dx)[:3], (x0 - dx)[3:]))).ravel() / (2 * h)
+        np.testing.assert_allclose(J[:, k], fd, rtol=1e-5, atol=1e-6 * np.abs(J).max(), err_msg=f"column {k}")
+
+
+def test_bouncing_and_long_flights_terminate_and_say_so():
+    """Restitution > 0: (a) does not apply; (b) runs, and reports whether it found a periodic regime."""
+    deck = Deck.inclined(0.0, G, 0.5, restitution=0.5)
+    m = straight(np.radians(45), 1.5, deck)
+    assert throw_solution(m, deck) is None
+    r = simulate_particle(m, deck)
+    assert r.periodic and 0 < r.flight_fraction < 1
+    # beyond sqrt(1 + pi^2), plastic: a period-1 orbit of continuous flight (land, relift at once) transports
+    # pi g cot(beta) / omega as well (cos(tau_1) = pi / Kv)
+    deck = Deck.inclined(0.0, G, 0.5)
+    r = simulate_particle(straight(np.radians(45), 3.6, deck), deck)
+    assert r.periodic and r.flight_fraction == pytest.approx(1.0, rel=1e-9)
+    assert r.transport[0] == pytest.approx(np.pi * G / OMEGA, rel=1e-9)
