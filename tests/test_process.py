@@ -311,3 +311,22 @@ def test_bouncing_and_long_flights_terminate_and_say_so():
     r = simulate_particle(straight(np.radians(45), 3.6, deck), deck)
     assert r.periodic and r.flight_fraction == pytest.approx(1.0, rel=1e-9)
     assert r.transport[0] == pytest.approx(np.pi * G / OMEGA, rel=1e-9)
+
+
+def test_surface_aggregates_of_an_uneven_throw():
+    """Two points, one below lift-off and one throwing: regime 'mixed', spread from the speeds, both methods named."""
+    from vsopt.analysis.material.surface import surface_process
+
+    deck = Deck.inclined(np.radians(5), G, 0.5)
+    beta = np.radians(45)
+    ms = [straight(beta, 0.9, deck), straight(beta, 1.2, deck)]
+    s = surface_process(np.zeros((2, 3)), [m.a for m in ms], [m.b for m in ms], OMEGA, beta, deck,
+                        (ms[0].a, ms[0].b), "harmonic")
+    g = s.aggregates()
+    assert g["regime"] == "mixed" and g["regime_counts"] == {"sliding": 1, "throw": 1}
+    speeds = [p.speed for p in s.points]
+    assert g["transport_velocity"]["spread"] == pytest.approx((max(speeds) - min(speeds)) / np.mean(speeds), rel=1e-12)
+    assert g["throw_solution_vs_simulation"]["points"] == 1
+    d = s.as_dict()
+    assert d["per_point"][0].get("throw_solution") is None and "throw_solution" in d["per_point"][1]
+    assert d["machine_factor"] == pytest.approx(ms[0].along_amplitude(np.array([np.sin(beta), np.cos(beta), 0])) * OMEGA**2 / G)
