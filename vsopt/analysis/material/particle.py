@@ -209,35 +209,39 @@ class ParticleSimulation:
     def _slide(self, t0, w0, s0, t_end):
         """Slide from t0 with relative velocity w0 until it stops or t_end; returns (end time, w, s, stopped, segment).
 
-        A slide that starts from rest (slip onset) begins in a stiff layer: while |w| is tiny the
-        friction's direction w / |w| turns on the time scale |w| / (mu N). That layer is integrated
-        by Radau (implicit, with the exact Jacobian, rtol 1e-6: at most 1e-11 m/s absolute there) until
-        |w| reaches ``STIFF_SPEED``; the rest by DOP853 at rtol 1e-12.
+        Wherever |w| is tiny the slide is stiff: the friction's direction w / |w| turns on the time
+        scale |w| / (mu N). A slide from rest crosses that layer in closed form (:meth:`_layer`); a
+        2-D slide whose speed passes near zero without stopping is handed to Radau (implicit, exact
+        Jacobian, rtol 1e-6: at most 2e-11 m/s absolute there) while |w| < ``STIFF_SPEED`` (back to
+        DOP853 at rtol 1e-12 above twice that).
         """
         w0 = np.asarray(w0, float)
         if np.linalg.norm(w0) < 2 * STOP_SPEED:
             d = self.gt - self.acc_t(t0)
             w0 = 2 * STOP_SPEED * d / max(np.linalg.norm(d), 1e-300)
-        y0 = np.concatenate([w0, s0])
+        y = np.concatenate([w0, s0])
         pieces = []
         t = t0
         if np.linalg.norm(w0) < STIFF_SPEED and t0 < t_end:
             jump = self._layer(t0, s0, t_end)
             if jump is not None:
-                t, y0 = jump
-                pieces.append(_Layer(t0, t, s0, y0))
-        if np.linalg.norm(y0[:2]) < STIFF_SPEED and t < t_end:
-            sol = self._integrate(t, t_end, y0, "Radau", leave_layer=True)
+                t, y = jump
+                pieces.append(_Layer(t0, t, s0, y))
+        stopped = False
+        while t < t_end:
+            # hysteresis: Radau hands over at 2 STIFF_SPEED, DOP853 at STIFF_SPEED; 1.5 lies between
+            stiff = np.hypot(y[0], y[1]) < 1.5 * STIFF_SPEED
+            sol = self._integrate(t, t_end, y, "Radau" if stiff else "DOP853")
+            if float(sol.t[-1]) <= t and not (sol.status == 1 and sol.t_events[0].size):
+                raise RuntimeError(f"a slide made no progress at t = {t:.17g} s (|w| = {np.hypot(y[0], y[1]):.3g} m/s)")
             pieces.append(sol)
-            t, y0 = float(sol.t[-1]), sol.y[:, -1]
-            if sol.status == 1 and sol.t_events[0].size:  # stopped inside the layer
-                return self._slide_end(t0, pieces, t, True)
-        if t < t_end:
-            sol = self._integrate(t, t_end, y0, "DOP853")
-            pieces.append(sol)
-            t = float(sol.t[-1])
-            return self._slide_end(t0, pieces, t, sol.status == 1)
-        return self._slide_end(t0, pieces, t, False)
+            t, y = float(sol.t[-1]), sol.y[:, -1]
+            if sol.status == 1 and sol.t_events[0].size:
+                stopped = True
+                break
+            if sol.status == 0:
+                break
+        return self._slide_end(t0, pieces, t, stopped)
 
     def _layer(self, t0, s0, t_end):
         """Cross the stiff layer of a slide from rest in closed form; (t, y) where |w| = STIFF_SPEED, or None.
@@ -293,22 +297,26 @@ class ParticleSimulation:
         J[2:, :2] = np.eye(2)
         return J
 
-    def _integrate(self, t0, t_end, y0, method, leave_layer=False):
+    def _integrate(self, t0, t_end, y0, method):
+        """One piece of a slide; terminal events: the stop, and leaving (Radau) or entering (DOP853) the stiff band."""
         def stop(t, y):
             return np.hypot(y[0], y[1]) - STOP_SPEED
 
         stop.terminal, stop.direction = True, -1
-        events = [stop]
-        if leave_layer:
-            def layer(t, y):
+        if method == "Radau":
+            def band(t, y):
+                return np.hypot(y[0], y[1]) - 2 * STIFF_SPEED
+
+            band.terminal, band.direction = True, 1
+            extra = {"jac": self._jac, "rtol": 1e-6}  # |w| < 2 STIFF_SPEED: 2e-11 m/s absolute
+        else:
+            def band(t, y):
                 return np.hypot(y[0], y[1]) - STIFF_SPEED
 
-            layer.terminal, layer.direction = True, 1
-            events.append(layer)
-        # in the stiff layer |w| < STIFF_SPEED, so a relative 1e-6 there is 1e-11 m/s absolute
-        extra = {"jac": self._jac, "rtol": 1e-6} if method == "Radau" else {"rtol": 1e-12}
+            band.terminal, band.direction = True, -1
+            extra = {"rtol": 1e-12}
         sol = solve_ivp(self._rhs, (t0, t_end), y0, method=method, atol=[1e-14, 1e-14, 1e-17, 1e-17],
-                        events=events, dense_output=True, **extra)
+                        events=[stop, band], dense_output=True, **extra)
         if sol.status < 0:
             raise RuntimeError(f"the slide integration failed: {sol.message}")
         return sol
@@ -362,7 +370,11 @@ class ParticleSimulation:
                 else:
                     mode = "slide" if np.linalg.norm(w_rel) > 0 else "stick"
             else:
-                t_lo = min(self.next_lift_off(t), t_stop)
+                # a contact phase ends at the next period boundary at the latest, so that the periodic
+                # regime is noticed as soon as it is reached
+                boundary = bounds[min(checked + 1, len(bounds) - 1)]
+                lift = self.next_lift_off(t)
+                t_lo = min(lift, boundary if boundary > t else t_stop)
                 if mode == "stick":
                     t1, slipped, seg = self._stick(t, s_rel, t_lo)
                     if seg is not None:
@@ -377,7 +389,7 @@ class ParticleSimulation:
                     if stopped:
                         w_rel = np.zeros(2)
                         mode = "stick"
-                if t >= t_lo and t_lo < t_stop:
+                if t >= t_lo and t_lo == lift and lift < t_stop:
                     mode, hd_start = "flight_start", 0.0
             # per-period bookkeeping at every completed period boundary
             while checked + 1 < len(bounds) and bounds[checked + 1] <= t:
