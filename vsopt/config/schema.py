@@ -411,7 +411,7 @@ class Process(Strict):
         None, description="mass of the material bed on the sieve, kg (acts on the frame)"
     )
     bed_loads: tuple[Annotated[float, Field(ge=0, le=2)], ...] = Field(
-        (0.0, 0.1, 0.2), description="bed masses, as fractions of M, of the load comparison in the report"
+        (), description="bed masses, as fractions of M, of the load comparison in the report (e.g. [0, 0.1, 0.2])"
     )
     particle: ParticleSimulation = Field(default_factory=ParticleSimulation)
 

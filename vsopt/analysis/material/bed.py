@@ -31,9 +31,10 @@ from .deck import Deck, PointMotion, stick_margin, throw_index
 from .particle import simulate_particle
 from .throw import throw_solution
 
-#: Fixed-point iteration of bed state and steady motion: relative change of X that ends it.
-BED_TOL = 1e-9
-BED_MAX_ITER = 40
+#: Fixed-point iteration of bed state and steady motion: relative change of X that ends it. Not
+#: tighter: the bed force from the particle simulation (b) repeats to about 1e-6 between periods.
+BED_TOL = 1e-6
+BED_MAX_ITER = 20
 
 #: A direction whose motion is below this fraction of the point's keeps the rigid added mass.
 _NO_MOTION = 1e-9
