@@ -8,6 +8,7 @@ from ..analysis.pipeline import DOMINANT_MOTION, METHODS, motion_at_springs
 from ..model.parameters import COORDINATES, Parameters
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
 from .machine_life import foundation_section, springs_section, transient_section
+from .process_markdown import process_section
 from .units import DISPLAY_UNIT, SCALE
 
 
@@ -184,4 +185,6 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
     lines += foundation_section(s)
     lines += transient_section(s, figures)
     lines += springs_section(s)
+    if "process" in s:
+        lines += process_section(s["process"], figures)
     return "\n".join(lines)

@@ -136,8 +136,21 @@ def _machine_life(r: AnalysisResult) -> dict:
     return out
 
 
+def _process(r: AnalysisResult) -> dict:
+    if r.material is None:
+        return {}
+    block = r.material.as_dict()
+    steady = r.steady_method  # stroke, machine factor and throw index come from the steady motion
+    by_key = {"transport_velocity": "particle simulation", "regime": "particle simulation",
+              "regime_counts": "particle simulation", "all_periodic": "particle simulation",
+              "per_point": "particle simulation",
+              "throw_solution_vs_simulation": "throw solution", "bed": "throw solution"}
+    return {"process": (block, {k: by_key.get(k, steady) for k in block
+                                if k not in ("deck", "motion", "method", "settings")})}
+
+
 #: The summary's sections, in order.
-SECTIONS: tuple[Section, ...] = (_inputs, _modal, _steady, _spectra, _machine_life)
+SECTIONS: tuple[Section, ...] = (_inputs, _modal, _steady, _spectra, _machine_life, _process)
 
 
 def analysis_summary(r: AnalysisResult) -> dict:
