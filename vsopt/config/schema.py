@@ -379,6 +379,29 @@ class Limits(Strict):
     foundation_force: Optional[_quantity("N", positive=True)] = Field(
         None, description="max resultant dynamic force of the springs and coupling on the foundation, N"
     )
+    transmissibility: Optional[_quantity("1", positive=True)] = Field(
+        None, description="max resultant force on the foundation over the exciting force m_d e omega^2"
+    )
+    isolation_ratio: Optional[Annotated[float, Field(gt=1)]] = Field(
+        None, description="min f_drive / f_n for every natural frequency below the drive (needs frequency_margin)"
+    )
+    passage_amplitude: Optional[PositiveLength] = Field(
+        None, description="max steady amplitude of O1 along the excitation at any speed below the drive under "
+        "m_d e Omega^2 (passage through resonance; needs frequency_margin), m"
+    )
+    passage_force: Optional[_quantity("N", positive=True)] = Field(
+        None, description="max steady resultant force on the foundation at any speed below the drive under "
+        "m_d e Omega^2 (passage through resonance; needs frequency_margin), N"
+    )
+
+    @model_validator(mode="after")
+    def _modes_needed(self):
+        # these limits are written on the margin's mode unknowns (vsopt/optimize/margin.py)
+        need = [k for k in ("isolation_ratio", "passage_amplitude", "passage_force") if getattr(self, k) is not None]
+        if need and self.frequency_margin is None:
+            raise ValueError(f"limits {', '.join(need)} need a frequency_margin (they are written on its mode unknowns); "
+                             "set optimize.limits.frequency_margin")
+        return self
 
 
 class Periodic(Strict):

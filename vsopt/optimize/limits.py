@@ -4,7 +4,8 @@ Used for an infeasible case: of the designs its starts ended at, the one with th
 worst excess is the closest design found, reported with the limits it misses. Evaluated on
 the design alone, with the methods the optimizer's harmonic path uses: the linear model's
 harmonic steady state (sieve metrics, coordinate amplitudes, foundation force) and the
-eigen-analysis (natural frequencies), so the numbers do not depend on the NLP's auxiliary
+eigen-analysis (natural frequencies; the isolation ratio) and, for the passage limits, a fine
+sweep of harmonic solutions below the drive (:func:`vsopt.optimize.passage.fine_sweep`), so the numbers do not depend on the NLP's auxiliary
 unknowns, which an infeasible solve leaves unconverged.
 
 Each limit's ``excess`` is relative and positive when the limit is missed: value / limit - 1
@@ -16,11 +17,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.foundation import foundation_harmonic, isolation_ratios
 from ..analysis.harmonic import build_harmonic_function, harmonic_response
 from ..analysis.modal import modal_analysis
 from ..analysis.sieve import sieve_from_harmonic
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import SeparatorModel
+from ..model.supports import SUPPORTS
+from .passage import QUANTITIES, fine_sweep
 
 #: An excess above this counts as a miss: the NLP's own feasibility tolerance is ~1e-8 on
 #: the scaled constraints, the margin's eigen-analysis check allows 1e-6 (run.MARGIN_RTOL).
@@ -33,16 +37,6 @@ def _entry(value: float, limit: float, upper: bool, unit: str) -> dict:
     excess = value / limit - 1.0 if upper else 1.0 - value / limit
     return {"value": float(value), "limit": float(limit), "kind": "max" if upper else "min", "unit": unit,
             "excess": float(excess), "missed": bool(excess > MISS_TOLERANCE)}
-
-
-def _peak_force(model: SeparatorModel, params: Parameters, X: np.ndarray) -> float:
-    """Peak of the resultant spring and coupling force on the foundation, K q + C dq (translations), over a period."""
-    _M, C, K, _f = model.linearize(params)
-    w = params.omega
-    u = (K @ X.real - w * (C @ X.imag))[:3]
-    v = -(K @ X.imag + w * (C @ X.real))[:3]
-    G = np.array([[u @ u, u @ v], [u @ v, v @ v]])
-    return float(np.sqrt(np.linalg.eigvalsh(G).max()))
 
 
 def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None) -> dict:
@@ -72,8 +66,23 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
         out["max_angle"] = {**_entry(amp[c], limits.max_angle, True, "rad"), "coordinate": c}
     for c, v in limits.amplitude.items():
         out[f"amplitude_{c}"] = _entry(amp[c], v, True, "m" if COORDINATES.index(c) < 3 else "rad")
+    forces = foundation_harmonic(model, params)
     if limits.foundation_force is not None:
-        out["foundation_force"] = _entry(_peak_force(model, params, h.X), limits.foundation_force, True, "N")
+        out["foundation_force"] = {**_entry(forces.resultant, limits.foundation_force, True, "N"),
+                                   "per_support_N": {s: forces.support_peak(j) for j, s in enumerate(SUPPORTS)}}
+    if limits.transmissibility is not None:
+        out["transmissibility"] = _entry(forces.transmissibility, limits.transmissibility, True, "1")
+    if limits.isolation_ratio is not None or any(getattr(limits, q) is not None for q in QUANTITIES):
+        f = np.asarray(modal_analysis(model, params).natural_frequencies_hz)
+        if limits.isolation_ratio is not None:
+            iso = isolation_ratios(f, params.omega / (2 * np.pi))
+            # no mode below the drive: nothing to isolate, the ratio is met (reported as infinite)
+            out["isolation_ratio"] = _entry(min(iso.values(), default=np.inf), limits.isolation_ratio, False, "1")
+        for q in QUANTITIES:
+            if getattr(limits, q) is not None:
+                sweep = fine_sweep(model, params, q, f)
+                out[q] = {**_entry(sweep["value"], getattr(limits, q), True, QUANTITIES[q]),
+                          "speed_rad_s": sweep["speed_rad_s"], "method": sweep["method"]}
     return out
 
 

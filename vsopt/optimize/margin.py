@@ -47,10 +47,17 @@ def band(omega, margin: float):
     return ((1 - margin) * omega) ** 2, ((1 + margin) * omega) ** 2
 
 
-def scaled_band(margin: float) -> tuple[float, float]:
-    """The band's edges over its centre c: the bounds of mu = lambda / c (independent of omega)."""
+def scaled_band(margin: float, isolation: float | None = None) -> tuple[float, float]:
+    """The band's edges over its centre c: the bounds of mu = lambda / c (independent of omega).
+
+    With ``isolation`` (a minimum ratio r = omega / omega_i for every mode below the drive) the lower
+    edge is min(lambda_lo, (omega / r)^2) / c: an isolation ratio is a wider lower side of the band, one
+    bound on the same mode unknowns (the centre c, hence the scaling, stays that of the margin).
+    """
     lo, hi = band(1.0, margin)
     c = (lo + hi) / 2
+    if isolation is not None:
+        lo = min(lo, 1.0 / isolation**2)
     return lo / c, hi / c
 
 
@@ -64,9 +71,10 @@ def scaled_pencil(model: SeparatorModel, p, margin: float):
     return 0.5 * (Mt + Mt.T), 0.5 * (Kt + Kt.T)
 
 
-def mode_sides(mu: np.ndarray) -> np.ndarray:
-    """True where a mode goes above the band: its scaled eigenvalue is at or beyond the band's centre (1)."""
-    return np.asarray(mu, dtype=float) >= 1.0
+def mode_sides(mu: np.ndarray, edges: tuple[float, float] = (0.0, 2.0)) -> np.ndarray:
+    """True where a mode goes above the band: its scaled eigenvalue is at or beyond the middle of the
+    scaled band ``edges`` (1, the centre, for the plain margin)."""
+    return np.asarray(mu, dtype=float) >= 0.5 * (edges[0] + edges[1])
 
 
 #: Modes inside the band at a start whose every side combination is tried (2^k solves at most);
@@ -74,17 +82,17 @@ def mode_sides(mu: np.ndarray) -> np.ndarray:
 MAX_COMBINED = 3
 
 
-def _bounds_of(above: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
-    lo, hi = scaled_band(margin)
+def _bounds_of(above: np.ndarray, margin: float, isolation: float | None = None) -> tuple[np.ndarray, np.ndarray]:
+    lo, hi = scaled_band(margin, isolation)
     return np.where(above, hi, -np.inf), np.where(above, np.inf, lo)
 
 
-def side_bounds(mu: np.ndarray, margin: float) -> tuple[np.ndarray, np.ndarray]:
+def side_bounds(mu: np.ndarray, margin: float, isolation: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Bounds of the scaled eigenvalues that keep each mode on the side of the band it starts nearer to."""
-    return _bounds_of(mode_sides(mu), margin)
+    return _bounds_of(mode_sides(mu, scaled_band(margin, isolation)), margin, isolation)
 
 
-def side_choices(mu: np.ndarray, margin: float) -> list[tuple[np.ndarray, np.ndarray]]:
+def side_choices(mu: np.ndarray, margin: float, isolation: float | None = None) -> list[tuple[np.ndarray, np.ndarray]]:
     """Side bounds to try from a start, in order: each mode on its nearer side first; then, for the modes
     inside the band at the start, all below, all above and (up to MAX_COMBINED of them) the mixed choices.
 
@@ -92,24 +100,25 @@ def side_choices(mu: np.ndarray, margin: float) -> list[tuple[np.ndarray, np.nda
     was wrong where two modes started in the band, and the ones that converged put both on one side.
     """
     mu = np.asarray(mu, dtype=float)
-    lo, hi = scaled_band(margin)
-    nearer = mode_sides(mu)
+    lo, hi = scaled_band(margin, isolation)
+    nearer = mode_sides(mu, (lo, hi))
     inside = np.flatnonzero((mu > lo) & (mu < hi))
     combos = [np.zeros(len(inside), bool), np.ones(len(inside), bool)]
     if len(inside) <= MAX_COMBINED:
         combos += [np.array(c) for c in itertools.product([False, True], repeat=len(inside))]
-    out, seen = [_bounds_of(nearer, margin)], {tuple(nearer)}
+    out, seen = [_bounds_of(nearer, margin, isolation)], {tuple(nearer)}
     for c in combos:
         above = nearer.copy()
         above[inside] = c
         if tuple(above) not in seen:
             seen.add(tuple(above))
-            out.append(_bounds_of(above, margin))
+            out.append(_bounds_of(above, margin, isolation))
     return out
 
 
-def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: float) -> None:
-    """Add the mode unknowns (W, mu), their 42 equations and the per-solve side bounds of mu."""
+def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: float, isolation: float | None = None):
+    """Add the mode unknowns (W, mu), their 42 equations and the per-solve side bounds of mu (with
+    ``isolation``, the lower side at most omega / isolation); returns (mu, c): lambda_i = mu_i c."""
     Mt, Kt = scaled_pencil(model, p, margin)
     pencil_of = nlp.evaluator(ca.horzcat(Mt, Kt))
     W = type(p).sym("mode_shapes", NQ, NQ)
@@ -125,5 +134,7 @@ def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: floa
     nlp.add_variables("mode_shapes", W, -np.inf, np.inf,
                       lambda values, case: decomposition(values, case)[1].ravel(order="F"))
     nlp.add_variables("mode_eigenvalues", mu, -np.inf, np.inf, lambda values, case: decomposition(values, case)[0],
-                      bounds=lambda start: side_choices(start, margin))
+                      bounds=lambda start: side_choices(start, margin, isolation))
     nlp.add_constraints("frequency_margin", ca.vertcat(*orthonormal, *diagonal), 0.0, 0.0)
+    lo, hi = band(p[PARAMETER_INDEX["omega"]], margin)
+    return mu, (lo + hi) / 2

@@ -16,8 +16,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..analysis.foundation import foundation_expressions
 from ..analysis.harmonic import build_harmonic_function, harmonic_response
-from ..analysis.sieve import _TINY, _major_sq, build_jacobian_function, harmonic_sieve
+from ..analysis.sieve import build_jacobian_function, harmonic_sieve
 from ..model.parameters import PARAMETER_INDEX
 from ..model.separator import NQ, NX, SeparatorModel
 from ..periodic import Collocation, MultipleShooting, Transcription
@@ -55,14 +56,12 @@ class HarmonicPath:
         Xr, Xi = self._X
         nlp.add_constraints(name, (Xr[i] ** 2 + Xi[i] ** 2) / limit**2, -np.inf, 1.0)
 
-    def add_force_limit(self, nlp: NLPBuilder, limit: float) -> None:
-        """Peak of the resultant connection force K q + C dq (translations) over a period."""
-        Xr, Xi = self._X
-        _M, C, K, _f = self.model.linear(self._p)
-        w = self._p[PARAMETER_INDEX["omega"]]
-        u = (K @ Xr - w * (C @ Xi))[:3]
-        v = -(K @ Xi + w * (C @ Xr))[:3]
-        nlp.add_constraints("foundation_force", _major_sq(u, v, _TINY) / limit**2, -np.inf, 1.0)
+    def add_force_limit(self, nlp: NLPBuilder, limit: float, name: str = "foundation_force", per_force: bool = False) -> None:
+        """Peak over a period of the resultant force on the foundation (:mod:`vsopt.analysis.foundation`);
+        ``per_force``: over the exciting force m_d e omega^2 (the transmissibility)."""
+        e = foundation_expressions(self.model, self._p)
+        value = e["transmissibility"] if per_force else e["resultant"]
+        nlp.add_constraints(name, value**2 / limit**2, -np.inf, 1.0)
 
 
 def make_transcription(model: SeparatorModel, settings) -> Transcription:
@@ -158,7 +157,11 @@ class PeriodicPath:
     def add_amplitude_limit(self, nlp: NLPBuilder, i: int, limit: float, name: str) -> None:
         nlp.add_constraints(name, self._nodes[i, :] / limit, -1.0, 1.0)
 
-    def add_force_limit(self, nlp: NLPBuilder, limit: float) -> None:
+    def add_force_limit(self, nlp: NLPBuilder, limit: float, name: str = "foundation_force", per_force: bool = False) -> None:
+        """|K q + C dq| (translations) at every node of the orbit; ``per_force``: over m_d e omega^2."""
         _M, C, K, _f = self.model.linear(self._p)
         F = (K @ self._nodes[:NQ, :] + C @ self._nodes[NQ:, :])[:3, :]
-        nlp.add_constraints("foundation_force", ca.sum1(F**2) / limit**2, -np.inf, 1.0)
+        if per_force:
+            p = self._p
+            F = F / (p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] * p[PARAMETER_INDEX["omega"]] ** 2)
+        nlp.add_constraints(name, ca.sum1(F**2) / limit**2, -np.inf, 1.0)

@@ -28,6 +28,7 @@ from ..model.separator import SeparatorModel
 from .design import DesignSpace
 from .limits import limit_misses, worst_excess
 from .margin import add_frequency_margin
+from .passage import METHOD_NLP, QUANTITIES, add_passage
 from .nlp import NLPBuilder
 
 #: A bound multiplier above this (relative to the objective) marks the bound active.
@@ -93,6 +94,7 @@ class Solution:
     constraints: dict  # name -> max violation
     active: tuple  # per variable: "lower", "upper" or None, from the bound multipliers
     misses: dict | None = None  # infeasible: the limits the closest design misses (limits.limit_misses)
+    passage: dict = field(default_factory=dict)  # passage limit -> the NLP grid's largest value (passage.py)
 
     @property
     def success(self) -> bool:
@@ -182,8 +184,12 @@ class DesignProblem:
                 nlp.add_constraints("along_spread", (band[1] - band[0]) / lim.along_spread, -np.inf, 1.0)
             spread = band[1] - band[0]  # the exact (max - min) / mean at the optimum, smooth
         J = objective(per, mean, spread, obj)
+        passage = {}
         if lim.frequency_margin is not None:
-            add_frequency_margin(nlp, model, p, lim.frequency_margin)
+            mu, c = add_frequency_margin(nlp, model, p, lim.frequency_margin, lim.isolation_ratio)
+            wanted = {q: getattr(lim, q) for q in QUANTITIES if getattr(lim, q) is not None}
+            if wanted:
+                passage = {q: ca.horzcat(v, s) for q, (v, s) in add_passage(nlp, model, p, mu, c, wanted).items()}
         angle_limits = {c: lim.max_angle for c in ("psi", "theta", "phi")} if lim.max_angle is not None else {}
         for c, v in lim.amplitude.items():
             angle_limits[c] = min(v, angle_limits.get(c, np.inf))
@@ -191,6 +197,8 @@ class DesignProblem:
             path.add_amplitude_limit(nlp, COORDINATES.index(c), v, f"amplitude_{c}")
         if lim.foundation_force is not None:
             path.add_force_limit(nlp, lim.foundation_force)
+        if lim.transmissibility is not None:
+            path.add_force_limit(nlp, lim.transmissibility, "transmissibility", per_force=True)
 
         self.nlp = nlp
         x = nlp.x
@@ -214,6 +222,7 @@ class DesignProblem:
         self.solver = ca.nlpsol(f"design_{path.name}", "ipopt", self.nlp_dict, opts)
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
+        self._passage = {q: ca.Function(q, [x, P], [e]) for q, e in passage.items()}
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
 
     def start(self, case: DesignSpace | None = None) -> np.ndarray:
@@ -309,7 +318,15 @@ class DesignProblem:
             path=self.path.name, design=case, best=best, attempts=attempts, values=values,
             metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
             constraints=self.violations(g), active=self.active_bounds(best), misses=misses,
+            passage={q: self.passage_value(best, q) for q in self._passage},
         )
+
+    def passage_value(self, attempt: Attempt, quantity: str) -> dict:
+        """The NLP's passage bound at the attempt: the largest gated grid value and its speed."""
+        vs = np.array(self._passage[quantity](attempt.x, attempt.design.nlp_parameters()))
+        k = int(np.argmax(vs[:, 0]))
+        return {"value": float(vs[k, 0]), "speed_rad_s": float(vs[k, 1]), "unit": QUANTITIES[quantity],
+                "points": int(vs.shape[0]), "method": METHOD_NLP}
 
     def active_bounds(self, attempt: Attempt) -> tuple:
         """A bound is active where its multiplier is not negligible (CasADi: < 0 lower, > 0 upper)."""

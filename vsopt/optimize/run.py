@@ -9,15 +9,18 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from ..analysis.pipeline import AnalysisResult, model_variant, run_analysis
+from ..analysis.pipeline import AnalysisResult, integrator_settings, model_variant, run_analysis
+from ..analysis.transient import run_transient
 from ..analysis.sieve import surface_points
 from ..config.loader import LoadedConfig
+from ..config.schema import TransientSettings
 from ..errors import OptimizationError
 from ..model.separator import SeparatorModel
 from ..workspace import Workspace, structure_key
 from .design import DesignSpace
 from .export import optimized_config
 from .limits import METHOD, missed
+from .passage import QUANTITIES, fine_sweep
 from .paths import HarmonicPath, PeriodicPath, make_transcription
 from .problem import DesignProblem, Solution
 
@@ -129,6 +132,56 @@ def verify(final: Solution, optimized: AnalysisResult, settings) -> dict:
     }
 
 
+#: The run-down used to verify a passage limit when the config has no ramp_down transient of its own.
+DEFAULT_RUNDOWN = {"duration": 10.0, "profile": {"kind": "ramp_down", "ramp": 10.0}}
+
+
+def run_down(optimized: AnalysisResult, model: SeparatorModel):
+    """The optimized design's run-down: the config's own ramp_down transient if it has one, else DEFAULT_RUNDOWN."""
+    tr = optimized.transient
+    cfg = optimized.loaded.config.transient
+    if tr is not None and cfg.profile is not None and cfg.profile.kind == "ramp_down":
+        return tr, cfg.duration
+    settings = TransientSettings.model_validate(DEFAULT_RUNDOWN)
+    points = surface_points(optimized.params, optimized.loaded.config.sieve.grid, optimized.loaded.config.sieve.points)
+    rep = run_transient(model, optimized.params, settings, integrator_settings(optimized.loaded),
+                        optimized.loaded.config.simulation.output_step, points,
+                        optimized.modal.natural_frequencies_hz, optimized.foundation)
+    return rep, settings.duration
+
+
+def passage_check(final: Solution, optimized: AnalysisResult, model: SeparatorModel, limits) -> dict:
+    """Each passage limit three ways: the NLP's grid bound, a fine harmonic sweep, and a simulated run-down.
+
+    The run-down approaches the steady envelope from below (slow ramps rise towards it, never above), so
+    the check passes when the simulated peak is within the limit (to the verification's along_rtol).
+    """
+    out = {}
+    rep = None
+    for q in QUANTITIES:
+        limit = getattr(limits, q)
+        if limit is None:
+            continue
+        if rep is None:
+            rep, duration = run_down(optimized, model)
+        p = optimized.params
+        if q == "passage_force":
+            peak = rep.peak_foundation_force
+        else:
+            n = np.array([np.sin(p.beta), np.cos(p.beta), 0.0])
+            peak = float(np.abs(rep.run.q[:, :3] @ n).max())
+        sweep = fine_sweep(model, p, q, optimized.modal.natural_frequencies_hz)
+        out[q] = {
+            "limit": float(limit), "unit": QUANTITIES[q],
+            "nlp": final.passage.get(q),
+            "fine_sweep": sweep,
+            "run_down": {"peak": float(peak), "duration_s": float(duration), "profile": rep.run.profile,
+                         "method": "time simulation of a run-down from the steady orbit, shaft angle as a state"},
+            "run_down_over_sweep": float(peak / sweep["value"]) if sweep["value"] > 0 else None,
+        }
+    return out
+
+
 def paths_difference(a: Solution, b: Solution) -> dict:
     """How far two optima (e.g. harmonic and periodic) lie apart."""
     za, zb = a.design.to_scaled(a.values), b.design.to_scaled(b.values)
@@ -201,6 +254,13 @@ def run_optimization(
     opt_loaded = optimized_config(loaded, final.design_dict(), final.parameters())
     optimized = run_analysis(opt_loaded, model=model)
     verification = verify(final, optimized, opt)
+    passage = passage_check(final, optimized, model, opt.limits)
+    if passage:
+        tol = opt.verification.along_rtol
+        for v in passage.values():
+            v["passed"] = bool(v["run_down"]["peak"] <= v["limit"] * (1 + tol))
+        verification["passage"] = passage
+        verification["passed"] = bool(verification["passed"] and all(v["passed"] for v in passage.values()))
     seconds["verification"] = time.perf_counter() - t
     return OptimizationResult(
         loaded=loaded, design=design, baseline=base, solutions=solutions, final=final,

@@ -1,0 +1,155 @@
+"""The passage through resonance as an NLP limit: the steady response at the speeds below the drive.
+
+A slow start or stop approaches, at every speed Omega it passes, the steady response to the
+unbalance force m_d e Omega^2 (the run-down test of tests/test_transient.py: the peak rises towards
+the steady resonance peak as the ramp slows, never above). The limit bounds that envelope,
+sup over 0 < Omega <= omega of the steady amplitude, by its values on a grid of speeds:
+
+* around every natural frequency omega_i = sqrt(mu_i c) (the frequency margin's mode unknowns,
+  :mod:`vsopt.optimize.margin`), Omega = omega_i r_k with r_k = 1 + R s_k^3, s_k evenly in [-1, 1]:
+  the points crowd near the resonance, where the peak is (for a single mass the displacement's at
+  r = 1 / sqrt(1 - 2 zeta^2), the transmitted force's just below 1), and follow it as the design moves;
+* an even background grid over (0, omega], which holds the drive itself: the sup includes speeds
+  arbitrarily close to the operating one.
+
+Speeds above the drive do not count: each point's squared value is multiplied by the smooth gate
+(1 - tanh((Omega / omega - 1) / GATE_WIDTH)) / 2, 1 to 1e-8 below 0.95 omega (where the margin puts
+every resonance below the drive) and 0 to 1e-8 above 1.05 omega. The grid gives a lower bound of
+the sup: between points the response may rise by about (h / zeta)^2 / 8 relative, h the local spacing
+of r, which is why the report adds a fine sweep (:func:`fine_sweep`) and the verification a
+simulated run-down.
+
+Two quantities, each a limit of ``optimize.limits``: ``passage_amplitude`` (the peak over a period of
+O1's displacement along the excitation direction n, |n . X_xyz|) and ``passage_force`` (the peak
+over a period of the resultant force on the foundation, :func:`vsopt.analysis.foundation.foundation_expressions`).
+"""
+
+from __future__ import annotations
+
+import casadi as ca
+import numpy as np
+
+from ..analysis.foundation import build_foundation_function, ellipse_peak_sq
+from ..analysis.harmonic import build_harmonic_function
+from ..analysis.modal import modal_analysis
+from ..analysis.sieve import excitation_direction
+from ..model.parameters import PARAMETER_INDEX, Parameters
+from ..model.separator import NQ, SeparatorModel
+from .nlp import NLPBuilder
+
+#: Offsets r = Omega / omega_i around each natural frequency: dense where the peaks lie (0.97-1.05 for
+#: damping ratios up to 0.2), a few further out; and the background points up to the drive.
+MODE_OFFSETS = np.concatenate([[0.85, 0.93], np.linspace(0.97, 1.05, 9), [1.1]])
+BACKGROUND_POINTS = 8
+GATE_WIDTH = 0.005
+
+QUANTITIES = {"passage_amplitude": "m", "passage_force": "N"}
+
+METHOD_NLP = (f"harmonic solution (unknowns of the NLP) on {len(MODE_OFFSETS)} speeds around each natural frequency "
+              f"(r = Omega / omega_i in {MODE_OFFSETS[0]}-{MODE_OFFSETS[-1]}, spacing 0.01 in 0.97-1.05) and "
+              f"{BACKGROUND_POINTS} evenly up to the drive")
+METHOD_SWEEP = "harmonic solution on a fine sweep of speeds below the drive (refined at the natural frequencies)"
+
+
+def grid_speeds(mu, c, omega):
+    """The NLP's speeds: around each omega_i = sqrt(mu_i c), then evenly over (0, omega] (symbolic or numeric)."""
+    wi = ca.sqrt(ca.fmax(mu, 0.0) * c + 1e-12)
+    parts = [wi[i] * ca.DM(MODE_OFFSETS) for i in range(mu.shape[0])]
+    parts.append(omega * ca.DM(np.arange(1, BACKGROUND_POINTS + 1) / BACKGROUND_POINTS))
+    return ca.vertcat(*parts)
+
+
+def gate(speeds, omega):
+    """Smooth 1 below the drive, 0 above (module docstring)."""
+    return 0.5 * (1 - ca.tanh((speeds / omega - 1) / GATE_WIDTH))
+
+
+def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict) -> dict:
+    """The steady responses on the grid as NLP unknowns and the passage limits on them.
+
+    Each speed's complex amplitude X_k = Y_k ref (ref = m_d e / M, the amplitude far above every
+    resonance) is a block of 12 unknowns with the 12 linear equations (K - W^2 M + i W C) X = -i f(W),
+    f(W) = f (W / omega)^2 (the unbalance force m_d e W^2), divided by m_d e omega^2: sparse and bilinear,
+    where closed-form solves at every speed made the exact Hessian 25x costlier to build (measured).
+    ``limits``: {quantity: limit}. Returns {quantity: (values (n,), speeds (n,))} for the report.
+    """
+    M, C, K, f = model.linear(p)
+    w = p[PARAMETER_INDEX["omega"]]
+    F = p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] * w**2
+    ref = p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] / p[PARAMETER_INDEX["M"]]
+    W = grid_speeds(mu, c, w)
+    n = W.shape[0]
+    Y = type(p).sym("passage_response", 2 * NQ, n)
+    speeds_of = nlp.evaluator(W)
+
+    def guess(values, case):
+        params = case.parameters(case.from_scaled(values["design"]))
+        s = np.array(speeds_of(values, case)).ravel()
+        P = np.tile(params.vector()[:, None], (1, n))
+        P[PARAMETER_INDEX["omega"], :] = s
+        Xr, Xi = (np.array(o) for o in build_harmonic_function(model).map(n)(P))
+        return (np.vstack([Xr, Xi]) / (params.m_d * params.e / params.M)).ravel(order="F")
+
+    nlp.add_variables("passage_response", Y, -np.inf, np.inf, guess)
+    eqs, gr, gi = [], [], []
+    for k in range(n):
+        Xr, Xi = Y[:NQ, k] * ref, Y[NQ:, k] * ref
+        A, B = K - W[k] ** 2 * M, W[k] * C
+        fk = f * (W[k] / w) ** 2
+        eqs.append(ca.vertcat(A @ Xr - B @ Xi, B @ Xr + A @ Xi + fk) / F)
+        gr.append(Xr)
+        gi.append(Xi)
+    nlp.add_constraints("passage_response", ca.vertcat(*eqs), 0.0, 0.0)
+    g = gate(W, w)
+    out = {}
+    for q, limit in limits.items():
+        vals = []
+        for k in range(n):
+            Xr, Xi = gr[k], gi[k]
+            if q == "passage_force":
+                # the resultant on the foundation by the momentum balance G = -i f + W^2 M X (translations),
+                # the identity tests/test_foundation.py checks against the support forces to 1e-12
+                Gr, Gi = (W[k] ** 2 * (M @ Xr))[:3], (W[k] ** 2 * (M @ Xi) - f * (W[k] / w) ** 2)[:3]
+                vals.append(ellipse_peak_sq(Gr, -Gi))
+            else:
+                dirn = excitation_direction(p[PARAMETER_INDEX["beta"]])
+                vals.append(ca.dot(dirn, Xr[:3]) ** 2 + ca.dot(dirn, Xi[:3]) ** 2)
+        v = g * ca.vertcat(*vals)
+        nlp.add_constraints(q, v / limit**2, -np.inf, 1.0)
+        out[q] = (ca.sqrt(ca.fmax(v, 0.0)), W)
+    return out
+
+
+def sweep_speeds(params: Parameters, natural_hz, points: int = 4000) -> np.ndarray:
+    """Speeds in (0, omega]: an even grid and, around every natural frequency below 1.25 omega, a dense one."""
+    w = params.omega
+    grids = [np.linspace(w / points, w, points)]
+    for f in natural_hz:
+        wi = 2 * np.pi * f
+        if wi < 1.25 * w:
+            grids.append(wi * np.linspace(0.8, 1.2, 4001))
+    s = np.concatenate(grids)
+    return np.unique(s[(s > 0) & (s <= w)])
+
+
+def steady_values(model: SeparatorModel, params: Parameters, speeds: np.ndarray, quantity: str) -> np.ndarray:
+    """The quantity's steady peak at each speed (numeric, mapped Functions of the analysis)."""
+    P = np.tile(params.vector()[:, None], (1, len(speeds)))
+    P[PARAMETER_INDEX["omega"], :] = speeds
+    if quantity == "passage_force":
+        fn = build_foundation_function(model).map(len(speeds))
+        return np.array(fn(P)[8]).ravel()
+    Xr, Xi = (np.array(o) for o in build_harmonic_function(model).map(len(speeds))(P))
+    n = np.array([np.sin(params.beta), np.cos(params.beta), 0.0])
+    return np.hypot(n @ Xr[:3], n @ Xi[:3])
+
+
+def fine_sweep(model: SeparatorModel, params: Parameters, quantity: str, natural_hz=None) -> dict:
+    """The second method: the largest steady value below the drive on a fine sweep, with its speed."""
+    if natural_hz is None:
+        natural_hz = modal_analysis(model, params).natural_frequencies_hz
+    speeds = sweep_speeds(params, natural_hz)
+    vals = steady_values(model, params, speeds, quantity)
+    k = int(np.argmax(vals))
+    return {"value": float(vals[k]), "speed_rad_s": float(speeds[k]), "unit": QUANTITIES[quantity],
+            "points": int(len(speeds)), "method": METHOD_SWEEP}
