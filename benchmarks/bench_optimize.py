@@ -126,7 +126,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--skip-ivp", action="store_true", help="skip the (slow) SLSQP over solve_ivp")
     args = ap.parse_args()
-    data = read_yaml((ROOT / "configs" / "optimize.yaml").read_text(), "optimize.yaml")
+    data = read_yaml((ROOT / "configs" / "optimize_amplitude.yaml").read_text(), "optimize.yaml")
     data["optimize"]["solver"]["multistart"] = 0  # one start, as the scipy runs
     loaded = LoadedConfig(validate(data, "optimize.yaml"), "bench", "optimize.yaml", yaml.safe_dump(data))
     model = build_model(loaded)

@@ -46,7 +46,7 @@ from vsopt.optimize.run import margin_check, problem_for
 from vsopt.workspace import Workspace
 
 ROOT = Path(__file__).resolve().parents[1]
-BASE = ROOT / "configs" / "optimize.yaml"
+BASE = ROOT / "configs" / "optimize_amplitude.yaml"
 #: Variables whose bounds are shrunk and shifted in log scale (positive, spanning 16x).
 LOG_SCALE = ("ky", "kz", "ky5", "kz5")
 OUTCOMES = ("converged", "infeasible", "iteration limit", "other failure", "wrong")

@@ -38,7 +38,7 @@ ROOT = Path(__file__).resolve().parents[1]
 def main():
     from SALib.sample import sobol as sobol_sample
 
-    loaded = load_config(ROOT / "configs" / "optimize.yaml")
+    loaded = load_config(ROOT / "configs" / "optimize_amplitude.yaml")
     params = loaded.parameters()
     model = build_model(loaded)
     points = surface_points(params, (5, 5))

@@ -1,6 +1,8 @@
-# Design study on the paper's separator (issue 3): tune beta, the leaf springs' y and z
-# stiffnesses, the coupling's y and z stiffnesses and its height z5 for straight, equal
-# sieve motion along the excitation direction, clear of resonance.
+# The design problem an engineer would accept (issue 12, section 5): tune beta, the leaf springs'
+# y and z stiffnesses, the coupling's y and z stiffnesses and its height z5 for the straightest,
+# most uniform sieve motion the machine's life allows: no worse than the paper's design on the
+# force on the foundation, the isolation ratio and the passage through resonance, at no less than
+# its along amplitude. configs/optimize_amplitude.yaml is the pure-amplitude problem.
 # Numbers are SI; strings may carry units ("235 mm", "30 deg", "1000 rpm").
 name: optimize
 
@@ -51,6 +53,12 @@ simulation:
 sieve:
   grid: [5, 5]                # over the rectangle of the leaf-spring attachment points
 
+transient:                    # the run-down that verifies the passage limits (and is reported)
+  duration: 10 s
+  profile:
+    kind: ramp_down             # from the steady orbit at drive.omega to rest
+    ramp: 10 s
+
 frequency_response:
   f_min: 0.5 Hz
   f_max: 80 Hz
@@ -65,16 +73,22 @@ optimize:
     z5:  {lower: -400 mm, upper: -250 mm}
     beta: {lower: 0 deg, upper: 90 deg}
   objective:                  # minimize -along_mean / along_reference (+ optional weighted terms)
-    along_reference: 1 mm
-    transverse_weight: 0
+    along_reference: 1 m        # the amplitude only breaks ties: it is held by limits.along_mean
+    transverse_weight: 1        # mean squared transverse ratio ...
     ellipticity_weight: 0
-    spread_weight: 0
+    spread_weight: 1            # ... plus the squared spread: rectilinear and uniform
   limits:
-    transverse_ratio: 0.05    # at every sieve point
-    ellipticity: 0.05
-    along_spread: 0.10        # (max - min) / mean over the surface
+    transverse_ratio: 0.106   # at every sieve point; caps at the paper design's 0.106 and 0.206 (the objective
+    ellipticity: 0.05         # then lowers them: 0.05 and 0.10 cannot be met together with the limits below)
+    along_spread: 0.206       # (max - min) / mean over the surface
     frequency_margin: 0.20    # every natural frequency >= 20 % away from the drive
     max_angle: 5 deg          # |psi|, |theta|, |phi|: small-angle assumption
+    # the paper's design (configs/baseline.yaml) as the bar, each figure from vsopt's analysis of it:
+    along_mean: 1.3036 mm     # mean along amplitude (harmonic)
+    foundation_force: 61.86 N # peak resultant force on the foundation at the drive (harmonic)
+    isolation_ratio: 5.04     # f_drive / f_n for every mode below the drive (eigen-analysis: 5.0405)
+    passage_force: 141.4 N    # steady force on the foundation at any speed below the drive (fine sweep: 141.41 N)
+    passage_amplitude: 4.707 mm  # steady amplitude of O1 along the excitation below the drive (fine sweep: 4.7069 mm)
   path: harmonic+periodic     # or harmonic, or periodic
   periodic:
     transcription: collocation   # or shooting

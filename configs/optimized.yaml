@@ -1,4 +1,4 @@
-# The optimized design of configs/optimize.yaml (from results/optimize/optimized.yaml; the tests
+# The optimized design of configs/optimize_amplitude.yaml (from results/optimize_amplitude/optimized.yaml; the tests
 # check that it is still the optimizer's result). Base of configs/studies/tolerance.yaml.
 name: optimized
 model:

@@ -46,7 +46,7 @@ def baseline_result(baseline):
     return run_analysis(baseline)
 
 
-OPTIMIZE = ROOT / "configs" / "optimize.yaml"
+OPTIMIZE = ROOT / "configs" / "optimize_amplitude.yaml"
 
 
 def write_config(folder: Path, name: str, base: Path = OPTIMIZE, **sections) -> Path:

@@ -1,8 +1,8 @@
 # How the best reachable rectilinearity and amplitude depend on the separator's position:
-# configs/optimize.yaml optimized with beta fixed at 0, 10, ..., 90 deg, the other
+# configs/optimize_amplitude.yaml optimized with beta fixed at 0, 10, ..., 90 deg, the other
 # design variables (ky, kz, ky5, kz5, z5) free.
 name: beta_sweep
-base: ../optimize.yaml
+base: ../optimize_amplitude.yaml
 overrides:
   optimize.variables.beta: null       # beta is no longer a design variable ...
 grid:

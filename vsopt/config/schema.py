@@ -369,6 +369,7 @@ class Limits(Strict):
     ellipticity: Optional[_quantity("1", positive=True)] = Field(0.05, description="max minor/major semi-axis at every point")
     along_spread: Optional[_quantity("1", positive=True)] = Field(0.10, description="max (max - min)/mean of the along amplitude")
     along_min: Optional[PositiveLength] = Field(None, description="min along amplitude at every point, m")
+    along_mean: Optional[PositiveLength] = Field(None, description="min mean along amplitude over the surface, m")
     frequency_margin: Optional[Annotated[float, Field(gt=0, lt=1)]] = Field(
         0.20, description="every natural frequency at least this fraction away from the excitation frequency"
     )

@@ -54,6 +54,8 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
             out[name] = _entry(agg[key], limit, True, "1")
     if limits.along_min is not None:
         out["along_min"] = _entry(float(np.min(sieve.along)), limits.along_min, False, "m")
+    if limits.along_mean is not None:
+        out["along_mean"] = _entry(agg["along_mean"], limits.along_mean, False, "m")
     if limits.frequency_margin is not None:
         f = np.asarray(modal_analysis(model, params).natural_frequencies_hz)
         fe = params.omega / (2 * np.pi)

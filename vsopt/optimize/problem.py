@@ -175,6 +175,8 @@ class DesignProblem:
             nlp.add_constraints("ellipticity", per["ellipticity_sq"] / lim.ellipticity**2, -np.inf, 1.0)
         if lim.along_min is not None:
             nlp.add_constraints("along_min", per["along"] / lim.along_min, 1.0, np.inf)
+        if lim.along_mean is not None:
+            nlp.add_constraints("along_mean", mean / lim.along_mean, 1.0, np.inf)
         if lim.along_spread is not None or obj.spread_weight:
             band = path.symbol.sym("spread_band", 2)  # lo, hi of along_i / mean
             ratio = per["along"] / mean
