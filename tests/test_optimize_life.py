@@ -156,3 +156,19 @@ def test_default_problem_converges_and_meets_every_limit(tmp_path):
     for q, v in res.verification["passage"].items():
         assert v["run_down"]["peak"] <= v["fine_sweep"]["value"], (q, v)
         assert v["nlp"]["value"] <= v["fine_sweep"]["value"] * (1 + 1e-9)
+
+
+def test_periodic_refinement_keeps_the_foundation_force_limit(tmp_path):
+    """The periodic path bounds the first harmonic's peak, as the analysis reports it (not the nodes' largest value,
+    which sampled the peak low and let the refined design exceed the limit by 0.2 %)."""
+    data = yaml.safe_load((ROOT / "configs" / "optimize_amplitude.yaml").read_text())
+    data["optimize"]["limits"]["foundation_force"] = 100.0
+    data["optimize"]["solver"]["multistart"] = 0
+    data["optimize"]["path"] = "harmonic+periodic"
+    path = tmp_path / "ffp.yaml"
+    path.write_text(yaml.safe_dump(data))
+    loaded = load_config(path)
+    res = run_optimization(loaded, baseline=False)
+    assert res.status == "optimal" and res.verified
+    F = res.optimized.foundation.resultant  # the analysis of the exported design (harmonic)
+    assert F == pytest.approx(100.0, rel=ACTIVE_RTOL), f"refined design's force on the foundation {F} N"

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..analysis.foundation import foundation_expressions
+from ..analysis.foundation import ellipse_peak_sq, foundation_expressions
 from ..analysis.harmonic import build_harmonic_function, harmonic_response
 from ..analysis.sieve import build_jacobian_function, harmonic_sieve
 from ..model.parameters import PARAMETER_INDEX
@@ -135,6 +135,7 @@ class PeriodicPath:
         nlp.add_variables("orbit_harmonics", H, -np.inf, np.inf, lambda values, case: h_of(values, case).ravel(order="F"))
         nlp.add_constraints("orbit_harmonics", H - ca.horzcat(X[:NQ, :] @ cos, X[:NQ, :] @ sin) / qscale, 0.0, 0.0)
         qa, qb = H[:, 0] * qscale, H[:, 1] * qscale
+        self._harmonics = (qa, qb)
         if self.linear_displacement:
             # small-angle kinematics: d = S q exactly, so d's first harmonic is S (qa, qb)
             S = [self.jacobian(ca.DM.zeros(self.model.linear.size1_in(0)), ca.DM(r)) for r in self.points]
@@ -158,10 +159,18 @@ class PeriodicPath:
         nlp.add_constraints(name, self._nodes[i, :] / limit, -1.0, 1.0)
 
     def add_force_limit(self, nlp: NLPBuilder, limit: float, name: str = "foundation_force", per_force: bool = False) -> None:
-        """|K q + C dq| (translations) at every node of the orbit; ``per_force``: over m_d e omega^2."""
-        _M, C, K, _f = self.model.linear(self._p)
-        F = (K @ self._nodes[:NQ, :] + C @ self._nodes[NQ:, :])[:3, :]
+        """Peak over a period of the first harmonic of K q + C dq (translations) on the orbit, the quantity
+        the analysis reports (:mod:`vsopt.analysis.foundation`); ``per_force``: over m_d e omega^2.
+
+        Not the largest value at the orbit's nodes: 24 nodes sample the peak of a near-sinusoid 0.9 % low,
+        which let the refined optimum exceed a foundation-force limit by 0.2 % (measured).
+        """
+        p = self._p
+        _M, C, K, _f = self.model.linear(p)
+        w = p[PARAMETER_INDEX["omega"]]
+        qa, qb = self._harmonics  # q = qa cos(wt) + qb sin(wt), dq = w (qb cos - qa sin)
+        u, v = (K @ qa + w * (C @ qb))[:3], (K @ qb - w * (C @ qa))[:3]
+        peak_sq = ellipse_peak_sq(u, v)
         if per_force:
-            p = self._p
-            F = F / (p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] * p[PARAMETER_INDEX["omega"]] ** 2)
-        nlp.add_constraints(name, ca.sum1(F**2) / limit**2, -np.inf, 1.0)
+            peak_sq = peak_sq / (p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] * w**2) ** 2
+        nlp.add_constraints(name, peak_sq / limit**2, -np.inf, 1.0)

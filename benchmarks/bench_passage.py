@@ -1,0 +1,71 @@
+"""Benchmark: the optimization of configs/optimize.yaml with its passage limits against the same problem without.
+
+Both on the harmonic path from the config's start (no multi-start), in one run: the NLP build once
+each, the solve best of ``--repeat``. The aim (issue 12): with the passage bound at most 2x slower.
+
+    python benchmarks/bench_passage.py [--repeat 3]
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import tempfile
+import time
+from pathlib import Path
+
+import yaml
+
+from vsopt.analysis.pipeline import build_model
+from vsopt.analysis.sieve import surface_points
+from vsopt.config.loader import load_config
+from vsopt.optimize.design import DesignSpace
+from vsopt.optimize.paths import HarmonicPath
+from vsopt.optimize.problem import DesignProblem
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def problem_of(data: dict, folder: Path, name: str):
+    path = folder / f"{name}.yaml"
+    path.write_text(yaml.safe_dump({**data, "name": name}))
+    loaded = load_config(path)
+    params = loaded.parameters()
+    model = build_model(loaded)
+    design = DesignSpace.from_config(loaded.config.optimize, params)
+    points = surface_points(params, loaded.config.sieve.grid, loaded.config.sieve.points)
+    t = time.perf_counter()
+    problem = DesignProblem(model, design, loaded.config.optimize, HarmonicPath(model, points))
+    return problem, time.perf_counter() - t
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--repeat", type=int, default=3)
+    args = ap.parse_args()
+    print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} ({os.cpu_count()} cores)")
+    data = yaml.safe_load((ROOT / "configs" / "optimize.yaml").read_text())
+    data["optimize"]["path"] = "harmonic"
+    without = copy.deepcopy(data)
+    without["optimize"]["limits"].update(passage_force=None, passage_amplitude=None)
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for label, d in (("with the passage limits", data), ("without", without)):
+            problem, build = problem_of(d, Path(tmp), "bench_passage")
+            best, a = float("inf"), None
+            for _ in range(args.repeat):
+                t = time.perf_counter()
+                a = problem.solve(problem.start())
+                best = min(best, time.perf_counter() - t)
+            rows.append((label, build, best, a))
+    print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    print(f"{'':26s} {'build':>9s} {'solve':>9s} {'build+solve':>12s} {'iterations':>10s}  status, objective")
+    for label, build, solve, a in rows:
+        print(f"{label:26s} {build:8.2f}s {solve:8.2f}s {build + solve:11.2f}s {a.iterations:10d}  {a.status}, {a.objective:.7f}")
+    (_, b1, s1, _), (_, b0, s0, _) = rows
+    print(f"ratio with/without: solve {s1 / s0:.2f}x, build+solve {(b1 + s1) / (b0 + s0):.2f}x (aim: at most 2x)")
+
+
+if __name__ == "__main__":
+    main()
