@@ -1,9 +1,10 @@
 """Benchmark: the optimization of configs/optimize.yaml with its passage limits against the same problem without.
 
-Both on the harmonic path from the config's start (no multi-start), in one run: the NLP build once
-each, the solve best of ``--repeat``. The aim (issue 12): with the passage bound at most 2x slower.
+Both on the harmonic path with the config's multi-start (its start and 4 samples; the config's own start
+ends infeasible in both problems, the samples converge), in one run: the NLP build once each, the
+multi-start best of ``--repeat``. The aim (issue 12): with the passage bound at most 2x slower.
 
-    python benchmarks/bench_passage.py [--repeat 3]
+    python benchmarks/bench_passage.py [--repeat 1]
 """
 
 from __future__ import annotations
@@ -42,7 +43,7 @@ def problem_of(data: dict, folder: Path, name: str):
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args()
     print(f"load average before: {' '.join(f'{v:.2f}' for v in os.getloadavg())} ({os.cpu_count()} cores)")
     data = yaml.safe_load((ROOT / "configs" / "optimize.yaml").read_text())
@@ -56,14 +57,15 @@ def main() -> None:
             best, a = float("inf"), None
             for _ in range(args.repeat):
                 t = time.perf_counter()
-                a = problem.solve(problem.start())
+                sol = problem.run()
                 best = min(best, time.perf_counter() - t)
-            rows.append((label, build, best, a))
+            iters = sum(x.iterations for x in sol.attempts)
+            rows.append((label, build, best, sol.best, iters, len(sol.attempts)))
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    print(f"{'':26s} {'build':>9s} {'solve':>9s} {'build+solve':>12s} {'iterations':>10s}  status, objective")
-    for label, build, solve, a in rows:
-        print(f"{label:26s} {build:8.2f}s {solve:8.2f}s {build + solve:11.2f}s {a.iterations:10d}  {a.status}, {a.objective:.7f}")
-    (_, b1, s1, _), (_, b0, s0, _) = rows
+    print(f"{'':26s} {'build':>9s} {'solve':>9s} {'build+solve':>12s} {'iterations':>10s}  starts, best status, objective")
+    for label, build, solve, a, iters, n in rows:
+        print(f"{label:26s} {build:8.2f}s {solve:8.2f}s {build + solve:11.2f}s {iters:10d}  {n}, {a.status}, {a.objective:.7f}")
+    (_, b1, s1, *_), (_, b0, s0, *_) = rows
     print(f"ratio with/without: solve {s1 / s0:.2f}x, build+solve {(b1 + s1) / (b0 + s0):.2f}x (aim: at most 2x)")
 
 
