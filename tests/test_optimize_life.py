@@ -13,6 +13,7 @@ to its complementarity, mu <= tol, i.e. within about 1e-6 relative of its bound
 import numpy as np
 import pytest
 import yaml
+from conftest import ROOT, write_config
 from scipy.optimize import minimize_scalar
 
 from vsopt.analysis.foundation import foundation_harmonic
@@ -26,8 +27,6 @@ from vsopt.optimize.passage import MODE_OFFSETS, fine_sweep
 from vsopt.optimize.paths import HarmonicPath
 from vsopt.optimize.problem import DesignProblem
 from vsopt.optimize.run import run_optimization
-
-from conftest import ROOT, write_config
 
 ACTIVE_RTOL = 1e-5
 
@@ -61,7 +60,7 @@ def _solve(problem):
 def test_isolation_ratio_binds_and_matches_the_eigen_analysis(tmp_path):
     # the amplitude optimum has f_drive / f1 = 2.52: a minimum of 4 binds
     problem, model, _ = _problem(tmp_path, "iso", {"isolation_ratio": 4.0})
-    sol, p = _solve(problem)
+    _, p = _solve(problem)
     f = modal_analysis(model, p).natural_frequencies_hz
     below = [fn for fn in f if fn < p.omega / (2 * np.pi)]
     ratio = p.omega / (2 * np.pi) / min(below)
@@ -75,7 +74,7 @@ def test_transmissibility_and_foundation_force_bind_and_match_the_support_forces
     _, p = _solve(problem)
     assert foundation_harmonic(model, p).transmissibility == pytest.approx(0.1, rel=ACTIVE_RTOL)
     problem, model, loaded = _problem(tmp_path, "ff", {"foundation_force": 100.0})
-    sol, p = _solve(problem)
+    _, p = _solve(problem)
     F = foundation_harmonic(model, p)
     assert F.resultant == pytest.approx(100.0, rel=ACTIVE_RTOL)
     m = limit_misses(model, p, problem.path.points, loaded.config.optimize.limits)

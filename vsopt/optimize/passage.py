@@ -6,22 +6,23 @@ the steady resonance peak as the ramp slows, never above). The limit bounds that
 sup over 0 < Omega <= omega of the steady amplitude, by its values on a grid of speeds:
 
 * around every natural frequency omega_i = sqrt(mu_i c) (the frequency margin's mode unknowns,
-  :mod:`vsopt.optimize.margin`), Omega = omega_i r_k with r_k = 1 + R s_k^3, s_k evenly in [-1, 1]:
-  the points crowd near the resonance, where the peak is (for a single mass the displacement's at
-  r = 1 / sqrt(1 - 2 zeta^2), the transmitted force's just below 1), and follow it as the design moves;
-* an even background grid over (0, omega], which holds the drive itself: the sup includes speeds
-  arbitrarily close to the operating one.
+  :mod:`vsopt.optimize.margin`), Omega = omega_i r_k, r_k in :data:`MODE_OFFSETS` (dense, 0.01 apart,
+  in 0.97-1.05, where the peaks lie: for a single mass the displacement's at r = 1 / sqrt(1 - 2 zeta^2),
+  the transmitted force's near 1), so the points follow the resonances as the design moves;
+* an even background grid over (0, omega] (its last point the drive itself, where the gate below is
+  1/2: the operating response enters with 0.71 of its amplitude; the points at 7/8 omega and below in full).
 
 Speeds above the drive do not count: each point's squared value is multiplied by the smooth gate
 (1 - tanh((Omega / omega - 1) / GATE_WIDTH)) / 2, 1 to 1e-8 below 0.95 omega (where the margin puts
-every resonance below the drive) and 0 to 1e-8 above 1.05 omega. The grid gives a lower bound of
-the sup: between points the response may rise by about (h / zeta)^2 / 8 relative, h the local spacing
-of r, which is why the report adds a fine sweep (:func:`fine_sweep`) and the verification a
-simulated run-down.
+a mode below the drive) and 0 to 1e-8 above 1.05 omega. The grid gives a lower bound of the sup:
+between points the response may rise by up to about (h / 2 zeta)^2 / 2 relative, h the local spacing of
+r (tests/test_optimize_life.py checks this bound against the single-mass closed form), which is why
+the report adds a fine sweep (:func:`fine_sweep`) and the verification a simulated run-down.
 
 Two quantities, each a limit of ``optimize.limits``: ``passage_amplitude`` (the peak over a period of
 O1's displacement along the excitation direction n, |n . X_xyz|) and ``passage_force`` (the peak
-over a period of the resultant force on the foundation, :func:`vsopt.analysis.foundation.foundation_expressions`).
+over a period of the resultant force on the foundation, by the momentum balance -i f + Omega^2 M X of
+:mod:`vsopt.analysis.foundation`; the fine sweep evaluates the support forces themselves).
 """
 
 from __future__ import annotations
@@ -152,4 +153,4 @@ def fine_sweep(model: SeparatorModel, params: Parameters, quantity: str, natural
     vals = steady_values(model, params, speeds, quantity)
     k = int(np.argmax(vals))
     return {"value": float(vals[k]), "speed_rad_s": float(speeds[k]), "unit": QUANTITIES[quantity],
-            "points": int(len(speeds)), "method": METHOD_SWEEP}
+            "points": len(speeds), "method": METHOD_SWEEP}
