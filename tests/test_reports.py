@@ -298,3 +298,25 @@ def test_resonance_margin_warning_follows_the_drive(tmp_path, models):
     assert "## Warnings" in report
     s, report = _analyse(tmp_path, models, "clear", free=None, forced=None, drive={"omega": "10 Hz"})
     assert not s["warnings"] and "## Warnings" not in report
+
+
+def test_no_axis_shows_an_offset(tmp_path):
+    """Issue 9: a study plot of a value held at 3.45 % in every case (with rounding noise) showed
+    matplotlib's offset notation, as if it varied; every saved figure reads its ticks as values."""
+    import matplotlib.pyplot as plt
+
+    from vsopt.report.figures import save_figure
+
+    def offset_shown(fig):
+        fig.canvas.draw()
+        return [ax.yaxis.get_offset_text().get_text() for ax in fig.axes]
+
+    values = 3.45 + 1e-9 * np.arange(10)
+    fig, ax = plt.subplots()
+    ax.plot(np.arange(10), values)
+    assert offset_shown(fig) != [""], "matplotlib's default shows an offset here (the test's premise)"
+    plt.close(fig)
+    fig, ax = plt.subplots()
+    ax.plot(np.arange(10), values)
+    save_figure(fig, tmp_path / "constant.png")
+    assert offset_shown(fig) == [""]

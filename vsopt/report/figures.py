@@ -21,8 +21,22 @@ from .units import DISPLAY_UNIT, SCALE, SYMBOL  # noqa: E402
 LABELS = {c: f"{SYMBOL[c]} [{DISPLAY_UNIT[c]}]" for c in COORDINATES}
 
 
+def no_offsets(fig) -> None:
+    """Turn off matplotlib's offset notation on every axis: a person reads each tick as a value, and an
+    offset makes a constant (e.g. 3.45 % in every case of a study) look as if it varied."""
+    from matplotlib.ticker import ScalarFormatter
+
+    for ax in fig.axes:
+        for axis in (ax.xaxis, ax.yaxis):
+            formatter = axis.get_major_formatter()
+            if isinstance(formatter, ScalarFormatter):
+                formatter.set_useOffset(False)
+
+
 def save_figure(fig, path: Path) -> str:
-    """Save as PNG (written whole or not at all, for folders that are not swapped in atomically)."""
+    """Save as PNG (written whole or not at all, for folders that are not swapped in atomically), with no
+    offset notation on any axis (:func:`no_offsets`)."""
+    no_offsets(fig)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, dpi=110, format="png")
