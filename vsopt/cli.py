@@ -9,38 +9,90 @@ from pathlib import Path
 from .errors import VsoptError
 
 
+EXAMPLES = """\
+examples:
+  vsopt init my_separator.yaml                 a commented starter config (--from baseline|optimize|study)
+  vsopt check my_separator.yaml                validate; print the resolved config (SI with units, defaults)
+  vsopt run configs/baseline.yaml              the paper's study -> results/baseline/
+  vsopt run configs/baseline.yaml --set parameters.beta="45 deg" -o results/beta45
+  vsopt run configs/optimize.yaml              optimize the design, verify it by simulation
+  vsopt study configs/studies/beta_sweep.yaml  many cases (process pool; --scheduler for Dask)
+  vsopt sensitivity configs/optimize.yaml      local, global and optimum sensitivities
+  vsopt schema > vsopt-config.schema.json      JSON Schema of a config, for editors
+
+exit codes:
+  0    ok
+  1    a failed computation: a solver or integration failure, an infeasible design, a failed verification,
+       failed study cases
+  2    bad input: config, study file or arguments (one line per problem), or a missing optional extra
+  130  interrupted (Ctrl-C)
+"""
+
+SET_HELP = "override a config value by its dotted key (repeatable), validated like the file: --set parameters.beta=\"45 deg\""
+
+
 def _parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="vsopt", description="Design tool for vibration separators (CasADi).")
     from . import __version__
 
-    ap.add_argument("--version", action="version", version=f"vsopt {__version__}")
+    ap = argparse.ArgumentParser(prog="vsopt", description="Design tool for vibration separators (CasADi).",
+                                 epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("-V", "--version", action="version", version=f"vsopt {__version__}")
+    ap.add_argument("-q", "--quiet", action="store_true", help="no progress or summary output (errors still shown)")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    run = sub.add_parser("run", help="analyse (with an optimize: section, optimize) the separator of a config", description="Run the analyses of CONFIG; a config with an optimize: section is optimized, then verified.")
+
+    def command(name: str, help: str, description: str) -> argparse.ArgumentParser:
+        p = sub.add_parser(name, help=help, description=description, epilog=EXAMPLES,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        # SUPPRESS: a -q before the subcommand is not reset by the subcommand's default
+        p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress output")
+        return p
+
+    run = command("run", "analyse (with an optimize: section, optimize) the separator of a config",
+                  "Run the analyses of CONFIG; a config with an optimize: section is optimized, then verified.")
     run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
-    run.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>)")
-    run.add_argument("--quiet", action="store_true", help="no progress output")
+    run.add_argument("-o", "--out", metavar="DIR", help="output folder (default: results/<config name>)")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
     run.add_argument("--force", action="store_true",
                      help="replace an output folder that vsopt did not write or that holds another config's results")
 
-    st = sub.add_parser("study", help="run a batch study (many analyses or optimizations)",
-                        description="Run the cases of STUDY; finished cases are kept and skipped on a rerun.")
+    st = command("study", "run a batch study (many analyses or optimizations)",
+                 "Run the cases of STUDY; finished cases are kept and skipped on a rerun.")
     st.add_argument("study", help="YAML study file, e.g. configs/studies/beta_sweep.yaml")
-    st.add_argument("--out", metavar="DIR", help="output folder (default: results/<study name>)")
+    st.add_argument("-o", "--out", metavar="DIR", help="output folder (default: results/<study name>)")
     st.add_argument("--workers", type=_positive_int, metavar="N", help="local worker processes (default: the cores)")
-    st.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:port) instead")
+    st.add_argument("--scheduler", metavar="ADDRESS",
+                    help="run on this Dask scheduler (tcp://host:port) instead; needs vsopt[dask]")
     st.add_argument("--retry-failed", action="store_true", help="run again the cases that failed before")
-    st.add_argument("--quiet", action="store_true", help="no progress output")
     st.add_argument("--force", action="store_true",
                     help="write into an output folder that vsopt did not write or that holds other output")
 
-    se = sub.add_parser("sensitivity", help="local, global and optimum sensitivities of a config",
-                        description="Sensitivity report of CONFIG in results/<config name>/sensitivity/.")
+    se = command("sensitivity", "local, global and optimum sensitivities of a config (needs vsopt[sensitivity])",
+                 "Sensitivity report of CONFIG in results/<config name>/sensitivity/.")
     se.add_argument("config", help="YAML config file")
-    se.add_argument("--out", metavar="DIR", help="output folder (default: results/<config name>/sensitivity)")
+    se.add_argument("-o", "--out", metavar="DIR", help="output folder (default: results/<config name>/sensitivity)")
     se.add_argument("--samples", type=_positive_int, metavar="N", help="Sobol' base samples (a power of 2; overrides the config)")
-    se.add_argument("--quiet", action="store_true", help="no progress output")
+    se.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
     se.add_argument("--force", action="store_true",
                     help="replace an output folder that vsopt did not write or that holds another config's results")
+
+    ch = command("check", "validate a config and print it resolved, without running",
+                 "Validate CONFIG (with any --set) and print the resolved config: every value in SI with its unit, "
+                 "defaults filled in. Nothing is computed or written.")
+    ch.add_argument("config", help="YAML config file")
+    ch.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
+
+    from .config.starter import STARTERS
+
+    it = command("init", "write a commented starter config",
+                 "Write NAME.yaml, a commented starter config named NAME, from an example shipped with vsopt. "
+                 "An existing file is never overwritten.")
+    it.add_argument("path", metavar="NAME.yaml", help="the file to write (its stem becomes the config's name:)")
+    it.add_argument("--from", dest="starter", choices=list(STARTERS), default="baseline",
+                    help="the example to start from: the paper's machine, a design optimization, or a batch study "
+                         "(with its base config beside it); default baseline")
+
+    command("schema", "print the JSON Schema of a config", "Print the JSON Schema of a config file (for editors: "
+            "completion and checks). A quantity is a number in SI or a string with a unit.")
     return ap
 
 
@@ -54,13 +106,47 @@ def _positive_int(text: str) -> int:
     return v
 
 
+def _no_bar(quiet: bool) -> bool:
+    """Progress bars only on a terminal: redrawn lines are carriage-return junk in a log or CI output."""
+    isatty = getattr(sys.stderr, "isatty", None)
+    return quiet or not (isatty is not None and isatty())
+
+
+def _overrides(assignments: list[str]) -> dict:
+    """The --set KEY=VALUE arguments as dotted-key overrides; a key given twice is refused."""
+    from .config.overrides import parse_assignment
+    from .errors import ConfigError
+
+    out = {}
+    for text in assignments:
+        key, value = parse_assignment(text)
+        if key in out:
+            raise ConfigError("--set argument", [f"{key}: given twice ({out[key]!r} and {value!r}); give each key once"])
+        out[key] = value
+    return out
+
+
+def _load(path: str, assignments: list[str]):
+    """The validated config of PATH with its --set overrides (their problems name --set)."""
+    from .config import load_config
+    from .errors import ConfigError
+
+    overrides = _overrides(assignments)
+    try:
+        return load_config(path, overrides)
+    except ConfigError as exc:
+        if not overrides:
+            raise
+        raise ConfigError(f"{path} with --set {' '.join(assignments)}", exc.problems) from None
+
+
 class _Progress:
     """A tqdm bar over the pipeline's stages (on stderr)."""
 
     def __init__(self, total: int, quiet: bool):
         from tqdm import tqdm
 
-        self.bar = tqdm(total=total, disable=quiet, unit="step", file=sys.stderr, leave=False, bar_format="{l_bar}{bar}| {n}/{total} [{elapsed}]")
+        self.bar = tqdm(total=total, disable=_no_bar(quiet), unit="step", file=sys.stderr, leave=False, bar_format="{l_bar}{bar}| {n}/{total} [{elapsed}]")
         self.started = False
 
     def __call__(self, message: str) -> None:
@@ -76,11 +162,10 @@ class _Progress:
 
 def _run(args) -> int:
     from .analysis.pipeline import run_analysis, stage_count
-    from .config import load_config
     from .report import write_analysis
     from .report.output import Owner, prepare_output, results_folder
 
-    loaded = load_config(args.config)
+    loaded = _load(args.config, args.set)
     out = Path(args.out) if args.out else results_folder("results", loaded.name)
     prepare_output(out, Owner.of_config("run", loaded), args.force)  # refuse before computing
     if loaded.config.optimize is not None:
@@ -159,6 +244,9 @@ def _study(args) -> int:
         return 2
     out = Path(args.out) if args.out else results_folder("results", ls.name)
     if args.scheduler:
+        from .extras import require_extra
+
+        require_extra("dask")
         try:
             executor = DaskCluster(args.scheduler)
         except (OSError, TimeoutError, ValueError) as exc:
@@ -166,7 +254,7 @@ def _study(args) -> int:
             return 1
     else:
         executor = ProcessPool(args.workers)
-    bar = tqdm(total=0, disable=args.quiet, unit="case", file=sys.stderr, leave=False)
+    bar = tqdm(total=0, disable=_no_bar(args.quiet), unit="case", file=sys.stderr, leave=False)
 
     def progress(done: int, total: int, failed: int) -> None:
         bar.total = total
@@ -202,13 +290,14 @@ def _study(args) -> int:
 
 
 def _sensitivity(args) -> int:
-    from .config import load_config
     from .config.schema import SensitivitySettings
+    from .extras import require_extra
     from .report.output import Owner, prepare_output, results_folder
     from .sensitivity.report import findings, write_sensitivity
     from .sensitivity.run import run_sensitivity, stage_count
 
-    loaded = load_config(args.config)
+    require_extra("sensitivity")  # before any work
+    loaded = _load(args.config, args.set)
     settings = loaded.config.sensitivity or SensitivitySettings()
     if args.samples is not None:
         if args.samples & (args.samples - 1) or not 64 <= args.samples <= 65536:
@@ -231,17 +320,49 @@ def _sensitivity(args) -> int:
     return 0
 
 
+def _check(args) -> int:
+    from .config.describe import resolved_text
+
+    loaded = _load(args.config, args.set)
+    if not args.quiet:
+        print(resolved_text(loaded), end="")
+    return 0
+
+
+def _init(args) -> int:
+    from .config.starter import write_starter
+
+    written = write_starter(args.path, args.starter)
+    if not args.quiet:
+        for p in written:
+            print(f"wrote {p}")
+        verb = "study" if args.starter == "study" else "run"
+        print(f"next: vsopt check {written[0]}; vsopt {verb} {written[0]}")
+    return 0
+
+
+def _schema(args) -> int:
+    import json
+
+    from .config.describe import config_schema
+
+    print(json.dumps(config_schema(), indent=2))
+    return 0
+
+
+COMMANDS = {"run": _run, "study": _study, "sensitivity": _sensitivity, "check": _check, "init": _init,
+            "schema": _schema}
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point; returns the exit code (0 ok, 1 failed computation, 2 bad input)."""
+    """Entry point; returns the exit code (0 ok, 1 failed computation, 2 bad input, 130 interrupted)."""
     parser = _parser()
-    args = parser.parse_args(argv)
     try:
-        if args.command == "run":
-            return _run(args)
-        if args.command == "study":
-            return _study(args)
-        if args.command == "sensitivity":
-            return _sensitivity(args)
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version (0) and bad arguments (2): returned, as every exit code
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    try:
+        return COMMANDS[args.command](args)
     except VsoptError as exc:
         print(f"vsopt: error: {exc}", file=sys.stderr)
         return exc.exit_code
@@ -252,7 +373,6 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("vsopt: interrupted", file=sys.stderr)
         return 130
-    return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -24,3 +24,9 @@ class SimulationError(VsoptError):
 
 class OptimizationError(VsoptError):
     """An optimization that did not converge or is infeasible; nothing is reported as optimized."""
+
+
+class MissingExtraError(VsoptError):
+    """An optional dependency is not installed; names the extra that installs it."""
+
+    exit_code = 2

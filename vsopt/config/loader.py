@@ -9,18 +9,19 @@ import os
 import stat
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Mapping
 
 from pydantic import BaseModel, ValidationError
 
 from ..errors import ConfigError
 from ..model.parameters import Parameters
+from .overrides import apply_overrides
 from .schema import Config
 from .text import excerpt
 from .yaml_io import dump_yaml, read_yaml
 
-__all__ = ["LoadedConfig", "dump_yaml", "format_validation_error", "load_config", "parameters_of", "read_file",
-           "read_yaml", "validate"]
+__all__ = ["LoadedConfig", "dump_yaml", "format_validation_error", "load_config", "load_data", "load_text", "parameters_of",
+           "read_file", "read_yaml", "validate"]
 
 
 #: The largest config or study file read (a config is 2-3 kB; 2,500 sieve points are about 90 kB).
@@ -99,6 +100,10 @@ def validate(data: Any, source: str) -> Config:
     """Validate already-parsed data into a :class:`Config`."""
     if not isinstance(data, dict):
         raise ConfigError(source, [f"expected a mapping of sections at the top level, got {type(data).__name__}"])
+    if "base" in data and not set(data) & (set(Config.model_fields) - {"name"}):
+        # a study names its base config; a config has sections
+        raise ConfigError(source, ["this is a study file (a base: and no config sections), not a config: "
+                                   f"use vsopt study {source}"])
     try:
         return Config.model_validate(data)
     except ValidationError as exc:
@@ -142,7 +147,7 @@ def read_file(path: Path, what: str = "file") -> str:
                                       f"(offset {exc.start}); save the {what} as UTF-8"]) from None
 
 
-def load_config(path: str | Path) -> "LoadedConfig":
+def load_config(path: str | Path, overrides: Mapping[str, Any] | None = None) -> "LoadedConfig":
     """Read, parse and validate a config file.
 
     Examples
@@ -153,10 +158,35 @@ def load_config(path: str | Path) -> "LoadedConfig":
     """
     path = Path(path)
     text = read_file(path)
-    data = read_yaml(text, str(path))
-    config = validate(data, str(path))
-    name = config.name or path.stem
-    return LoadedConfig(config=config, name=name, source=str(path), text=text)
+    return load_text(text, str(path), path.stem, overrides)
+
+
+def load_text(text: str, source: str = "<text>", default_name: str = "config",
+              overrides: Mapping[str, Any] | None = None) -> "LoadedConfig":
+    """Parse and validate a config's YAML text, with dotted-key ``overrides`` applied first.
+
+    With overrides the config's text becomes the overridden data written as YAML (what an
+    exported optimum or a study case starts from), so that text and config always agree.
+    """
+    return load_data(read_yaml(text, source), source, default_name, overrides, text)
+
+
+def load_data(data: Any, source: str = "<dict>", default_name: str = "config",
+              overrides: Mapping[str, Any] | None = None, text: str | None = None) -> "LoadedConfig":
+    """Validate already-parsed config data (a dict as the YAML reads), with dotted-key ``overrides``.
+
+    ``data`` is not changed. The name is the config's ``name:`` or else ``default_name``.
+    """
+    if overrides:
+        if not isinstance(data, dict):
+            validate(data, source)  # the top-level message
+        data = apply_overrides(data, overrides, source)
+        text = None
+    config = validate(data, source)
+    if text is None:
+        text = dump_yaml(data)
+    name = config.name or default_name
+    return LoadedConfig(config=config, name=name, source=source, text=text)
 
 
 @dataclass(frozen=True)
@@ -176,6 +206,13 @@ class LoadedConfig:
 
     def parameters(self) -> Parameters:
         return parameters_of(self.config)
+
+    def with_overrides(self, overrides: Mapping[str, Any]) -> "LoadedConfig":
+        """A new validated config with dotted-key overrides applied to this one's data
+        (``{"parameters.beta": "45 deg"}``; None deletes an entry); this one is unchanged."""
+        data = read_yaml(self.text, self.source)
+        data.setdefault("name", self.name)
+        return load_data(data, self.source, self.name, overrides)
 
 
 def parameters_of(config: Config) -> Parameters:

@@ -11,7 +11,7 @@ import difflib
 import re
 from typing import Annotated, Literal, Optional
 
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, model_validator
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
 
 from ..model.parameters import COORDINATES, PARAMETER_INFO, PARAMETER_UNITS
 from .text import excerpt
@@ -28,7 +28,15 @@ def _quantity(unit: str, *, positive: bool = False, nonnegative: bool = False, n
             raise ValueError("must not be zero")
         return v
 
-    return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), AfterValidator(check)]
+    return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), AfterValidator(check), quantity_json(unit)]
+
+
+def quantity_json(unit: str) -> WithJsonSchema:
+    """A quantity's JSON Schema: a number in SI (``unit``) or a string with a unit, as the loader reads."""
+    example = {"m": "235 mm", "rad": "30 deg", "rad/s": "1000 rpm", "s": "2 s", "1": "1.5"}.get(unit, f"1 {unit}")
+    return WithJsonSchema({"anyOf": [{"type": "number", "description": f"SI value in {unit}"},
+                                     {"type": "string", "description": f"a value with a unit, e.g. {example!r}"}],
+                           "x-unit": unit})
 
 
 #: The longest results-folder name (well inside every file system's 255 bytes).
@@ -73,7 +81,7 @@ def _parameter(name: str):
             raise ValueError(problem)
         return v
 
-    return Annotated[float, BeforeValidator(lambda v: to_si(v, info.unit)), AfterValidator(check)]
+    return Annotated[float, BeforeValidator(lambda v: to_si(v, info.unit)), AfterValidator(check), quantity_json(info.unit)]
 
 
 Length = _quantity("m")
@@ -91,6 +99,15 @@ class Strict(BaseModel):
     """Base: frozen, unknown keys rejected, no NaN/inf."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, validate_default=True)
+
+    def model_copy(self, *, update=None, deep: bool = False):
+        """A copy; with ``update`` validated like the file (pydantic's own copy would skip validation
+        and accept, say, a mass of -5). Unset fields stay unset, so defaults and exclusive pairs hold."""
+        if not update:
+            return super().model_copy(deep=deep)
+        data = self.model_dump(exclude_unset=True)
+        data.update(update)
+        return type(self).model_validate(data)
 
 
 class ModelSettings(Strict):

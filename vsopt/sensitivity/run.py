@@ -10,6 +10,7 @@ from ..analysis.pipeline import build_model
 from ..analysis.sieve import surface_points
 from ..config.loader import LoadedConfig
 from ..config.schema import SensitivitySettings
+from ..extras import require_extra
 from .local import LocalSensitivity, local_sensitivity
 from .optimum import OptimumSensitivity, optimum_sensitivity
 from .outputs import OutputModel
@@ -36,6 +37,7 @@ def stage_count(config) -> int:
 
 def run_sensitivity(loaded: LoadedConfig, progress: Callable[[str], None] | None = None,
                     settings: SensitivitySettings | None = None) -> SensitivityResult:
+    require_extra("sensitivity")  # before any work
     step = progress or (lambda _m: None)
     cfg = loaded.config
     s = settings or cfg.sensitivity or SensitivitySettings()

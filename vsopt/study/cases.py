@@ -14,6 +14,8 @@ import numpy as np
 from pydantic import ValidationError
 
 from ..config.loader import LoadedConfig, format_validation_error, load_config, read_file, read_yaml, validate
+from ..config.overrides import set_dotted
+from ..config.schema import Config
 from ..config.text import excerpt
 from ..config.yaml_io import dump_yaml
 from ..errors import ConfigError
@@ -48,6 +50,9 @@ def load_study(path: str | Path) -> LoadedStudy:
     data = read_yaml(text, str(path))
     if not isinstance(data, dict):
         raise ConfigError(str(path), [f"expected a mapping at the top level, got {type(data).__name__}"])
+    if "base" not in data and set(data) & (set(Config.model_fields) - set(Study.model_fields)):
+        raise ConfigError(str(path), ["this is a config file (config sections and no base:), not a study file: "
+                                      f"use vsopt run {path}"])
     try:
         study = Study.model_validate(data)
     except ValidationError as exc:
@@ -63,23 +68,6 @@ def load_study(path: str | Path) -> LoadedStudy:
         raise ConfigError(str(path), [f"mode: optimize needs a base config with an optimize: section ({study.base} has none)"])
     cases = tuple(_expand(study, base, name, mode, str(path)))
     return LoadedStudy(study=study, name=name, source=str(path), base=base, cases=cases)
-
-
-def _set(data: dict, key: str, value: Any) -> None:
-    """Set a dotted key in nested mappings; None deletes the entry."""
-    parts = key.split(".")
-    node = data
-    for i, part in enumerate(parts[:-1]):
-        nxt = node.get(part)
-        if nxt is None:
-            nxt = node[part] = {}
-        if not isinstance(nxt, dict):
-            raise ValueError(f"{key}: {'.'.join(parts[: i + 1])} is not a section")
-        node = nxt
-    if value is None:
-        node.pop(parts[-1], None)
-    else:
-        node[parts[-1]] = value
 
 
 def _get_si(dump: dict, key: str):
@@ -135,7 +123,7 @@ def _expand(study: Study, base: LoadedConfig, name: str, mode: str, source: str)
         error = None
         try:
             for k, v in overrides.items():
-                _set(data, k, v)
+                set_dotted(data, k, v)
         except ValueError as exc:
             error = str(exc)
         config = None

@@ -35,6 +35,8 @@ from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from typing import Callable, Iterator
 
+from ..extras import require_extra
+
 #: outcome status of a case lost to the infrastructure: never stored, rerun on resume
 LOST = "lost"
 
@@ -255,6 +257,7 @@ class DaskCluster(Executor):
 
     def __init__(self, address: str | None = None, client=None, timeout: float = SCHEDULER_TIMEOUT_S,
                  no_workers_s: float = NO_WORKERS_S):
+        require_extra("dask")
         from distributed import Client
 
         self._own = client is None

@@ -1,0 +1,71 @@
+"""The resolved config as a person reads it: every value in SI with its unit, defaults filled in
+(``vsopt check``). The units come from the config's JSON Schema (each quantity's ``x-unit``), so
+there is no second unit table."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from typing import Any
+
+from .loader import LoadedConfig
+from .schema import Config
+from .yaml_io import dump_yaml
+
+__all__ = ["config_schema", "resolved_data", "resolved_text"]
+
+
+@lru_cache(maxsize=1)
+def _schema() -> dict:
+    return Config.model_json_schema()
+
+
+def config_schema() -> dict:
+    """The JSON Schema of a config file (a fresh copy; quantities are a number in SI or a string with a unit)."""
+    import copy
+
+    return copy.deepcopy(_schema())
+
+
+def _resolve(node: dict, defs: dict) -> dict:
+    while "$ref" in node:
+        node = defs[node["$ref"].rsplit("/", 1)[-1]]
+    return node
+
+
+def _with_units(value: Any, node: dict, defs: dict) -> Any:
+    node = _resolve(node, defs)
+    unit = node.get("x-unit")
+    if unit is not None and isinstance(value, (int, float)) and not isinstance(value, bool):
+        return value if unit == "1" else f"{float(value)!r} {unit}"
+    for alt in node.get("anyOf", ()):
+        alt = _resolve(alt, defs)
+        if "x-unit" in alt and isinstance(value, (int, float)) and not isinstance(value, bool):
+            return _with_units(value, alt, defs)
+        if (isinstance(value, dict) and ("properties" in alt or "additionalProperties" in alt)) or (
+                isinstance(value, list) and ("items" in alt or "prefixItems" in alt)):
+            return _with_units(value, alt, defs)
+    if isinstance(value, dict):
+        props = node.get("properties", {})
+        extra = node.get("additionalProperties")
+        return {k: _with_units(v, props.get(k, extra if isinstance(extra, dict) else {}), defs) for k, v in value.items()}
+    if isinstance(value, list):
+        items = node.get("prefixItems")
+        return [_with_units(v, items[i] if items and i < len(items) else node.get("items", {}), defs)
+                for i, v in enumerate(value)]
+    return value
+
+
+def resolved_data(loaded: LoadedConfig) -> dict:
+    """The validated config (defaults filled, unset optional sections left out), quantities as
+    ``"<SI value> <unit>"`` strings that the loader reads back to the same numbers."""
+    schema = _schema()
+    dump = loaded.config.model_dump(mode="json", exclude_none=True)
+    dump["name"] = loaded.name
+    return _with_units(dump, schema, schema.get("$defs", {}))
+
+
+def resolved_text(loaded: LoadedConfig) -> str:
+    """:func:`resolved_data` as YAML, with a header naming the source."""
+    header = (f"# {loaded.source}: valid (config hash {loaded.hash}).\n"
+              "# The resolved config: SI values with their units, defaults filled in; vsopt reads it back unchanged.\n")
+    return header + dump_yaml(resolved_data(loaded))

@@ -1,0 +1,59 @@
+# The paper's vibration separator (section 5) and both load cases of section 6.
+# Numbers are SI; strings may carry units ("235 mm", "30 deg", "1000 rpm").
+name: baseline
+
+model:
+  kinematics: small_angle     # eq. 6-8; "exact" uses eq. 3-5
+  spring_frame: corrected     # leaf-spring frame at -beta (README, point 2); "paper" = eq. 10
+
+parameters:                   # section 5 table
+  M: 67.1 kg
+  Jx1: 2.97 kg*m^2
+  Jy1: 1.77 kg*m^2
+  Jz1: 2.89 kg*m^2
+  kx: 882143.2 N/m
+  ky: 4801.0 N/m
+  kz: 189460.3 N/m
+  bx: 273.5 N*s/m
+  by: 63.5 N*s/m
+  bz: 77.0 N*s/m
+  kx5: 9996.7 N/m
+  ky5: 9996.7 N/m
+  kz5: 54699.9 N/m
+  bx5: 126.4 N*s/m
+  by5: 126.4 N*s/m
+  bz5: 87.4 N*s/m
+  y1: 235 mm
+  z1: 290 mm
+  r_c: 50 mm                  # coupling at (-r_c cos beta, r_c sin beta, z5) (README, point 1)
+  z5: -320 mm
+  beta: 0 deg                 # the paper's range is 0 to 90 deg; its results are at 0
+
+drive:                        # section 6.2 (the table gives m_d = 9.1375 kg and e = 0 to 30 mm)
+  m_d: 9.14 kg
+  e: 9.2 mm
+  omega: 104.72 rad/s
+
+free:                         # section 6.1: released from 50 mm on y, no drive
+  initial: {y: 50 mm}
+  duration: 10 s
+
+forced:                       # section 6.2: from rest under the drive
+  duration: 10 s
+  settle: 6 s                 # transient discarded before the steady-state analysis
+
+simulation:
+  integrator: cvodes          # idas, rk, collocation also available
+  multistep: adams            # cvodes: adams (non-stiff, default) or bdf
+  abstol: 1.0e-10
+  reltol: 1.0e-8
+  output_step: 1 ms
+  max_num_steps: 100000
+
+sieve:
+  grid: [5, 5]                # over the rectangle of the leaf-spring attachment points
+
+frequency_response:
+  f_min: 0.5 Hz
+  f_max: 80 Hz
+  points: 1600
