@@ -11,6 +11,7 @@ from ..config.loader import LoadedConfig
 from ..config.schema import Limits
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, ModelVariant, SeparatorModel
+from .display import analysis_rows, rows_html, rows_text
 from .foundation import FoundationForces, foundation_from_timeseries, foundation_harmonic
 from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_function, frequency_response, harmonic_response
 from .modal import ModalResult, modal_analysis
@@ -245,6 +246,12 @@ class AnalysisResult:
 
     def dominant_coordinates(self) -> list[str]:
         return dominant_coordinates(self.steady()[0], self.params)
+
+    def __repr__(self) -> str:
+        return rows_text(f"AnalysisResult of {self.loaded.name}", analysis_rows(self))
+
+    def _repr_html_(self) -> str:
+        return rows_html(f"AnalysisResult of {self.loaded.name}", analysis_rows(self))
 
     def drive_line(self) -> Optional[dict[str, float]]:
         """The forced spectrum's line at the drive frequency (m, rad), None without a forced simulation."""

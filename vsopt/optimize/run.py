@@ -9,6 +9,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
+from ..analysis.display import rows_html, rows_text
 from ..analysis.pipeline import AnalysisResult, model_variant, run_analysis
 from ..analysis.sieve import surface_points
 from ..config.loader import LoadedConfig
@@ -16,6 +17,7 @@ from ..errors import OptimizationError
 from ..model.separator import SeparatorModel
 from ..workspace import Workspace, structure_key
 from .design import DesignSpace
+from .display import optimization_rows
 from .export import optimized_config
 from .limits import METHOD, missed
 from .paths import HarmonicPath, PeriodicPath, make_transcription
@@ -52,6 +54,12 @@ class OptimizationResult:
     @property
     def verified(self) -> bool:
         return not self.infeasible and bool(self.verification["passed"])
+
+    def __repr__(self) -> str:
+        return rows_text(f"OptimizationResult of {self.loaded.name}", optimization_rows(self))
+
+    def _repr_html_(self) -> str:
+        return rows_html(f"OptimizationResult of {self.loaded.name}", optimization_rows(self))
 
 
 def stage_count(config) -> int:

@@ -1,0 +1,60 @@
+"""Short text and HTML summaries of results (a notebook's ``repr`` and ``_repr_html_``).
+
+A summary is a title and a few (label, value) rows; every number says which method produced it.
+"""
+
+from __future__ import annotations
+
+import html
+
+from ..model.parameters import COORDINATE_UNITS, COORDINATES
+
+__all__ = ["amplitude_text", "analysis_rows", "rows_html", "rows_text", "sieve_text"]
+
+#: SI -> display (mm, mrad), as the reports show coordinates.
+_DISPLAY = {c: (1e3, "m" + u) for c, u in zip(COORDINATES, COORDINATE_UNITS)}
+
+
+def amplitude_text(amplitude: dict, coordinates) -> str:
+    """``y 1.3025 mm, psi 0.5287 mrad`` for the named coordinates."""
+    return ", ".join(f"{c} {amplitude[c] * _DISPLAY[c][0]:.4g} {_DISPLAY[c][1]}" for c in coordinates)
+
+
+def sieve_text(metrics: dict) -> str:
+    """The sieve aggregates (as :meth:`SieveMetrics.as_dict` or an optimizer's prediction) in one line."""
+    parts = []
+    if "along_mean" in metrics:
+        parts.append(f"along {metrics['along_mean'] * 1e3:.4f} mm")
+    names = (("along_spread", "spread"), ("transverse_ratio_max", "transverse ratio max"),
+             ("ellipticity_max", "ellipticity max"))
+    parts += [f"{label} {metrics[k]:.3g}" for k, label in names if k in metrics]
+    if "direction_error_max_deg" in metrics:
+        parts.append(f"direction error max {metrics['direction_error_max_deg']:.3g} deg")
+    return ", ".join(parts)
+
+
+def analysis_rows(result) -> list[tuple[str, str]]:
+    """The rows of an :class:`~vsopt.analysis.pipeline.AnalysisResult` summary."""
+    m = result.loaded.config.model
+    amplitude, sieve = result.steady()
+    rows = [
+        ("model", f"{m.kinematics}, spring frame {m.spring_frame}"),
+        ("natural frequencies [Hz] (eigen-analysis)", ", ".join(f"{f:.4g}" for f in result.modal.natural_frequencies_hz)),
+        (f"steady amplitude ({result.steady_method})", amplitude_text(amplitude, result.dominant_coordinates())),
+        (f"sieve ({result.steady_method})", sieve_text(sieve.as_dict())),
+    ]
+    if result.warnings:
+        rows.append(("warnings", f"{len(result.warnings)}: {result.warnings[0][:120]}"))
+    return rows
+
+
+def rows_text(title: str, rows: list[tuple[str, str]]) -> str:
+    """``title`` and one indented ``label: value`` line per row."""
+    return "\n".join([title] + [f"  {label}: {value}" for label, value in rows])
+
+
+def rows_html(title: str, rows: list[tuple[str, str]]) -> str:
+    """A small HTML table (escaped) for a notebook."""
+    body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
+                   f"{html.escape(v)}</td></tr>" for k, v in rows)
+    return f"<div><strong>{html.escape(title)}</strong><table>{body}</table></div>"
