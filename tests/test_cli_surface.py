@@ -1,0 +1,217 @@
+"""The command line's surface (issue 11): global -q/-V, --help, --set, check, init, schema, file kinds,
+progress bars off a terminal, missing extras; in-process calls of vsopt.cli.main."""
+
+import json
+import math
+import sys
+
+import pytest
+
+import vsopt
+from vsopt.cli import main
+from vsopt.config import load_config
+from vsopt.config.loader import load_text
+from vsopt.config.starter import EXAMPLES, example_text
+
+from conftest import BASELINE, OPTIMIZE, ROOT
+
+STUDY = ROOT / "configs" / "studies" / "beta_sweep.yaml"
+FAST = ["--set", "free=null", "--set", "forced=null"]  # harmonic steady state only: a run in about a second
+
+
+def test_help_has_examples_and_exit_codes(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    assert "examples:" in out and "vsopt init my_separator.yaml" in out and "--set parameters.beta=" in out
+    for code in ("0 ", "1 ", "2 ", "130 "):
+        assert f"\n  {code}" in out.split("exit codes:")[1], code
+    for command in ("run", "study", "sensitivity", "check", "init", "schema"):
+        assert command in out
+
+
+def test_version(capsys):
+    assert main(["-V"]) == 0
+    assert capsys.readouterr().out.strip() == f"vsopt {vsopt.__version__}"
+    assert main(["--version"]) == 0
+
+
+def test_bad_arguments_return_2(capsys):
+    assert main([]) == 2
+    assert main(["frobnicate"]) == 2
+    assert "invalid choice" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv", [["-q", "check", str(BASELINE)], ["check", str(BASELINE), "-q"],
+                                  ["check", "-q", str(BASELINE)]])
+def test_quiet_before_or_after_the_subcommand(argv, capsys):
+    assert main(argv) == 0
+    assert capsys.readouterr().out == ""
+
+
+def test_check_prints_the_resolved_config(capsys):
+    assert main(["check", str(OPTIMIZE)]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f"# {OPTIMIZE}: valid")
+    assert "M: 67.1 kg" in out and "r_c: 0.05 m" in out and "omega: 104.72 rad/s" in out
+    assert "max_num_steps: 100000" in out  # a default the file does not give
+    # what it prints is a config that validates to the same content (units read back exactly)
+    assert load_text(out, "check output").hash == load_config(OPTIMIZE).hash
+
+
+def test_check_with_set(capsys):
+    assert main(["check", str(BASELINE), "--set", "parameters.beta=45 deg", "--set", 'parameters.y1="250 mm"']) == 0
+    again = load_text(capsys.readouterr().out, "check output").config.parameters
+    assert again.beta == pytest.approx(math.pi / 4, rel=1e-15) and again.y1 == pytest.approx(0.25, rel=1e-15)
+
+
+@pytest.mark.parametrize("assignment, message", [
+    ("parameters.bet=45 deg", "parameters.bet: unknown key (did you mean 'parameters.beta'?)"),
+    ("parameters.beta=-5 deg", "parameters.beta: must be >= 0 rad"),
+    ("parameters.beta=45 furlongs", "parameters.beta"),
+    ("parameters.beta", "expected key=value such as parameters.beta="),
+    ("=3", "expected key=value"),
+    ("parameters.beta=", "expected a value after '='"),
+    ("parameters.M.x=1", "parameters.M.x: parameters.M is not a section"),
+])
+def test_set_bad_input(assignment, message, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(BASELINE), "-o", str(out), "--set", assignment]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err
+    assert not out.exists()  # refused before anything is written
+
+
+def test_set_twice_refused(capsys):
+    assert main(["check", str(BASELINE), "--set", "parameters.beta=1 deg", "--set", "parameters.beta=2 deg"]) == 2
+    assert "parameters.beta: given twice" in capsys.readouterr().err
+
+
+def test_run_with_set_and_out_no_carriage_returns(tmp_path, capsys):
+    out = tmp_path / "beta30"
+    assert main(["run", str(BASELINE), "-o", str(out), "--set", "parameters.beta=30 deg", *FAST]) == 0
+    captured = capsys.readouterr()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["parameters"]["beta"] == pytest.approx(math.radians(30), rel=1e-15)
+    assert "natural frequencies [Hz]" in captured.out
+    # stderr is not a terminal here: no progress bar, so no carriage-return redraws in a log
+    assert "\r" not in captured.err and "step" not in captured.err
+
+
+def test_progress_bar_only_on_a_terminal(monkeypatch):
+    from vsopt import cli
+
+    class Terminal:
+        def isatty(self):
+            return True
+
+    assert cli._no_bar(False) is True  # pytest's captured stderr is not a terminal
+    monkeypatch.setattr(sys, "stderr", Terminal())
+    assert cli._no_bar(False) is False and cli._no_bar(True) is True
+
+
+def test_sensitivity_set_validated(tmp_path, capsys):
+    assert main(["sensitivity", str(BASELINE), "-o", str(tmp_path / "s"), "--set", "drive.omeg=3"]) == 2
+    assert "drive.omeg: unknown key (did you mean 'drive.omega'?)" in capsys.readouterr().err
+
+
+def test_run_of_a_study_file_and_the_reverse(tmp_path, capsys):
+    assert main(["run", str(STUDY), "-o", str(tmp_path / "a")]) == 2
+    assert f"this is a study file (a base: and no config sections), not a config: use vsopt study {STUDY}" in capsys.readouterr().err
+    assert main(["check", str(STUDY)]) == 2
+    assert "use vsopt study" in capsys.readouterr().err
+    assert main(["study", str(BASELINE), "-o", str(tmp_path / "b")]) == 2
+    assert f"not a study file: use vsopt run {BASELINE}" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+
+
+@pytest.mark.parametrize("kind, section", [("baseline", "forced"), ("optimize", "optimize")])
+def test_init_writes_a_commented_starter(kind, section, tmp_path, capsys):
+    path = tmp_path / "my_sep.yaml"
+    assert main(["init", str(path), "--from", kind]) == 0
+    text = path.read_text()
+    assert text.startswith("# Starter written by `vsopt init") and "\nname: my_sep\n" in text
+    assert text.count("#") > 5  # the example's comments are kept
+    loaded = load_config(path)
+    assert loaded.name == "my_sep" and getattr(loaded.config, section) is not None
+    assert f"wrote {path}" in capsys.readouterr().out
+
+
+def test_init_study_writes_study_and_base(tmp_path):
+    from vsopt.study.cases import load_study
+
+    path = tmp_path / "sweep.yaml"
+    assert main(["init", str(path), "--from", "study", "-q"]) == 0
+    ls = load_study(path)
+    assert ls.name == "sweep" and ls.base.name == "sweep_base" and len(ls.cases) == 10
+    assert (tmp_path / "sweep_base.yaml").read_text().count("\nname: sweep_base\n") == 1
+
+
+def test_init_refuses_to_overwrite(tmp_path, capsys):
+    path = tmp_path / "mine.yaml"
+    path.write_text("my own notes\n")
+    assert main(["init", str(path)]) == 2
+    assert "exists already; vsopt init never overwrites" in capsys.readouterr().err
+    assert path.read_text() == "my own notes\n"
+    # a study starter whose base exists writes neither file
+    (tmp_path / "s_base.yaml").write_text("keep\n")
+    assert main(["init", str(tmp_path / "s.yaml"), "--from", "study"]) == 2
+    assert not (tmp_path / "s.yaml").exists() and (tmp_path / "s_base.yaml").read_text() == "keep\n"
+
+
+@pytest.mark.parametrize("name, message", [("notes.txt", "expected a file name ending in .yaml"),
+                                           ("my sep.yaml", "becomes the results folder's name"),
+                                           (".hidden.yaml", "becomes the results folder's name")])
+def test_init_bad_names(name, message, tmp_path, capsys):
+    assert main(["init", str(tmp_path / name)]) == 2
+    assert message in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_init_unknown_starter(tmp_path, capsys):
+    assert main(["init", str(tmp_path / "x.yaml"), "--from", "nonsense"]) == 2
+    assert "invalid choice" in capsys.readouterr().err
+
+
+def test_init_then_run_in_an_empty_folder(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert main(["init", "x.yaml"]) == 0
+    assert main(["run", "x.yaml", "-q", *FAST]) == 0
+    assert json.loads((tmp_path / "results" / "x" / "summary.json").read_text())["natural_frequencies_hz"][0] == \
+        pytest.approx(3.3066, abs=1e-4)
+
+
+def test_examples_ship_identical_to_configs():
+    on_disk = {p.relative_to(ROOT / "configs").as_posix() for p in (ROOT / "configs").rglob("*.yaml")}
+    assert on_disk == set(EXAMPLES)
+    for rel in EXAMPLES:
+        assert example_text(rel) == (ROOT / "configs" / rel).read_text(encoding="utf-8"), rel
+
+
+def test_schema_is_json_with_quantities_number_or_string(capsys):
+    assert main(["schema"]) == 0
+    schema = json.loads(capsys.readouterr().out)
+    assert schema["title"] == "Config" and {"parameters", "drive"} <= set(schema["required"])
+    y1 = schema["$defs"]["MachineParameters"]["properties"]["y1"]
+    assert [alt["type"] for alt in y1["anyOf"]] == ["number", "string"] and y1["x-unit"] == "m"
+    omega = schema["$defs"]["Drive"]["properties"]["omega"]
+    assert omega["x-unit"] == "rad/s"
+    assert schema["$defs"]["MachineParameters"]["additionalProperties"] is False
+
+
+def _missing(monkeypatch, module):
+    monkeypatch.setitem(sys.modules, module, None)  # import raises ImportError
+
+
+def test_missing_sensitivity_extra(monkeypatch, tmp_path, capsys):
+    _missing(monkeypatch, "SALib")
+    assert main(["sensitivity", str(BASELINE), "-o", str(tmp_path / "s")]) == 2
+    err = capsys.readouterr().err
+    assert 'install vsopt[sensitivity] (pip install "vsopt[sensitivity]")' in err
+    assert err.count("\n") == 1 and "Traceback" not in err and not (tmp_path / "s").exists()
+
+
+def test_missing_dask_extra(monkeypatch, tmp_path, capsys):
+    _missing(monkeypatch, "distributed")
+    assert main(["study", str(STUDY), "-o", str(tmp_path / "s"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
+    err = capsys.readouterr().err
+    assert "install vsopt[dask]" in err and err.count("\n") == 1 and not (tmp_path / "s").exists()
