@@ -10,23 +10,58 @@ The library in five calls (imported on first use, so ``import vsopt`` stays fast
     run = vsopt.run_study("study.yaml")   # StudyRun, written to results/<study name>/
 
 Every way of changing a case validates it (``vsopt.load(case, overrides=...)``,
-``case.with_overrides(...)``). See :mod:`vsopt.api`.
+``case.with_overrides(...)``). See :mod:`vsopt.api` for the parameters.
+
+``vsopt.optimize`` and ``vsopt.sensitivity`` are also the subpackages of those names: calling the
+package calls the facade function (Python makes an imported subpackage an attribute of its parent,
+so a plain function of the same name would be replaced by the package once anything imports it).
 """
+
+import importlib
+import sys
+import types
 
 __version__ = "0.1.0"
 
 __all__ = ["__version__", "analyse", "load", "optimize", "run_study", "sensitivity"]
 
-_FACADE = ("analyse", "load", "optimize", "run_study", "sensitivity")
+#: Facade functions that are plain functions of :mod:`vsopt.api`.
+_FUNCTIONS = ("analyse", "load", "run_study")
+#: Facade functions that share their name with a subpackage: the package is made callable.
+_PACKAGES = ("optimize", "sensitivity")
+
+
+class _CallablePackage(types.ModuleType):
+    """A subpackage that is also its facade call (``vsopt.optimize(case)``)."""
+
+    def __call__(self, *args, **kwargs):
+        from . import api
+
+        return getattr(api, self.__name__.rpartition(".")[2])(*args, **kwargs)
+
+
+class _Vsopt(types.ModuleType):
+    """The top-level module: the subpackages in :data:`_PACKAGES` become callable as they are imported."""
+
+    def __setattr__(self, name, value):
+        if name in _PACKAGES and type(value) is types.ModuleType:
+            value.__class__ = _CallablePackage
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Vsopt
 
 
 def __getattr__(name: str):
-    if name in _FACADE:
+    if name in _FUNCTIONS:
         from . import api
 
         return getattr(api, name)
+    if name in _PACKAGES:
+        importlib.import_module(f"{__name__}.{name}")  # sets the (callable) attribute
+        return globals()[name]
     raise AttributeError(f"module 'vsopt' has no attribute {name!r}")
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_FACADE))
+    return sorted(set(globals()) | set(_FUNCTIONS) | set(_PACKAGES))

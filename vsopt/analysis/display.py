@@ -17,7 +17,7 @@ _DISPLAY = {c: (1e3, "m" + u) for c, u in zip(COORDINATES, COORDINATE_UNITS)}
 
 def amplitude_text(amplitude: dict, coordinates) -> str:
     """``y 1.3025 mm, psi 0.5287 mrad`` for the named coordinates."""
-    return ", ".join(f"{c} {amplitude[c] * _DISPLAY[c][0]:.4g} {_DISPLAY[c][1]}" for c in coordinates)
+    return ", ".join(f"{c} {amplitude[c] * _DISPLAY[c][0]:.5g} {_DISPLAY[c][1]}" for c in coordinates)
 
 
 def sieve_text(metrics: dict) -> str:
@@ -39,7 +39,7 @@ def analysis_rows(result) -> list[tuple[str, str]]:
     amplitude, sieve = result.steady()
     rows = [
         ("model", f"{m.kinematics}, spring frame {m.spring_frame}"),
-        ("natural frequencies [Hz] (eigen-analysis)", ", ".join(f"{f:.4g}" for f in result.modal.natural_frequencies_hz)),
+        ("natural frequencies [Hz] (eigen-analysis)", ", ".join(f"{f:.5g}" for f in result.modal.natural_frequencies_hz)),
         (f"steady amplitude ({result.steady_method})", amplitude_text(amplitude, result.dominant_coordinates())),
         (f"sieve ({result.steady_method})", sieve_text(sieve.as_dict())),
     ]

@@ -22,7 +22,7 @@ def optimization_rows(result) -> list[tuple[str, str]]:
         verified = result.optimized
         rows.append((f"sieve verified ({verified.steady_method})", sieve_text(verified.steady()[1].as_dict())))
         rows.append(("natural frequencies [Hz] (eigen-analysis)",
-                     ", ".join(f"{f:.4g}" for f in result.optimized.modal.natural_frequencies_hz)))
+                     ", ".join(f"{f:.5g}" for f in result.optimized.modal.natural_frequencies_hz)))
     if result.verification is not None:
         rows.append(("verification by simulation", "passed" if result.verification["passed"] else "FAILED"))
     if final.misses:
