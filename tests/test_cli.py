@@ -101,9 +101,7 @@ def test_integrator_failure_names_the_setting(tmp_path, capsys):
 
 @pytest.mark.parametrize("argv", [[], ["fly"], ["run"], ["run", "a.yaml", "--bogus"]], ids=["none", "unknown-command", "no-config", "unknown-flag"])
 def test_bad_arguments_exit_2(argv, capsys):
-    with pytest.raises(SystemExit) as info:
-        main(argv)
-    assert info.value.code == 2
+    assert main(argv) == 2  # argparse's exit is returned as the code, like every other
     assert "usage" in capsys.readouterr().err
 
 

@@ -215,3 +215,18 @@ def test_missing_dask_extra(monkeypatch, tmp_path, capsys):
     assert main(["study", str(STUDY), "-o", str(tmp_path / "s"), "--scheduler", "tcp://127.0.0.1:9"]) == 2
     err = capsys.readouterr().err
     assert "install vsopt[dask]" in err and err.count("\n") == 1 and not (tmp_path / "s").exists()
+
+
+def test_configuration_reference_is_current():
+    from vsopt.config.reference import reference_markdown
+    from vsopt.config.schema import Config, MachineParameters
+
+    text = reference_markdown()
+    assert (ROOT / "docs" / "configuration.md").read_text(encoding="utf-8") == text, \
+        "regenerate: python -m vsopt.config.reference > docs/configuration.md"
+    for section in Config.model_fields:
+        assert f"| **{section}** |" in text or f"| `{section}` |" in text, section
+    for name in MachineParameters.model_fields:
+        assert f"| `parameters.{name}` | quantity |" in text, name
+    assert "| `simulation.max_num_steps` | integer |  | `100000` |" in text  # a default from the schema
+    assert "| `drive.omega` | quantity | rad/s |  | yes |" in text
