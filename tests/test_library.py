@@ -124,3 +124,45 @@ def test_sensitivity_without_salib(monkeypatch):
     monkeypatch.setitem(sys.modules, "SALib", None)
     with pytest.raises(MissingExtraError, match=r"install vsopt\[sensitivity\]"):
         vsopt.sensitivity(BASELINE)
+
+
+@pytest.fixture(scope="module")
+def short_run():
+    return vsopt.analyse(vsopt.load(BASELINE, overrides={"free": None, "forced": {"duration": "2 s", "settle": "1 s"}}))
+
+
+def test_to_dataframe_time_series(short_run):
+    import numpy as np
+
+    ts = short_run.forced
+    frame = ts.to_dataframe()
+    assert frame.index.name == "t [s]" and np.array_equal(frame.index.to_numpy(), ts.t)
+    assert list(frame.columns[:6]) == ["x [m]", "y [m]", "z [m]", "psi [rad]", "theta [rad]", "phi [rad]"]
+    assert frame.shape == (len(ts.t), 18)
+    assert np.array_equal(frame["y [m]"].to_numpy(), ts.q[:, 1])
+    assert np.array_equal(frame["dpsi [rad/s]"].to_numpy(), ts.dq[:, 3])
+    assert np.array_equal(frame["ddphi [rad/s^2]"].to_numpy(), ts.ddq[:, 5])
+
+
+def test_to_dataframe_sieve_points_and_modes(short_run):
+    import numpy as np
+
+    s = short_run.sieve
+    frame = s.to_dataframe()
+    assert len(frame) == len(s.points) == 25
+    assert np.array_equal(frame["along [m]"].to_numpy(), s.along)
+    assert frame["along [m]"].mean() == pytest.approx(s.aggregates["along_mean"], rel=1e-12)
+    assert frame["transverse_ratio [1]"].max() == pytest.approx(s.aggregates["transverse_ratio_max"], rel=1e-12)
+    assert np.array_equal(frame[["point_x [m]", "point_y [m]", "point_z [m]"]].to_numpy(), s.points)
+    modes = short_run.modal.to_dataframe()
+    assert list(modes.index) == [1, 2, 3, 4, 5, 6]
+    assert np.array_equal(modes["frequency [Hz]"].to_numpy(), short_run.modal.natural_frequencies_hz)
+    assert list(modes["dominant"]) == [", ".join(m.dominant) for m in short_run.modal.modes]
+    shares = modes[[c for c in modes.columns if c.startswith("energy_share_")]].to_numpy()
+    assert np.allclose(shares.sum(axis=1), 1.0, rtol=0, atol=1e-12)  # kinetic-energy fractions of each mode
+
+
+def test_to_dataframe_without_pandas(short_run, monkeypatch):
+    monkeypatch.setitem(sys.modules, "pandas", None)
+    with pytest.raises(MissingExtraError, match=r"to_dataframe\(\) needs the package pandas.*install vsopt\[dataframe\]"):
+        short_run.modal.to_dataframe()

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import SeparatorModel
+from .tables import modes_frame
 
 #: A coordinate whose share of a mode's kinetic energy is at least this is
 #: listed among the mode's dominant coordinates.
@@ -45,6 +46,10 @@ class ModalResult:
         n = self.mass.shape[0]
         Vm = self.vectors.T @ self.mass
         return np.abs(Vm @ x0[:n]) + np.abs(Vm @ x0[n:])
+
+    def to_dataframe(self):
+        """The modes as a pandas DataFrame (one row per mode; needs pandas: vsopt[dataframe])."""
+        return modes_frame(self)
 
     @property
     def natural_frequencies_hz(self) -> np.ndarray:

@@ -29,6 +29,7 @@ from ..model.separator import NQ, SeparatorModel
 from .harmonic import HarmonicResponse
 from .simulate import TimeSeries
 from .spectrum import harmonic_fit
+from .tables import sieve_frame
 
 #: Relative regularization of the square roots, so that the metrics stay smooth
 #: (twice differentiable, for the optimizer) on an exactly straight or a vanishing
@@ -192,6 +193,10 @@ class SieveMetrics:
             "ellipticity_max": g["ellipticity_max"],
             "direction_error_max_deg": float(np.degrees(g["direction_error_max"])),
         }
+
+    def to_dataframe(self):
+        """Per-point metrics as a pandas DataFrame (one row per point; needs pandas: vsopt[dataframe])."""
+        return sieve_frame(self)
 
 
 def evaluate_metrics(points: np.ndarray, a: np.ndarray, b: np.ndarray, beta: float) -> SieveMetrics:

@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import SimulationError
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
+from .tables import timeseries_frame
 
 PLUGINS = ("cvodes", "idas", "rk", "collocation")
 
@@ -57,6 +58,11 @@ class TimeSeries:
         """The samples of the final ``duration`` seconds."""
         keep = self.t >= self.t[-1] - duration - 1e-12
         return TimeSeries(self.t[keep], self.q[keep], self.dq[keep], self.ddq[keep])
+
+    def to_dataframe(self):
+        """The samples as a pandas DataFrame indexed by ``t [s]``, columns ``y [m]``, ``dy [m/s]``,
+        ``ddy [m/s^2]`` ... (needs pandas: vsopt[dataframe])."""
+        return timeseries_frame(self)
 
     def arrays(self, prefix: str) -> dict[str, np.ndarray]:
         return {f"{prefix}_t": self.t, f"{prefix}_q": self.q, f"{prefix}_dq": self.dq, f"{prefix}_ddq": self.ddq}
