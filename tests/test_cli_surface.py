@@ -6,14 +6,13 @@ import math
 import sys
 
 import pytest
+from conftest import BASELINE, OPTIMIZE, ROOT
 
 import vsopt
 from vsopt.cli import main
 from vsopt.config import load_config
 from vsopt.config.loader import load_text
 from vsopt.config.starter import EXAMPLES, example_text
-
-from conftest import BASELINE, OPTIMIZE, ROOT
 
 STUDY = ROOT / "configs" / "studies" / "beta_sweep.yaml"
 FAST = ["--set", "free=null", "--set", "forced=null"]  # harmonic steady state only: a run in about a second
@@ -116,7 +115,8 @@ def test_sensitivity_set_validated(tmp_path, capsys):
 
 def test_run_of_a_study_file_and_the_reverse(tmp_path, capsys):
     assert main(["run", str(STUDY), "-o", str(tmp_path / "a")]) == 2
-    assert f"this is a study file (a base: and no config sections), not a config: use vsopt study {STUDY}" in capsys.readouterr().err
+    expected = f"this is a study file (a base: and no config sections), not a config: use vsopt study {STUDY}"
+    assert expected in capsys.readouterr().err
     assert main(["check", str(STUDY)]) == 2
     assert "use vsopt study" in capsys.readouterr().err
     assert main(["study", str(BASELINE), "-o", str(tmp_path / "b")]) == 2

@@ -6,19 +6,19 @@ import subprocess
 import sys
 
 import pytest
+from conftest import BASELINE, OPTIMIZE
 from pydantic import ValidationError
 
 import vsopt
 from vsopt.config.yaml_io import read_yaml
 from vsopt.errors import ConfigError, MissingExtraError
 
-from conftest import BASELINE, OPTIMIZE
-
 FAST = {"free": None, "forced": None}  # harmonic steady state only
 
 
 def test_import_is_lazy():
-    code = "import sys, vsopt; print(sorted(m for m in ('casadi', 'pydantic', 'numpy', 'vsopt.api') if m in sys.modules))"
+    code = ("import sys, vsopt; "
+            "print(sorted(m for m in ('casadi', 'pydantic', 'numpy', 'vsopt.api') if m in sys.modules))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
     assert {"load", "analyse", "optimize", "run_study", "sensitivity"} <= set(dir(vsopt))
@@ -164,5 +164,6 @@ def test_to_dataframe_sieve_points_and_modes(short_run):
 
 def test_to_dataframe_without_pandas(short_run, monkeypatch):
     monkeypatch.setitem(sys.modules, "pandas", None)
-    with pytest.raises(MissingExtraError, match=r"to_dataframe\(\) needs the package pandas.*install vsopt\[dataframe\]"):
+    message = r"to_dataframe\(\) needs the package pandas.*install vsopt\[dataframe\]"
+    with pytest.raises(MissingExtraError, match=message):
         short_run.modal.to_dataframe()

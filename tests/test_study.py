@@ -252,9 +252,8 @@ def test_invalid_study_files_exit_2(tmp_path, capsys, content, expected):
 
 
 def test_bad_study_arguments_exit_2(tmp_path, capsys):
-    with pytest.raises(SystemExit) as e:
-        main(["study", "x.yaml", "--workers", "0"])
-    assert e.value.code == 2 and "positive whole number" in capsys.readouterr().err
+    assert main(["study", "x.yaml", "--workers", "0"]) == 2
+    assert "positive whole number" in capsys.readouterr().err
     with pytest.raises(ConfigError, match="study file not found"):
         load_study(tmp_path / "nope.yaml")
 

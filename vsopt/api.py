@@ -49,7 +49,8 @@ def load(source: LoadedConfig | str | Path | Mapping, overrides: Mapping[str, An
     if isinstance(source, (str, Path)):
         path = Path(source)
         return load_text(read_file(path), str(path), name or path.stem, overrides)
-    raise ConfigError(repr(type(source)), [f"expected a path, YAML text, a dict or a loaded config, got {type(source).__name__}"])
+    raise ConfigError(type(source).__name__, ["expected a path, YAML text, a dict or a loaded config, "
+                                              f"got {type(source).__name__}"])
 
 
 def _case(case) -> LoadedConfig:

@@ -8,7 +8,6 @@ from pathlib import Path
 
 from .errors import VsoptError
 
-
 EXAMPLES = """\
 examples:
   vsopt init my_separator.yaml                 a commented starter config (--from baseline|optimize|study)
@@ -28,7 +27,8 @@ exit codes:
   130  interrupted (Ctrl-C)
 """
 
-SET_HELP = "override a config value by its dotted key (repeatable), validated like the file: --set parameters.beta=\"45 deg\""
+SET_HELP = ("override a config value by its dotted key (repeatable), validated like the file: "
+            "--set parameters.beta=\"45 deg\"")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -121,7 +121,8 @@ def _overrides(assignments: list[str]) -> dict:
     for text in assignments:
         key, value = parse_assignment(text)
         if key in out:
-            raise ConfigError("--set argument", [f"{key}: given twice ({out[key]!r} and {value!r}); give each key once"])
+            raise ConfigError("--set argument",
+                              [f"{key}: given twice ({out[key]!r} and {value!r}); give each key once"])
         out[key] = value
     return out
 

@@ -39,7 +39,8 @@ def analysis_rows(result) -> list[tuple[str, str]]:
     amplitude, sieve = result.steady()
     rows = [
         ("model", f"{m.kinematics}, spring frame {m.spring_frame}"),
-        ("natural frequencies [Hz] (eigen-analysis)", ", ".join(f"{f:.5g}" for f in result.modal.natural_frequencies_hz)),
+        ("natural frequencies [Hz] (eigen-analysis)",
+         ", ".join(f"{f:.5g}" for f in result.modal.natural_frequencies_hz)),
         (f"steady amplitude ({result.steady_method})", amplitude_text(amplitude, result.dominant_coordinates())),
         (f"sieve ({result.steady_method})", sieve_text(sieve.as_dict())),
     ]

@@ -47,7 +47,8 @@ def _with_units(value: Any, node: dict, defs: dict) -> Any:
     if isinstance(value, dict):
         props = node.get("properties", {})
         extra = node.get("additionalProperties")
-        return {k: _with_units(v, props.get(k, extra if isinstance(extra, dict) else {}), defs) for k, v in value.items()}
+        other = extra if isinstance(extra, dict) else {}
+        return {k: _with_units(v, props.get(k, other), defs) for k, v in value.items()}
     if isinstance(value, list):
         items = node.get("prefixItems")
         return [_with_units(v, items[i] if items and i < len(items) else node.get("items", {}), defs)

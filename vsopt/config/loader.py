@@ -20,8 +20,8 @@ from .schema import Config
 from .text import excerpt
 from .yaml_io import dump_yaml, read_yaml
 
-__all__ = ["LoadedConfig", "dump_yaml", "format_validation_error", "load_config", "load_data", "load_text", "parameters_of",
-           "read_file", "read_yaml", "validate"]
+__all__ = ["LoadedConfig", "dump_yaml", "format_validation_error", "load_config", "load_data", "load_text",
+           "parameters_of", "read_file", "read_yaml", "validate"]
 
 
 #: The largest config or study file read (a config is 2-3 kB; 2,500 sieve points are about 90 kB).

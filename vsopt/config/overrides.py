@@ -74,5 +74,6 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     if not sep or not key:
         raise ConfigError("--set argument", [f"expected key=value such as parameters.beta=\"45 deg\", got {text!r}"])
     if not value.strip():
-        raise ConfigError("--set argument", [f"{key}: expected a value after '=' (null deletes the entry), got {text!r}"])
+        raise ConfigError("--set argument",
+                          [f"{key}: expected a value after '=' (null deletes the entry), got {text!r}"])
     return key, read_yaml(value, f"--set {key}")

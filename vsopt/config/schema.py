@@ -81,7 +81,8 @@ def _parameter(name: str):
             raise ValueError(problem)
         return v
 
-    return Annotated[float, BeforeValidator(lambda v: to_si(v, info.unit)), AfterValidator(check), quantity_json(info.unit)]
+    return Annotated[float, BeforeValidator(lambda v: to_si(v, info.unit)), AfterValidator(check),
+                     quantity_json(info.unit)]
 
 
 Length = _quantity("m")

@@ -22,6 +22,8 @@ EXAMPLES = ("baseline.yaml", "optimize.yaml", "optimized.yaml", "rundown.yaml", 
 #: ``vsopt init --from KIND``: the example each starter is made from.
 STARTERS = {"baseline": "baseline.yaml", "optimize": "optimize.yaml", "study": "studies/beta_sweep.yaml"}
 
+EXISTS = "exists already; vsopt init never overwrites a file: choose another name"
+
 _NAME_LINE = re.compile(r"^name:.*$", re.MULTILINE)
 _BASE_LINE = re.compile(r"^base:.*$", re.MULTILINE)
 _NAME_OK = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
@@ -54,7 +56,8 @@ def starter_files(path: str | Path, kind: str = "baseline") -> dict[Path, str]:
     if kind not in STARTERS:
         raise ConfigError("--from", [f"unknown starter {kind!r}; expected one of: {', '.join(STARTERS)}"])
     if path.suffix not in (".yaml", ".yml"):
-        raise ConfigError(str(path), [f"expected a file name ending in .yaml, such as my_separator.yaml, got {path.name!r}"])
+        raise ConfigError(str(path), ["expected a file name ending in .yaml, such as my_separator.yaml, "
+                                      f"got {path.name!r}"])
     stem = path.stem
     problem = plain_name_problem(stem)
     if problem is None and not _NAME_OK.fullmatch(stem):
@@ -69,7 +72,8 @@ def starter_files(path: str | Path, kind: str = "baseline") -> dict[Path, str]:
     base = path.with_name(f"{stem}_base{path.suffix}")
     header += f"#   vsopt study {path.name}\n# Its base config is {base.name}, written beside it.\n"
     study = _BASE_LINE.sub(f"base: {base.name}", example_text(source), count=1)
-    base_header = f"# Starter written by `vsopt init --from study` as the base of {path.name} (example optimize.yaml).\n"
+    base_header = (f"# Starter written by `vsopt init --from study` as the base of {path.name} "
+                   "(example optimize.yaml).\n")
     return {path: _renamed(study, stem, header), base: _renamed(example_text("optimize.yaml"), base.stem, base_header)}
 
 
@@ -87,13 +91,13 @@ def write_starter(path: str | Path, kind: str = "baseline") -> list[Path]:
     files = starter_files(path, kind)
     existing = [p for p in files if p.exists() or p.is_symlink()]
     if existing:
-        raise ConfigError(str(existing[0]), ["exists already; vsopt init never overwrites a file: choose another name"])
+        raise ConfigError(str(existing[0]), [EXISTS])
     written = []
     for p, text in files.items():
         try:
             with open(p, "x", encoding="utf-8") as fh:
                 fh.write(text)
         except FileExistsError:
-            raise ConfigError(str(p), ["exists already; vsopt init never overwrites a file: choose another name"]) from None
+            raise ConfigError(str(p), [EXISTS]) from None
         written.append(p)
     return written
