@@ -95,21 +95,22 @@ def sensitivity(case, settings=None, progress: Callable[[str], None] | None = No
     return run_sensitivity(_case(case), progress, settings)
 
 
-def run_study(study: str | Path, executor=None, out: str | Path | None = None, *, retry_failed: bool = False,
+def run_study(study, executor=None, out: str | Path | None = None, *, retry_failed: bool = False,
               force: bool = False, progress: Callable[[int, int, int], None] | None = None):
     """Run a study file's cases and write its outputs (``results/<study name>/`` unless ``out``);
-    the :class:`~vsopt.study.runner.StudyRun`.
+    the :class:`~vsopt.study.runner.StudyRun`. ``study`` is a study file's path or a loaded study
+    (:func:`vsopt.study.cases.load_study`).
 
     ``executor`` defaults to a local process pool (``ProcessPool()``); a ``DaskCluster`` needs vsopt[dask].
     Finished cases are stored as they finish and skipped on a rerun. The study folder is locked for the run.
     """
     from .report.output import Owner, results_folder, study_folder
-    from .study.cases import load_study
+    from .study.cases import LoadedStudy, load_study
     from .study.executors import ProcessPool
     from .study.report import write_study
     from .study.runner import run_study as run_cases
 
-    ls = load_study(study)
+    ls = study if isinstance(study, LoadedStudy) else load_study(study)
     out = Path(out) if out is not None else results_folder("results", ls.name)
     executor = executor if executor is not None else ProcessPool()
     with study_folder(out, Owner.of_study(ls), force), executor:

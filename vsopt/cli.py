@@ -233,11 +233,11 @@ def _optimize(loaded, out: Path, quiet: bool, force: bool) -> int:
 def _study(args) -> int:
     from tqdm import tqdm
 
-    from .report.output import Owner, results_folder, study_folder
+    from .api import run_study
+    from .report.output import results_folder
     from .study.cases import load_study
     from .study.executors import DaskCluster, ProcessPool
-    from .study.report import write_study
-    from .study.runner import StudyInterrupted, run_study
+    from .study.runner import StudyInterrupted
 
     ls = load_study(args.study)
     if args.scheduler and args.workers:
@@ -263,15 +263,13 @@ def _study(args) -> int:
         bar.set_postfix(failed=failed)
         bar.refresh()
 
-    with study_folder(out, Owner.of_study(ls), args.force), executor:  # locked for the whole run
-        try:
-            run = run_study(ls, executor, out, retry_failed=args.retry_failed, progress=progress)
-        except StudyInterrupted as exc:
-            print(f"vsopt: interrupted: {exc}", file=sys.stderr)
-            return 130
-        finally:
-            bar.close()
-        write_study(run)
+    try:  # the study folder is locked for the whole run
+        run = run_study(ls, executor, out, retry_failed=args.retry_failed, force=args.force, progress=progress)
+    except StudyInterrupted as exc:
+        print(f"vsopt: interrupted: {exc}", file=sys.stderr)
+        return 130
+    finally:
+        bar.close()
     if not args.quiet:
         print(f"{len(ls.cases)} cases: {len(run.rows) - len(run.failed) - len(run.infeasible)} ok, "
               f"{len(run.infeasible)} infeasible, {len(run.failed)} failed; "
