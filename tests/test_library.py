@@ -167,3 +167,13 @@ def test_to_dataframe_without_pandas(short_run, monkeypatch):
     message = r"to_dataframe\(\) needs the package pandas.*install vsopt\[dataframe\]"
     with pytest.raises(MissingExtraError, match=message):
         short_run.modal.to_dataframe()
+
+
+def test_load_dict_with_python_types_keeps_a_readable_text():
+    data = read_yaml(BASELINE.read_text(), "x")
+    data["sieve"] = {"points": [(0.0, 0.1, 0.1), (0.0, -0.1, 0.1)]}  # tuples: YAML has no tag for them
+    case = vsopt.load(data, overrides={"parameters.M": "70 kg"})
+    again = case.with_overrides({"parameters.beta": "10 deg"})
+    assert [tuple(p) for p in again.config.sieve.points] == [(0.0, 0.1, 0.1), (0.0, -0.1, 0.1)]
+    assert again.config.parameters.M == 70.0
+    assert vsopt.load(case.text).hash == case.hash

@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Mapping
 
+import yaml
 from pydantic import BaseModel, ValidationError
 
 from ..errors import ConfigError
@@ -184,7 +185,10 @@ def load_data(data: Any, source: str = "<dict>", default_name: str = "config",
         text = None
     config = validate(data, source)
     if text is None:
-        text = dump_yaml(data)
+        try:
+            text = dump_yaml(data)
+        except yaml.YAMLError:  # a dict with Python types YAML has no tag for (tuples, numpy numbers)
+            text = dump_yaml(config.model_dump(mode="json", exclude_unset=True))
     name = config.name or default_name
     return LoadedConfig(config=config, name=name, source=source, text=text)
 
