@@ -349,10 +349,6 @@ def _schema(args) -> int:
     return 0
 
 
-COMMANDS = {"run": _run, "study": _study, "sensitivity": _sensitivity, "check": _check, "init": _init,
-            "schema": _schema}
-
-
 def main(argv: list[str] | None = None) -> int:
     """Entry point; returns the exit code (0 ok, 1 failed computation, 2 bad input, 130 interrupted)."""
     parser = _parser()
@@ -360,8 +356,10 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version (0) and bad arguments (2): returned, as every exit code
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
+    commands = {"run": _run, "study": _study, "sensitivity": _sensitivity, "check": _check, "init": _init,
+                "schema": _schema}  # looked up per call, so that a test may replace one
     try:
-        return COMMANDS[args.command](args)
+        return commands[args.command](args)
     except VsoptError as exc:
         print(f"vsopt: error: {exc}", file=sys.stderr)
         return exc.exit_code
