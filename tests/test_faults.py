@@ -21,6 +21,7 @@ from pathlib import Path
 import pytest
 
 from vsopt.cli import main
+from vsopt.report.output import MARKER, Owner, study_folder
 from vsopt.study import store as store_module
 from vsopt.study.cases import load_study
 from vsopt.study.executors import Executor, lost
@@ -325,7 +326,15 @@ def _read_only(path: Path) -> None:
 
 
 def _snapshot(folder: Path) -> dict:
-    return {str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None for p in sorted(folder.rglob("*"))}
+    """Every entry but the marker (which each study run stamps anew) and its content."""
+    return {str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
+            for p in sorted(folder.rglob("*")) if p.name != MARKER}
+
+
+def _study_folder(out: Path, path: Path) -> None:
+    """Make ``out`` the output folder of the study ``path`` (its marker), as an earlier run of it would."""
+    with study_folder(out, Owner.of_study(load_study(path))):
+        pass
 
 
 @pytest.mark.parametrize(
@@ -346,7 +355,7 @@ def _snapshot(folder: Path) -> dict:
 def test_a_damaged_store_is_named_and_kept(tmp_path, capsys, damage, code, expected):
     path = study_file(tmp_path, "damaged", cases=[{"parameters.M": "-5 kg"}])  # never reaches a worker
     out = tmp_path / "out"
-    out.mkdir()
+    _study_folder(out, path)  # the study's own folder: what is refused is the store, not the folder
     db = out / "study.sqlite"
     damage(db)
     before = _snapshot(out)
@@ -361,7 +370,7 @@ def test_a_damaged_store_is_named_and_kept(tmp_path, capsys, damage, code, expec
 def test_a_locked_store_is_named_and_kept(tmp_path, capsys, monkeypatch):
     path = study_file(tmp_path, "locked", cases=[{"parameters.M": "-5 kg"}])
     out = tmp_path / "out"
-    out.mkdir()
+    _study_folder(out, path)
     _valid_store(out / "study.sqlite")
     monkeypatch.setattr(store_module, "LOCK_TIMEOUT_S", 0.3)
     holder = sqlite3.connect(out / "study.sqlite")

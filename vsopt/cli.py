@@ -54,6 +54,10 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
     run.add_argument("--force", action="store_true",
                      help="replace an output folder that vsopt did not write or that holds another config's results")
+    drawn = run.add_mutually_exclusive_group()
+    drawn.add_argument("--figures", type=_figure_kinds, default=FIGURE_KINDS, metavar="KINDS",
+                       help="what to draw: png (static figures), html (interactive report.html) or png,html (default)")
+    drawn.add_argument("--no-figures", dest="figures", action="store_const", const=(), help="draw nothing")
 
     st = command("study", "run a batch study (many analyses or optimizations)",
                  "Run the cases of STUDY; finished cases are kept and skipped on a rerun.")
@@ -94,6 +98,20 @@ def _parser() -> argparse.ArgumentParser:
     command("schema", "print the JSON Schema of a config", "Print the JSON Schema of a config file (for editors: "
             "completion and checks). A quantity is a number in SI or a string with a unit.")
     return ap
+
+
+#: What `vsopt run --figures` accepts (vsopt.report.FIGURE_KINDS, kept here so that parsing imports no report code).
+FIGURE_KINDS = ("png", "html")
+
+
+def _figure_kinds(text: str) -> tuple[str, ...]:
+    kinds = tuple(k.strip() for k in text.split(",") if k.strip())
+    for k in kinds:
+        if k not in FIGURE_KINDS:
+            raise argparse.ArgumentTypeError(f"unknown kind {k!r}; expected png, html or both (png,html)")
+    if not kinds:
+        raise argparse.ArgumentTypeError("expected png, html or both (png,html); for none use --no-figures")
+    return kinds
 
 
 def _positive_int(text: str) -> int:
@@ -170,12 +188,12 @@ def _run(args) -> int:
     out = Path(args.out) if args.out else results_folder("results", loaded.name)
     prepare_output(out, Owner.of_config("run", loaded), args.force)  # refuse before computing
     if loaded.config.optimize is not None:
-        return _optimize(loaded, out, args.quiet, args.force)
+        return _optimize(loaded, out, args.quiet, args.force, args.figures)
     progress = _Progress(stage_count(loaded.config) + 1, args.quiet)  # + writing results
     try:
         result = run_analysis(loaded, progress)
         progress("writing results")
-        write_analysis(result, out, args.force)
+        write_analysis(result, out, args.force, figures=args.figures)
     finally:
         progress.close()
     for warning in result.warnings:
@@ -192,7 +210,7 @@ def _run(args) -> int:
     return 0
 
 
-def _optimize(loaded, out: Path, quiet: bool, force: bool) -> int:
+def _optimize(loaded, out: Path, quiet: bool, force: bool, figures: tuple[str, ...]) -> int:
     from .optimize.run import run_optimization, stage_count
     from .report.infeasible import write_infeasible
     from .report.optimization import write_optimization
@@ -201,7 +219,10 @@ def _optimize(loaded, out: Path, quiet: bool, force: bool) -> int:
     try:
         result = run_optimization(loaded, progress)
         progress("writing results")
-        (write_infeasible if result.infeasible else write_optimization)(result, out, force)
+        if result.infeasible:
+            write_infeasible(result, out, force)
+        else:
+            write_optimization(result, out, force, figures=figures)
     finally:
         progress.close()
     if result.infeasible:

@@ -14,6 +14,7 @@ from ..model.separator import NQ, NX, ModelVariant, SeparatorModel
 from .display import analysis_rows, rows_html, rows_text
 from .foundation import FoundationForces, foundation_from_timeseries, foundation_harmonic
 from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_function, frequency_response, harmonic_response
+from .material.run import MaterialResult, run_material
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
 from .simulate import IntegratorSettings, Simulator, TimeSeries
@@ -33,6 +34,8 @@ METHODS = {
     "fft": "amplitude spectrum (FFT) of the simulated motion",
     "matrix pencil": "matrix-pencil fit of damped sinusoids to the simulated free decay",
     "closed form": "beam formulas on the configured leaf-spring geometry",
+    "throw solution": "the material's steady throw (lift-off, flight under gravity, landing; no slip in contact)",
+    "particle simulation": "event-driven simulation of one particle on the deck (stick, Coulomb slide, flight, impact)",
 }
 
 #: A mode counts as excited by a free-vibration start when its modal
@@ -232,6 +235,7 @@ class AnalysisResult:
     foundation_simulated: Optional[FoundationForces] = None  # the same from the simulated steady state
     transient: Optional[TransientReport] = None  # a transient: section's run
     springs: Optional[SpringReport] = None  # a springs: section's stress and stiffness checks
+    material: Optional[MaterialResult] = None
 
     @property
     def steady_method(self) -> str:
@@ -294,7 +298,8 @@ def frequency_margin(config) -> float:
 
 def stage_count(config) -> int:
     """How many progress messages :func:`run_analysis` sends for ``config``."""
-    return 3 + (config.free is not None) + (config.forced is not None) + (config.transient is not None)
+    return (3 + (config.free is not None) + (config.forced is not None) + (config.transient is not None)
+            + (config.process is not None))
 
 
 def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: SeparatorModel | None = None) -> AnalysisResult:
@@ -361,6 +366,15 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
                                          modal.natural_frequencies_hz, out["foundation"])
     if cfg.springs is not None:
         out["springs"] = spring_report(cfg.springs, params, out["foundation"], out.get("transient"))
+    if cfg.process is not None:
+        step("material on the sieve")
+        origin = np.zeros((1, 3))
+        if cfg.forced is not None:
+            centre, motion, source = sieve_from_timeseries(model, steady, params, origin), out["sieve"], "simulated"
+        else:
+            centre, motion, source = sieve_from_harmonic(model, harm, params, origin), sieve_h, "harmonic"
+        out["material"] = run_material(cfg.process, model, params, points, motion.a, motion.b,
+                                       (centre.a[0], centre.b[0]), source)
     warnings = small_angle_warnings(cfg.model.kinematics, angles) + resonance_warnings(
         modal, params.omega, model.linearize(params)[3], frequency_margin(cfg))
     return AnalysisResult(loaded=loaded, params=params, modal=modal, harmonic=harm, sieve_harmonic=sieve_h, frf=frf,

@@ -16,7 +16,7 @@ from .schema import plain_name_problem
 __all__ = ["EXAMPLES", "STARTERS", "example_text", "starter_files", "write_starter"]
 
 #: The example configs in ``vsopt/examples/`` (relative paths; the study's base is ``../optimize.yaml``).
-EXAMPLES = ("baseline.yaml", "optimize.yaml", "optimized.yaml", "rundown.yaml", "startup_dc.yaml",
+EXAMPLES = ("baseline.yaml", "optimize.yaml", "optimized.yaml", "rundown.yaml", "startup_dc.yaml", "throw.yaml",
             "studies/beta_sweep.yaml", "studies/tolerance.yaml")
 
 #: ``vsopt init --from KIND``: the example each starter is made from.

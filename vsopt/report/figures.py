@@ -11,10 +11,11 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..analysis.pipeline import AnalysisResult, Spectrum  # noqa: E402
+from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum  # noqa: E402
 from ..analysis.simulate import TimeSeries  # noqa: E402
 from ..model.parameters import COORDINATES  # noqa: E402
 from .output import write_atomic  # noqa: E402
+from .plots import moving_coordinates  # noqa: E402
 from .units import DISPLAY_UNIT, SCALE, SYMBOL  # noqa: E402
 
 LABELS = {c: f"{SYMBOL[c]} [{DISPLAY_UNIT[c]}]" for c in COORDINATES}
@@ -44,7 +45,16 @@ def _six_panels(title: str, xlabel: str, draw, path: Path) -> str:
 
 
 def time_histories(ts: TimeSeries, title: str, path: Path) -> str:
-    return _six_panels(title, "t [s]", lambda ax, i, c: ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7), path)
+    return _six_panels(title, "time [s]", lambda ax, i, c: ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7), path)
+
+
+def spaced(peaks, width: float) -> list:
+    """The peaks to label: strongest first, none within ``width`` of a stronger labelled one (no overlapping text)."""
+    kept: list = []
+    for f, a in sorted(peaks, key=lambda fa: -fa[1]):
+        if all(abs(f - g) >= width for g, _ in kept):
+            kept.append((f, a))
+    return kept
 
 
 def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 80.0) -> str:
@@ -55,12 +65,13 @@ def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 8
         ax.plot(spec.frequency_hz[keep], spec.amplitude[keep, i] * SCALE, lw=0.8)
         for fn in natural_hz:
             ax.axvline(fn, color="0.6", ls="--", lw=0.6)
-        for f, a in spec.peaks[c]:
-            if f <= f_max:
-                ax.annotate(f"{f:.2f}", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points")
+        for f, a in spaced([(f, a) for f, a in spec.peaks[c] if f <= f_max], 0.06 * f_max):
+            ax.annotate(f"{f:.2f} Hz", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2),
+                        textcoords="offset points")
 
     title = title + "\n" + spec.description(sep="\n")
-    return _six_panels(title, "f [Hz]  (dashed: undamped natural frequencies)", draw, path)
+    return _six_panels(title, "frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least "
+                       f"{0.06 * f_max:.1f} Hz apart)", draw, path)
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
@@ -75,13 +86,15 @@ def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> s
     k = 0.08 * span / amp
     for j, pt in enumerate(m.points):
         d = np.outer(np.cos(tau), m.a[j]) + np.outer(np.sin(tau), m.b[j])
-        axes[0].plot(pt[1] + k * d[:, 1], pt[2] + k * d[:, 2], lw=1)
+        axes[0].plot((pt[1] + k * d[:, 1]) * SCALE, (pt[2] + k * d[:, 2]) * SCALE, lw=1)
         axes[1].plot(d[:, 0] * SCALE, d[:, 1] * SCALE, lw=0.8)
-    axes[0].set(xlabel="y [m] (body)", ylabel="z [m] (body)", title=f"trajectories in the y-z plane (x{k:.0f})")
+    axes[0].set(xlabel="y on the frame [mm]", ylabel="z on the frame [mm]",
+                title=f"paths about each point in the y-z plane (displacements x{k:.0f})")
     axes[0].set_aspect("equal")
     lim = 1.2 * amp * SCALE
     axes[1].plot([-lim * e[0], lim * e[0]], [-lim * e[1], lim * e[1]], "k--", lw=0.8, label="excitation direction")
-    axes[1].set(xlabel="x [mm]", ylabel="y [mm]", title="displacement in the x-y plane, all points")
+    axes[1].set(xlabel="displacement along x [mm]", ylabel="displacement along y [mm]",
+                title="displacement in the x-y plane, all points")
     axes[1].set_xlim(-lim, lim)
     axes[1].set_ylim(-lim, lim)
     axes[1].set_aspect("equal")
@@ -94,25 +107,73 @@ def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> s
     return save_figure(fig, path)
 
 
-def mode_shapes(r: AnalysisResult, path: Path) -> str:
-    fig, axes = plt.subplots(2, 3, figsize=(11, 6), sharey=True)
-    for ax, mode in zip(axes.ravel(), r.modal.modes):
-        ax.bar(range(6), mode.energy_share, color="C0")
-        ax.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
-        ax.set_title(f"{mode.frequency_hz:.2f} Hz, ζ = {mode.damping_ratio:.3f}", fontsize=10)
-        ax.set_ylim(0, 1.05)
-    axes[0, 0].set_ylabel("kinetic-energy share")
-    axes[1, 0].set_ylabel("kinetic-energy share")
-    fig.suptitle("mode shapes (share of each coordinate in the mode's kinetic energy)")
-    return save_figure(fig, path)
+#: Corners of the box faces drawn by the mode-shape figure, in outline order (corner i has bits x, y, z):
+#: the top face z = +z1 seen from above (y across, x up) and the front face x = +depth (y across, z up).
+TOP_FACE = (1, 3, 7, 5, 1)
+FRONT_FACE = (4, 6, 7, 5, 4)
+
+
+def mode_shape_figure(r: AnalysisResult, model=None):
+    """The displaced frame of every mode (top and front views) beside its signed modal coordinates.
+
+    The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement
+    Function at q = amplitude x shape, so in-phase and anti-phase modes (x = y vs x = -y) move the
+    frame in different directions here.
+    """
+    from .scene import build_scene
+
+    scene = build_scene(r, model, frames=4)
+    modes = [m for m in scene.motions if m.key.startswith("mode")]
+    box = scene.points[scene.box]
+    span = float(np.ptp(box, axis=0).max())
+    fig, axes = plt.subplots(len(modes), 3, figsize=(11, 2.6 * len(modes)), gridspec_kw={"width_ratios": (1, 1.3, 1.3)})
+    for row, (motion, mode) in zip(axes, zip(modes, r.modal.modes)):
+        d = motion.displacement[0][scene.box]  # phase 0: the shape at its largest
+        k = 0.12 * span / max(float(np.abs(d).max()), 1e-300)
+        moved = box + k * d
+        views = ((row[0], TOP_FACE, (1, 0), ("y", "x")), (row[1], FRONT_FACE, (1, 2), ("y", "z")))
+        for ax, face, (i, j), names in views:
+            f = list(face)
+            ax.plot(box[f, i] * SCALE, box[f, j] * SCALE, color="0.6", ls="--", lw=0.8, gid="rest")
+            ax.plot(moved[f, i] * SCALE, moved[f, j] * SCALE, color="C0", lw=1.8, gid="displaced")
+            ax.set_aspect("equal")
+            ax.set_xlabel(f"{names[0]} [mm]")
+            ax.set_ylabel(f"{names[1]} [mm]")
+            lim = 0.65 * span * SCALE
+            ax.set_xlim(-lim, lim)
+            ax.set_ylim(-lim, lim)
+        row[0].set_title(f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, top view (x{k:.0f})", fontsize=9)
+        row[1].set_title(f"front view, damping ratio {mode.damping_ratio:.3f}", fontsize=9)
+        shape = np.array(mode.shape)
+        row[2].bar(range(6), shape, color=["C0" if v >= 0 else "C3" for v in shape], gid="shape")
+        row[2].axhline(0, color="k", lw=0.6)
+        row[2].set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
+        row[2].set_ylim(-1.1, 1.1)
+        row[2].set_ylabel("modal coordinate\n(largest +1)", fontsize=8)
+        row[2].set_title("dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant), fontsize=9)
+    fig.suptitle("mode shapes: the frame displaced by each undamped mode (dashed: at rest; displacements enlarged as "
+                 "marked)\nand its signed modal coordinates (translations in m, rotations in rad, scaled to a largest "
+                 "entry of +1)",
+                 fontsize=10)
+    return fig
+
+
+def mode_shapes(r: AnalysisResult, path: Path, model=None) -> str:
+    return save_figure(mode_shape_figure(r, model), path)
 
 
 def frequency_response(r: AnalysisResult, path: Path) -> str:
+    return save_figure(frequency_response_figure(r), path)
+
+
+def frequency_response_figure(r: AnalysisResult):
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharex=True)
     f, A = r.frf.frequency_hz, r.frf.amplitude
-    for i, c in enumerate(COORDINATES):
+    moving = moving_coordinates(A, max(r.params.y1, r.params.z1))
+    for i in moving:  # a coordinate that does not respond is named in the title, not listed in a legend
         ax = axes[0] if i < 3 else axes[1]
-        ax.semilogy(f, np.maximum(A[:, i] * SCALE, 1e-12), label=SYMBOL[c])
+        ax.semilogy(f, np.maximum(A[:, i] * SCALE, 1e-300), label=SYMBOL[COORDINATES[i]])
+    still = [SYMBOL[c] for i, c in enumerate(COORDINATES) if i not in moving]
     fe = r.params.omega / (2 * np.pi)
     for ax, unit in zip(axes, ("mm", "mrad")):
         for fn in r.modal.natural_frequencies_hz:
@@ -122,13 +183,15 @@ def frequency_response(r: AnalysisResult, path: Path) -> str:
         ax.set_ylim(bottom=max(ax.get_ylim()[1] * 1e-8, 1e-9))
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3, which="both")
-    fig.suptitle("frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)")
-    return save_figure(fig, path)
+    fig.suptitle("frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)"
+                 + (f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn"
+                    if still else ""))
+    return fig
 
 
-def analysis_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
+def analysis_figures(r: AnalysisResult, folder: Path, model=None) -> dict[str, str]:
     figs = {
-        "mode_shapes": mode_shapes(r, folder / "mode_shapes.png"),
+        "mode_shapes": mode_shapes(r, folder / "mode_shapes.png", model),
         "frequency_response": frequency_response(r, folder / "frequency_response.png"),
         "sieve_trajectories": sieve_trajectories(r, folder / "sieve_trajectories.png", f"sieve ({r.steady_method})"),
     }
