@@ -166,9 +166,7 @@ def test_cli_figures_choice(tmp_path):
 )
 def test_cli_bad_figures(tmp_path, capsys, argv, message):
     cfg = harmonic_config(tmp_path, "bad")
-    with pytest.raises(SystemExit) as exc:
-        main(["run", str(cfg), "--out", str(tmp_path / "out"), *argv])
-    assert exc.value.code == 2
+    assert main(["run", str(cfg), "--out", str(tmp_path / "out"), *argv]) == 2  # argparse's exit, returned
     assert message in capsys.readouterr().err
     assert not (tmp_path / "out").exists()
 
