@@ -23,4 +23,5 @@ def require_extra(extra: str) -> None:
         importlib.import_module(module)
     except ImportError:
         raise MissingExtraError(f"{used_for} needs the package {module}, which is not installed: "
-                                f"install vsopt[{extra}] (pip install \"vsopt[{extra}]\")") from None
+                                f"install vsopt[{extra}] (pip install \"vsopt[{extra}]\"; in a checkout of vsopt: "
+                                f"pip install -e \".[{extra}]\")") from None
