@@ -206,7 +206,8 @@ def test_missing_sensitivity_extra(monkeypatch, tmp_path, capsys):
     _missing(monkeypatch, "SALib")
     assert main(["sensitivity", str(BASELINE), "-o", str(tmp_path / "s")]) == 2
     err = capsys.readouterr().err
-    assert 'install vsopt[sensitivity] (pip install "vsopt[sensitivity]")' in err
+    assert 'install vsopt[sensitivity] (pip install "vsopt[sensitivity]"' in err
+    assert 'in a checkout of vsopt: pip install -e ".[sensitivity]")' in err
     assert err.count("\n") == 1 and "Traceback" not in err and not (tmp_path / "s").exists()
 
 
