@@ -24,24 +24,30 @@ from vsopt.config import load_config
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def inertia_terms(p, q, dq):
+    """The small-angle model's mass matrix M(q), inertial terms g(q, dq) and rotation R(q) (eq. 6), in numpy."""
+    Jx, Jy, Jz, M = p.Jx1, p.Jy1, p.Jz1, p.M
+    psi, th, ph = q[3:]
+    dpsi, dth, dph = dq[3:]
+    Mq = np.zeros((6, 6))
+    Mq[0, 0] = Mq[1, 1] = Mq[2, 2] = M
+    Mq[3:, 3:] = [[Jx + Jy * ph**2 + Jz * th**2, (Jx - Jy) * ph, Jz * th], [(Jx - Jy) * ph, Jy + Jx * ph**2, 0.0], [Jz * th, 0.0, Jz]]
+    g = np.zeros(6)
+    g[3] = 2 * Jy * dpsi * dph * ph + (Jx - Jy + Jz) * dth * dph + 2 * Jz * dpsi * dth * th
+    g[4] = (Jx - Jy - Jz) * dpsi * dph - Jz * dpsi**2 * th + 2 * Jx * dth * dph * ph
+    g[5] = (-Jx + Jy + Jz) * dpsi * dth - Jy * dpsi**2 * ph - Jx * dth**2 * ph
+    R = np.array([[1, -ph, th], [ph, 1, -psi], [-th, psi, 1]])
+    return Mq, g, R
+
+
 def numpy_rhs(p, K, C):
     """dx/dt of the small-angle model, written by hand in numpy."""
-    Jx, Jy, Jz, M = p.Jx1, p.Jy1, p.Jz1, p.M
     F = p.m_d * p.e * p.omega**2
     P0 = np.array([np.sin(p.beta), np.cos(p.beta), 0.0])
 
     def rhs(t, x):
         q, dq = x[:6], x[6:]
-        psi, th, ph = q[3:]
-        dpsi, dth, dph = dq[3:]
-        Mq = np.zeros((6, 6))
-        Mq[0, 0] = Mq[1, 1] = Mq[2, 2] = M
-        Mq[3:, 3:] = [[Jx + Jy * ph**2 + Jz * th**2, (Jx - Jy) * ph, Jz * th], [(Jx - Jy) * ph, Jy + Jx * ph**2, 0.0], [Jz * th, 0.0, Jz]]
-        g = np.zeros(6)
-        g[3] = 2 * Jy * dpsi * dph * ph + (Jx - Jy + Jz) * dth * dph + 2 * Jz * dpsi * dth * th
-        g[4] = (Jx - Jy - Jz) * dpsi * dph - Jz * dpsi**2 * th + 2 * Jx * dth * dph * ph
-        g[5] = (-Jx + Jy + Jz) * dpsi * dth - Jy * dpsi**2 * ph - Jx * dth**2 * ph
-        R = np.array([[1, -ph, th], [ph, 1, -psi], [-th, psi, 1]])
+        Mq, g, R = inertia_terms(p, q, dq)
         Q = np.zeros(6)
         Q[:3] = R @ (F * np.sin(p.omega * t) * P0)
         ddq = np.linalg.solve(Mq, Q - C @ dq - K @ q - g)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import sys
 import time
 from pathlib import Path
 
@@ -26,26 +27,19 @@ from vsopt.analysis.transient import build_transient_integrator, profile_of, ste
 from vsopt.config import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the numpy model beside it, also when loaded by a test
+
+from bench_simulation import best_of, inertia_terms
 
 
 def numpy_rhs(p, K, C, w0: float, ramp: float):
     """dx/dt of the small-angle model with the shaft angle and speed as states, in numpy."""
-    Jx, Jy, Jz, M = p.Jx1, p.Jy1, p.Jz1, p.M
     n = np.array([np.sin(p.beta), np.cos(p.beta), 0.0])
     a = -w0 / ramp
 
     def rhs(t, x):
         q, dq, phi, W = x[:6], x[6:12], x[12], x[13]
-        psi, th, ph = q[3:]
-        dpsi, dth, dph = dq[3:]
-        Mq = np.zeros((6, 6))
-        Mq[0, 0] = Mq[1, 1] = Mq[2, 2] = M
-        Mq[3:, 3:] = [[Jx + Jy * ph**2 + Jz * th**2, (Jx - Jy) * ph, Jz * th], [(Jx - Jy) * ph, Jy + Jx * ph**2, 0.0], [Jz * th, 0.0, Jz]]
-        g = np.zeros(6)
-        g[3] = 2 * Jy * dpsi * dph * ph + (Jx - Jy + Jz) * dth * dph + 2 * Jz * dpsi * dth * th
-        g[4] = (Jx - Jy - Jz) * dpsi * dph - Jz * dpsi**2 * th + 2 * Jx * dth * dph * ph
-        g[5] = (-Jx + Jy + Jz) * dpsi * dth - Jy * dpsi**2 * ph - Jx * dth**2 * ph
-        R = np.array([[1, -ph, th], [ph, 1, -psi], [-th, psi, 1]])
+        Mq, g, R = inertia_terms(p, q, dq)
         dW = a if t < ramp else 0.0
         Q = np.zeros(6)
         Q[:3] = R @ (p.m_d * p.e * (W**2 * np.sin(phi) - dW * np.cos(phi)) * n)
@@ -53,15 +47,6 @@ def numpy_rhs(p, K, C, w0: float, ramp: float):
         return np.concatenate([dq, ddq, [W, dW]])
 
     return rhs
-
-
-def best_of(fn, repeat):
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def main():

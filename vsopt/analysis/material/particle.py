@@ -27,9 +27,8 @@ transport velocity is the particle's advance over the averaged periods divided b
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-
 import math
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.integrate import solve_ivp
@@ -285,7 +284,7 @@ class ParticleSimulation:
         ay = -w2 * (self._a[1] * c + self._b[1] * sn)
         az = -w2 * (self._a[2] * c + self._b[2] * sn)
         N = self.gn + w2 * (self._a[0] * c + self._b[0] * sn) * -1.0
-        f = self.mu * (N if N > 0.0 else 0.0) / math.hypot(y[0], y[1])
+        f = self.mu * (max(0.0, N)) / math.hypot(y[0], y[1])
         return np.array([self._gt[0] - ay - f * y[0], self._gt[1] - az - f * y[1], y[0], y[1]])
 
     def _jac(self, t, y):
@@ -346,6 +345,7 @@ class ParticleSimulation:
         segments: list[_Segment] = []
         lift_offs: list[float] = []
         mode, s_rel, w_rel = "stick", np.zeros(2), np.zeros(2)
+        hd_start = 0.0  # the normal relative speed a flight starts with (set with every "flight_start")
         per_period: list[tuple] = []
         checked = 0
         window = None
