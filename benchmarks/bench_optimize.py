@@ -26,21 +26,20 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from scipy.linalg import eigh
 from scipy.integrate import solve_ivp
+from scipy.linalg import eigh
 from scipy.optimize import minimize
 
 from vsopt.analysis.pipeline import build_model
 from vsopt.analysis.sieve import surface_points
-from vsopt.config.loader import validate
-from vsopt.config.loader import LoadedConfig, read_yaml
+from vsopt.config.loader import LoadedConfig, read_yaml, validate
 from vsopt.optimize.design import DesignSpace
 from vsopt.optimize.paths import HarmonicPath
 from vsopt.optimize.problem import DesignProblem
 from vsopt.optimize.run import run_optimization
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_simulation import numpy_rhs  # noqa: E402
+from bench_simulation import numpy_rhs
 
 ROOT = Path(__file__).resolve().parents[1]
 

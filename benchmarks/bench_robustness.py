@@ -30,7 +30,6 @@ import argparse
 import json
 import os
 import time
-from collections import Counter
 from pathlib import Path
 
 import numpy as np

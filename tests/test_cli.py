@@ -7,10 +7,9 @@ import sys
 
 import numpy as np
 import pytest
+from conftest import BASELINE, ROOT
 
 from vsopt.cli import main
-
-from conftest import BASELINE, ROOT
 
 SUMMARY_KEYS = {
     "parameters", "natural_frequencies_hz", "damped_frequencies_hz", "damping_ratios", "modes",
@@ -113,7 +112,7 @@ def test_module_entry_point_reports_missing_file():
 
 def test_readme_starts_with_the_two_commands():
     text = (ROOT / "README.md").read_text()
-    block = re.search(r"```(?:bash|sh)?\n(.*?)```", text, re.S).group(1)
+    block = re.search(r"```(?:bash|sh)?\n(.*?)```", text, re.DOTALL).group(1)
     commands = [c for c in block.strip().splitlines() if c.strip() and not c.startswith("#")]
     assert len(commands) == 2
     assert "vsopt run configs/baseline.yaml" in commands[0] and "pip install" in commands[0]

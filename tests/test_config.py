@@ -5,12 +5,11 @@ from pathlib import Path
 
 import pytest
 import yaml
+from conftest import BASELINE
 
 from vsopt.config import load_config
 from vsopt.config.units import to_si
 from vsopt.errors import ConfigError
-
-from conftest import BASELINE
 
 BASE_TEXT = BASELINE.read_text()
 

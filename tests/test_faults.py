@@ -19,6 +19,8 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
+from conftest import ROOT
+from test_study import FAST, study_file
 
 from vsopt.cli import main
 from vsopt.report.output import MARKER, Owner, study_folder
@@ -27,9 +29,6 @@ from vsopt.study.cases import load_study
 from vsopt.study.executors import Executor, lost
 from vsopt.study.runner import run_study
 from vsopt.study.store import Store
-
-from conftest import ROOT
-from test_study import FAST, study_file
 
 TESTS = Path(__file__).resolve().parent
 SLOW = {"optimize.solver.multistart": 200}  # about a minute a case (0.2-0.3 s a start): still running then
@@ -221,13 +220,12 @@ def test_losing_the_dask_scheduler_loses_the_cases_in_flight(tmp_path):
     from vsopt.study.executors import DaskCluster
 
     outcomes = {}
-    with dask_processes(tmp_path) as (scheduler, _, address):
-        with DaskCluster(address, timeout=3.0) as cluster:
-            cluster.client.wait_for_workers(1, timeout=60)
-            for p, o in cluster.run(sleep_then_return, PAYLOADS):
-                outcomes[p["id"]] = o
-                if p["id"] == "c0":
-                    os.kill(scheduler.pid, signal.SIGKILL)
+    with dask_processes(tmp_path) as (scheduler, _, address), DaskCluster(address, timeout=3.0) as cluster:
+        cluster.client.wait_for_workers(1, timeout=60)
+        for p, o in cluster.run(sleep_then_return, PAYLOADS):
+            outcomes[p["id"]] = o
+            if p["id"] == "c0":
+                os.kill(scheduler.pid, signal.SIGKILL)
     assert outcomes["c0"]["status"] == "ok"
     assert {outcomes[f"c{i}"]["status"] for i in (1, 2, 3)} == {"lost"}, outcomes
     assert all("scheduler" in outcomes[f"c{i}"]["error"] for i in (1, 2, 3))

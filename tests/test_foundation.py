@@ -8,14 +8,13 @@ the rigid frame. Second method: the nonlinear support forces along the simulated
 
 import numpy as np
 import pytest
+from conftest import single_mass
 
 from vsopt.analysis.foundation import build_foundation_function, foundation_harmonic, isolation_ratios
 from vsopt.analysis.harmonic import harmonic_response
 from vsopt.model.parameters import PARAMETER_INDEX
 from vsopt.model.supports import SUPPORTS, build_support_function
 from vsopt.report.summary import analysis_summary
-
-from conftest import single_mass
 
 
 def closed_form_transmissibility(r, zeta):

@@ -16,6 +16,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
+from conftest import BASELINE, OPTIMIZE, ROOT
 
 from vsopt.config import load_config
 from vsopt.config.loader import MAX_FILE_BYTES
@@ -25,8 +26,6 @@ from vsopt.config.yaml_io import MAX_DEPTH, dump_yaml, read_yaml
 from vsopt.errors import ConfigError
 from vsopt.study.cases import load_study
 from vsopt.study.schema import MAX_CASES
-
-from conftest import BASELINE, OPTIMIZE, ROOT
 
 BASE_TEXT = BASELINE.read_text()
 OPT_TEXT = OPTIMIZE.read_text()
@@ -39,7 +38,7 @@ CHILD_BYTES = 1_500_000_000
 
 def with_line(text: str, key: str, value: str) -> str:
     """``text`` with the first line ``  key: ...`` replaced by ``  key: value`` (the YAML as a person writes it)."""
-    new, n = re.subn(rf"^(\s+{re.escape(key)}:)[^\n]*", lambda m: f"{m.group(1)} {value}", text, count=1, flags=re.M)
+    new, n = re.subn(rf"^(\s+{re.escape(key)}:)[^\n]*", lambda m: f"{m.group(1)} {value}", text, count=1, flags=re.MULTILINE)
     if n != 1:
         raise KeyError(key)
     return new

@@ -17,8 +17,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from conftest import BASELINE, write_config
+
 from vsopt.analysis.harmonic import build_harmonic_function, frequency_response, harmonic_response, phase_lag
 from vsopt.analysis.pipeline import run_analysis
 from vsopt.analysis.spectrum import harmonic_fit
@@ -319,6 +319,7 @@ def test_report_in_a_browser(baseline_result, model, tmp_path):
 def test_optimization_report_in_a_browser(tmp_path):
     """The optimization's page: both machines side by side, design within bounds, convergence, the same checks."""
     from conftest import OPTIMIZE
+
     from vsopt.optimize.run import run_optimization
     from vsopt.report.optimization import write_optimization
 

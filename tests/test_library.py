@@ -108,8 +108,8 @@ def test_optimize_and_its_repr():
 
 
 def test_facade_calls_survive_importing_the_subpackages():
-    import vsopt.optimize.run  # noqa: F401  (makes vsopt.optimize the subpackage, as any internal import does)
-    import vsopt.sensitivity.run  # noqa: F401
+    import vsopt.optimize.run
+    import vsopt.sensitivity.run
 
     assert callable(vsopt.optimize) and callable(vsopt.sensitivity)
     assert vsopt.optimize.run.run_optimization is not None  # still the package

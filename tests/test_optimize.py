@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from conftest import OPTIMIZE, write_config
 
 from vsopt.analysis.harmonic import harmonic_response
 from vsopt.analysis.modal import modal_analysis
@@ -11,8 +12,6 @@ from vsopt.errors import OptimizationError
 from vsopt.optimize.design import DesignSpace
 from vsopt.optimize.margin import band, scaled_band, scaled_pencil, side_bounds, side_choices
 from vsopt.optimize.run import run_optimization
-
-from conftest import OPTIMIZE, write_config
 
 
 def _reduced(tmp_path, optimize_variables, names, **optimize):

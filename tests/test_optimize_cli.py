@@ -4,10 +4,9 @@ import json
 
 import numpy as np
 import pytest
+from conftest import OPTIMIZE, write_config
 
 from vsopt.cli import main
-
-from conftest import OPTIMIZE, write_config
 
 ANALYSIS_KEYS = {"natural_frequencies_hz", "steady_amplitude", "sieve", "resonance_margin", "parameters", "meta"}
 

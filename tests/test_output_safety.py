@@ -166,7 +166,7 @@ def test_force_replaces_that_one_folder_and_nothing_else(tmp_path, monkeypatch, 
 def test_a_folder_of_another_config_is_refused(tmp_path, monkeypatch, capsys):
     """A copy of baseline.yaml that keeps the name would overwrite the paper's results."""
     from vsopt.config import load_config
-    from vsopt.report.output import Owner, OutputRefused
+    from vsopt.report.output import OutputRefused, Owner
 
     monkeypatch.chdir(tmp_path)
     paper = Owner.of_config("run", load_config(BASELINE))
@@ -460,7 +460,7 @@ def test_files_and_folders_follow_the_umask(tmp_path, umask):
             save_figure(plt.figure(), tmp / "fig.png")
     finally:
         os.umask(old)
-    mode = lambda p: p.stat().st_mode & 0o777  # noqa: E731
+    mode = lambda p: p.stat().st_mode & 0o777
     assert mode(out) == 0o777 & ~umask
     files = (".vsopt-output", "plain.txt", "fig.png")
     assert {f.name: mode(f) for f in out.iterdir()} == {n: 0o666 & ~umask for n in files}

@@ -89,7 +89,7 @@ def audit_setup(models):
 def _table(terms, V, env):
     out = {}
     for t in terms:
-        for k, v in monomial_coefficients(eval(t, {}, env), V, VNAMES).items():  # noqa: S307 - fixed test data
+        for k, v in monomial_coefficients(eval(t, {}, env), V, VNAMES).items():
             out[k] = out.get(k, 0.0) + v
     return out
 

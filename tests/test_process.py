@@ -114,7 +114,7 @@ def test_throw_solution_agrees_with_particle_simulation(beta, kv, alpha, phase, 
 
 def test_slip_before_lift_off_vanishes_as_one_over_mu():
     """With finite friction the particle must slip before lift-off (N -> 0): the slip and (b) - (a) scale as 1/mu."""
-    m_of = lambda mu: straight(np.radians(45), 2.0, Deck.inclined(0.0, G, mu))  # noqa: E731
+    m_of = lambda mu: straight(np.radians(45), 2.0, Deck.inclined(0.0, G, mu))
     a = throw_solution(m_of(1e3), Deck.inclined(0.0, G, 1e3))["transport"][0]
     d3 = simulate_particle(m_of(1e3), Deck.inclined(0.0, G, 1e3)).transport[0] - a
     d4 = simulate_particle(m_of(1e4), Deck.inclined(0.0, G, 1e4)).transport[0] - a

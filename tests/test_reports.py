@@ -11,6 +11,7 @@ import json
 import numpy as np
 import pytest
 import scipy.interpolate
+from conftest import BASELINE
 
 from vsopt.analysis.pipeline import run_analysis, steady_spectrum
 from vsopt.analysis.simulate import TimeSeries
@@ -21,8 +22,6 @@ from vsopt.reference import PAPER_DRIVE, PAPER_MACHINE, machine_values, referenc
 from vsopt.report.markdown import analysis_report
 from vsopt.report.output import to_jsonable
 from vsopt.report.summary import analysis_summary
-
-from conftest import BASELINE
 
 # -- closed forms ------------------------------------------------------------------
 
@@ -43,7 +42,7 @@ def _periodic(t, omega, amps=(1.3e-3, 2e-5, 3e-6), dc=4e-6):
 
 def _series(t, omega):
     q, dq, ddq = _periodic(t, omega)
-    stack = lambda x: np.column_stack([x] + [np.zeros_like(t)] * 5)  # noqa: E731
+    stack = lambda x: np.column_stack([x] + [np.zeros_like(t)] * 5)
     return TimeSeries(t, stack(q), stack(dq), stack(ddq))
 
 

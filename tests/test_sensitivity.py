@@ -5,6 +5,7 @@ import json
 
 import numpy as np
 import pytest
+from conftest import OPTIMIZE, write_config
 
 from vsopt.analysis.sieve import surface_points
 from vsopt.cli import main
@@ -14,8 +15,6 @@ from vsopt.model.parameters import PARAMETER_INDEX, PARAMETER_NAMES
 from vsopt.sensitivity.local import local_sensitivity
 from vsopt.sensitivity.outputs import OutputModel
 from vsopt.sensitivity.variance import parameter_ranges, sobol_indices
-
-from conftest import OPTIMIZE, write_config
 
 STIFFNESS = ("kx", "ky", "kz", "kx5", "ky5", "kz5")
 INERTIA = ("M", "Jx1", "Jy1", "Jz1")

@@ -9,14 +9,13 @@ P L / 2. Second method: the Euler-Bernoulli beam solved numerically from its bou
 import numpy as np
 import pytest
 import yaml
+from conftest import BASELINE
 
 from vsopt.analysis.foundation import foundation_harmonic
 from vsopt.analysis.springs import END_CONDITIONS, beam_stiffness, corner_stress_amplitude, goodman, spring_report
 from vsopt.config import load_config
 from vsopt.config.schema import LeafSprings
 from vsopt.errors import ConfigError
-
-from conftest import BASELINE
 
 E, L, b, h = 206e9, 0.163, 0.0126, 0.002
 

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from conftest import OPTIMIZE, ROOT
 
 from vsopt.cli import main
 from vsopt.errors import ConfigError
@@ -21,8 +22,6 @@ from vsopt.study.cases import load_study
 from vsopt.study.executors import DaskCluster, ProcessPool
 from vsopt.study.runner import run_study
 from vsopt.study.worker import run_case
-
-from conftest import OPTIMIZE, ROOT
 
 FAST = {  # harmonic path only, one start: a case takes well under a second
     "optimize.path": "harmonic",

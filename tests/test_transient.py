@@ -12,6 +12,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import yaml
+from conftest import BASELINE, ROOT, single_mass
 
 from vsopt.analysis.harmonic import build_harmonic_function, frequency_response, harmonic_response
 from vsopt.analysis.pipeline import steady_amplitudes
@@ -21,8 +22,6 @@ from vsopt.config import load_config
 from vsopt.errors import ConfigError
 from vsopt.model.separator import NQ, NX
 from vsopt.model.transient import I_ANGLE, I_SPEED, NXT, SpeedProfile, motor_torque, transient_ode
-
-from conftest import BASELINE, ROOT, single_mass
 
 SETTINGS = IntegratorSettings()
 

@@ -162,7 +162,7 @@ def foundation_harmonic(model: SeparatorModel, params: Parameters) -> Foundation
     """The support forces of the harmonic steady state (linearized model)."""
     out = build_foundation_function(model)(params.vector())
     c = [np.array(o) for o in out]
-    cplx = lambda re, im: re + 1j * im  # noqa: E731
+    cplx = lambda re, im: re + 1j * im
     return FoundationForces(
         omega=params.omega, force_amplitude=params.force_amplitude, deflection=cplx(c[0], c[1]),
         elastic=cplx(c[2], c[3]), damping=cplx(c[4], c[5]), method="harmonic",
@@ -174,7 +174,7 @@ def support_histories(model: SeparatorModel, params: Parameters, X: np.ndarray):
     fn = build_support_function(model.variant).map(X.shape[0])
     d, el, dm = (np.array(o) for o in fn(X.T, params.vector()))  # 3 x 5n each
     # mapped outputs are horizontally concatenated: column = sample * 5 + support
-    shape = lambda a: a.reshape(3, N_SUPPORTS, X.shape[0], order="F").transpose(2, 0, 1)  # noqa: E731
+    shape = lambda a: a.reshape(3, N_SUPPORTS, X.shape[0], order="F").transpose(2, 0, 1)
     return shape(d), shape(el), shape(dm)
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable
 
 import numpy as np
 
@@ -13,7 +13,13 @@ from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, ModelVariant, SeparatorModel
 from .display import analysis_rows, rows_html, rows_text
 from .foundation import FoundationForces, foundation_from_timeseries, foundation_harmonic
-from .harmonic import FrequencyResponse, HarmonicResponse, build_harmonic_function, frequency_response, harmonic_response
+from .harmonic import (
+    FrequencyResponse,
+    HarmonicResponse,
+    build_harmonic_function,
+    frequency_response,
+    harmonic_response,
+)
 from .material.run import MaterialResult, run_material
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
@@ -222,20 +228,20 @@ class AnalysisResult:
     harmonic: HarmonicResponse
     sieve_harmonic: SieveMetrics
     frf: FrequencyResponse
-    free: Optional[TimeSeries] = None
-    free_spectrum: Optional[Spectrum] = None
-    free_peaks_vs_modal: Optional[list] = None
-    free_decay: Optional[list] = None  # matrix-pencil modes of the free decay
-    forced: Optional[TimeSeries] = None
-    forced_spectrum: Optional[Spectrum] = None
-    steady_amplitude: Optional[dict] = None
-    sieve: Optional[SieveMetrics] = None
+    free: TimeSeries | None = None
+    free_spectrum: Spectrum | None = None
+    free_peaks_vs_modal: list | None = None
+    free_decay: list | None = None  # matrix-pencil modes of the free decay
+    forced: TimeSeries | None = None
+    forced_spectrum: Spectrum | None = None
+    steady_amplitude: dict | None = None
+    sieve: SieveMetrics | None = None
     warnings: tuple[str, ...] = ()
-    foundation: Optional[FoundationForces] = None  # harmonic support forces at the operating point
-    foundation_simulated: Optional[FoundationForces] = None  # the same from the simulated steady state
-    transient: Optional[TransientReport] = None  # a transient: section's run
-    springs: Optional[SpringReport] = None  # a springs: section's stress and stiffness checks
-    material: Optional[MaterialResult] = None
+    foundation: FoundationForces | None = None  # harmonic support forces at the operating point
+    foundation_simulated: FoundationForces | None = None  # the same from the simulated steady state
+    transient: TransientReport | None = None  # a transient: section's run
+    springs: SpringReport | None = None  # a springs: section's stress and stiffness checks
+    material: MaterialResult | None = None
 
     @property
     def steady_method(self) -> str:
@@ -257,7 +263,7 @@ class AnalysisResult:
     def _repr_html_(self) -> str:
         return rows_html(f"AnalysisResult of {self.loaded.name}", analysis_rows(self))
 
-    def drive_line(self) -> Optional[dict[str, float]]:
+    def drive_line(self) -> dict[str, float] | None:
         """The forced spectrum's line at the drive frequency (m, rad), None without a forced simulation."""
         if self.forced_spectrum is None:
             return None

@@ -16,7 +16,6 @@ sigma = kappa E (h delta_y +- b delta_z) / L^2. Goodman: 1/n = sigma_a / sigma_e
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -48,8 +47,8 @@ class SpringReport:
     stiffness: dict
     stress_amplitude: float  # Pa, operating point (harmonic)
     goodman_safety: float
-    peak_stress: Optional[float]  # Pa, over the transient
-    peak_static_safety: Optional[float]
+    peak_stress: float | None  # Pa, over the transient
+    peak_static_safety: float | None
     settings: dict
 
     def as_dict(self) -> dict:

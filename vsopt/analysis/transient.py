@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Optional
 
 import casadi as ca
 import numpy as np
@@ -143,10 +142,10 @@ class TransientReport:
     time_near: list
     foundation_force: np.ndarray  # |resultant|(t), N
     deflection: np.ndarray  # (n, 3, 5), element frames, m
-    branches: Optional[dict] = None
+    branches: dict | None = None
 
     def as_dict(self, duration: float) -> dict:
-        ratio = lambda a, b: {k: (a[k] / b[k] if b[k] > 0 else None) for k in a}  # noqa: E731
+        ratio = lambda a, b: {k: (a[k] / b[k] if b[k] > 0 else None) for k in a}
         w = self.run.speed
         out = {
             "profile": self.run.profile,

@@ -10,7 +10,6 @@ import yaml
 from ..errors import ConfigError
 from .text import excerpt
 
-
 #: Limits a person never reaches by accident (a config is 5 levels deep and holds a few hundred
 #: values; 2,500 sieve points are about 10,000 values): past them a document is refused with the
 #: number before any work that grows with it.

@@ -1,6 +1,6 @@
 """Symbolic model of the separator (paper sections 3-4)."""
 
-from .parameters import COORDINATES, COORDINATE_UNITS, PARAMETERS, PARAMETER_NAMES, Parameters
+from .parameters import COORDINATE_UNITS, COORDINATES, PARAMETER_NAMES, PARAMETERS, Parameters
 from .separator import ModelVariant, SeparatorModel
 
-__all__ = ["COORDINATES", "COORDINATE_UNITS", "PARAMETERS", "PARAMETER_NAMES", "Parameters", "ModelVariant", "SeparatorModel"]
+__all__ = ["COORDINATES", "COORDINATE_UNITS", "PARAMETERS", "PARAMETER_NAMES", "ModelVariant", "Parameters", "SeparatorModel"]

@@ -88,7 +88,7 @@ class SeparatorModel:
         # eq. 15) is parametric excitation, not stiffness, and stays out of K.
         free = eom.residual + eom.force
         zeros = ca.SX.zeros(3 * NQ)
-        at_rest = lambda e: ca.substitute(e, ca.vertcat(q, dq, ddq), zeros)  # noqa: E731
+        at_rest = lambda e: ca.substitute(e, ca.vertcat(q, dq, ddq), zeros)
         omega = p[PARAMETER_INDEX["omega"]]
         f_expr = ca.substitute(eom.force, t, (np.pi / 2) / omega)  # Q = f sin(omega t) at rest
         lin_exprs = [at_rest(ca.jacobian(free, v)) for v in (ddq, dq, q)] + [at_rest(f_expr)]

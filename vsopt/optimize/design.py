@@ -14,6 +14,7 @@ import numpy as np
 
 from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX, Parameters
 
+
 @dataclass(frozen=True)
 class DesignSpace:
     """Names, bounds (SI) and start of the design variables; every other parameter is fixed."""

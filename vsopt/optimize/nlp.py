@@ -82,7 +82,7 @@ class NLPBuilder:
         return out
 
     def _static_bounds(self) -> dict[str, np.ndarray]:
-        cat = lambda blocks, key: np.concatenate([getattr(b, key) for b in blocks]) if blocks else np.zeros(0)  # noqa: E731
+        cat = lambda blocks, key: np.concatenate([getattr(b, key) for b in blocks]) if blocks else np.zeros(0)
         return {
             "lbx": cat(self.variables, "lb"),
             "ubx": cat(self.variables, "ub"),

@@ -13,6 +13,7 @@ are written once (:mod:`vsopt.optimize.problem`).
 from __future__ import annotations
 
 from dataclasses import dataclass
+
 import casadi as ca
 import numpy as np
 

@@ -28,8 +28,8 @@ from ..model.separator import SeparatorModel
 from .design import DesignSpace
 from .limits import limit_misses, worst_excess
 from .margin import add_frequency_margin
-from .passage import METHOD_NLP, QUANTITIES, add_passage
 from .nlp import NLPBuilder
+from .passage import METHOD_NLP, QUANTITIES, add_passage
 
 #: A bound multiplier above this (relative to the objective) marks the bound active.
 ACTIVE_MULTIPLIER = 1e-6

@@ -5,14 +5,14 @@ from __future__ import annotations
 import time
 from collections import Counter
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable
 
 import numpy as np
 
 from ..analysis.display import rows_html, rows_text
 from ..analysis.pipeline import AnalysisResult, integrator_settings, model_variant, run_analysis
-from ..analysis.transient import run_transient
 from ..analysis.sieve import surface_points
+from ..analysis.transient import run_transient
 from ..config.loader import LoadedConfig
 from ..config.schema import TransientSettings
 from ..errors import OptimizationError
@@ -41,12 +41,12 @@ class OptimizationResult:
 
     loaded: LoadedConfig
     design: DesignSpace
-    baseline: Optional[AnalysisResult]  # None when skipped (studies)
+    baseline: AnalysisResult | None  # None when skipped (studies)
     solutions: dict  # path name -> Solution, in solve order
     final: Solution
-    optimized_loaded: Optional[LoadedConfig]  # None when infeasible
-    optimized: Optional[AnalysisResult]  # the re-simulated optimum (verification); None when infeasible
-    verification: Optional[dict]
+    optimized_loaded: LoadedConfig | None  # None when infeasible
+    optimized: AnalysisResult | None  # the re-simulated optimum (verification); None when infeasible
+    verification: dict | None
     seconds: dict  # stage -> wall time
     status: str = "optimal"
 
@@ -98,7 +98,7 @@ def _closest(solution: Solution) -> Solution:
     return solution
 
 
-def margin_check(modal, omega: float, margin: Optional[float]) -> dict:
+def margin_check(modal, omega: float, margin: float | None) -> dict:
     """The eigen-analysis check of the frequency margin on the final design."""
     f = np.asarray(modal.natural_frequencies_hz)
     fe = omega / (2 * np.pi)

@@ -4,4 +4,4 @@ from .base import PeriodicOrbit, Transcription
 from .collocation import Collocation
 from .shooting import MultipleShooting
 
-__all__ = ["PeriodicOrbit", "Transcription", "Collocation", "MultipleShooting"]
+__all__ = ["Collocation", "MultipleShooting", "PeriodicOrbit", "Transcription"]

@@ -13,7 +13,6 @@ from .output import Owner, atomic_directory, write_json
 from .process_figures import process_figures
 from .summary import analysis_summary
 
-
 #: What a run can draw: static PNG figures and the interactive report.html.
 FIGURE_KINDS = ("png", "html")
 
@@ -52,4 +51,4 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = Fa
     return Path(out_dir)
 
 
-__all__ = ["FIGURE_KINDS", "write_analysis", "analysis_summary"]
+__all__ = ["FIGURE_KINDS", "analysis_summary", "write_analysis"]

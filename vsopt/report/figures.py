@@ -8,15 +8,15 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum  # noqa: E402
-from ..analysis.simulate import TimeSeries  # noqa: E402
-from ..model.parameters import COORDINATES  # noqa: E402
-from .output import write_atomic  # noqa: E402
-from .plots import moving_coordinates  # noqa: E402
-from .units import DISPLAY_UNIT, SCALE, SYMBOL  # noqa: E402
+from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum
+from ..analysis.simulate import TimeSeries
+from ..model.parameters import COORDINATES
+from .output import write_atomic
+from .plots import moving_coordinates
+from .units import DISPLAY_UNIT, SCALE, SYMBOL
 
 LABELS = {c: f"{SYMBOL[c]} [{DISPLAY_UNIT[c]}]" for c in COORDINATES}
 

@@ -7,15 +7,15 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..model.parameters import PARAMETER_UNITS  # noqa: E402
-from ..optimize.run import OptimizationResult, margin_check, paths_difference  # noqa: E402
-from .figures import save_figure, sieve_trajectories  # noqa: E402
-from .markdown import image  # noqa: E402
-from .output import Owner, atomic_directory, write_json  # noqa: E402
-from .summary import analysis_summary, meta  # noqa: E402
+from ..model.parameters import PARAMETER_UNITS
+from ..optimize.run import OptimizationResult, margin_check, paths_difference
+from .figures import save_figure, sieve_trajectories
+from .markdown import image
+from .output import Owner, atomic_directory, write_json
+from .summary import analysis_summary, meta
 
 
 def design_block(r: OptimizationResult) -> dict:

@@ -32,7 +32,6 @@ import time
 from contextlib import ExitStack, contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Optional
 
 import numpy as np
 
@@ -135,7 +134,7 @@ class Owner:
         blob = json.dumps(ls.study.model_dump(mode="json"), sort_keys=True) + ls.base.hash
         return cls("study", str(Path(ls.source).resolve()), hashlib.sha256(blob.encode()).hexdigest()[:16], ls.name)
 
-    def marker(self, files: Optional[list[str]] = None) -> bytes:
+    def marker(self, files: list[str] | None = None) -> bytes:
         """The marker's content; ``files``: the entries vsopt wrote (None for a folder written in place)."""
         data = {"written_by": f"vsopt {__version__}", "command": self.kind, "name": self.name,
                 "source": self.source, "config_hash": self.digest,
@@ -159,7 +158,7 @@ def results_folder(parent: str | Path, name: str) -> Path:
     return Path(parent) / name
 
 
-def read_marker(folder: Path) -> Optional[dict]:
+def read_marker(folder: Path) -> dict | None:
     """The marker of a folder vsopt wrote (``{}`` if unreadable), or None if it has none."""
     path = Path(folder) / MARKER
     if not path.is_file():
@@ -171,7 +170,7 @@ def read_marker(folder: Path) -> Optional[dict]:
     return data if isinstance(data, dict) else {}
 
 
-def _never_replaced(target: Path, owner: Owner) -> Optional[str]:
+def _never_replaced(target: Path, owner: Owner) -> str | None:
     """Why ``target`` may not be replaced even with --force (it holds the work or the config)."""
     cwd = Path.cwd().resolve()
     if target == cwd or target in cwd.parents:

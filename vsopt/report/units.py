@@ -1,6 +1,6 @@
 """Display units of the reports: coordinates in mm and mrad (SI inside)."""
 
-from ..model.parameters import COORDINATES, COORDINATE_UNITS
+from ..model.parameters import COORDINATE_UNITS, COORDINATES
 
 #: SI (m, rad) -> display (mm, mrad).
 SCALE = 1e3

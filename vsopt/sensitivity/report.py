@@ -8,13 +8,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..report.figures import save_figure  # noqa: E402
-from ..report.output import Owner, atomic_directory, to_jsonable, write_atomic, write_json  # noqa: E402
-from ..report.summary import meta  # noqa: E402
-from .run import SensitivityResult  # noqa: E402
+from ..report.figures import save_figure
+from ..report.output import Owner, atomic_directory, to_jsonable, write_atomic, write_json
+from ..report.summary import meta
+from .run import SensitivityResult
 
 KEY = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread")
 LABEL = {"along_mean": "mean along amplitude", "transverse_ratio_max": "largest transverse ratio",

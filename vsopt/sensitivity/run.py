@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import Callable, Optional
+from typing import Callable
 
 from ..analysis.pipeline import build_model
 from ..analysis.sieve import surface_points
@@ -26,7 +26,7 @@ class SensitivityResult:
     tornado: dict
     sobol: dict
     morris: dict
-    optimum: Optional[OptimumSensitivity]
+    optimum: OptimumSensitivity | None
     seconds: dict
     evaluation: str  # how the samples were evaluated (compiled or interpreted)
 

@@ -8,7 +8,7 @@ import itertools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
@@ -31,7 +31,7 @@ class Case:
     values: dict  # the overridden entries in SI (None where not numeric)
     mode: str  # "analysis" or "optimize"
     text: str = field(repr=False)  # the resolved config, YAML
-    error: Optional[str] = None  # the resolved config is invalid: the case fails with this
+    error: str | None = None  # the resolved config is invalid: the case fails with this
 
 
 @dataclass(frozen=True)

@@ -235,7 +235,7 @@ def probe_scheduler(address: str, timeout: float = SCHEDULER_TIMEOUT_S) -> dict:
     with ThreadPoolExecutor(1, thread_name_prefix="vsopt-probe") as ex:
         try:
             info = ex.submit(asyncio.run, bounded()).result()
-        except asyncio.TimeoutError:
+        except TimeoutError:
             raise TimeoutError(f"it accepted the connection but gave no answer within {timeout + 1.0:g} s "
                                "(not a Dask scheduler, or a hung one)") from None
         except OSError as exc:

@@ -10,13 +10,13 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..model.parameters import PARAMETER_UNITS  # noqa: E402
-from ..report.figures import save_figure  # noqa: E402
-from ..report.output import to_jsonable, write_atomic  # noqa: E402
-from .runner import StudyRun  # noqa: E402
+from ..model.parameters import PARAMETER_UNITS
+from ..report.figures import save_figure
+from ..report.output import to_jsonable, write_atomic
+from .runner import StudyRun
 
 METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
            "nearest_mode_relative", "objective", "verified")

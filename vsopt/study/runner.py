@@ -7,7 +7,7 @@ import uuid
 from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Callable
 
 from .cases import LoadedStudy
 from .executors import LOST, Executor
@@ -62,7 +62,7 @@ class StudyInterrupted(KeyboardInterrupt):
 
 
 def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_failed: bool = False,
-              progress: Optional[Progress] = None) -> StudyRun:
+              progress: Progress | None = None) -> StudyRun:
     out_dir = Path(out_dir)
     session = uuid.uuid4().hex[:12]
     t0 = time.perf_counter()

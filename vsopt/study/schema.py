@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal, Optional
+from typing import Annotated, Any, Literal
 
 from pydantic import Field, model_validator
 
@@ -45,7 +45,7 @@ class Samples(Strict):
 
 
 class Study(Strict):
-    name: Optional[FolderName] = None
+    name: FolderName | None = None
     base: str = Field(description="the base config, relative to the study file")
     mode: Literal["auto", "analysis", "optimize"] = Field(
         "auto", description="auto: optimize if the base config has an optimize: section"
@@ -53,7 +53,7 @@ class Study(Strict):
     overrides: dict[Key, Any] = Field(default_factory=dict, description="applied to every case")
     grid: dict[Key, list[Any]] = Field(default_factory=dict, description="cartesian product of values")
     cases: list[dict[Key, Any]] = Field(default_factory=list, description="explicit cases")
-    samples: Optional[Samples] = None
+    samples: Samples | None = None
     baseline: bool = Field(False, description="optimize mode: also analyse each case's starting design")
 
     @model_validator(mode="after")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -19,7 +18,7 @@ from .surface import SurfaceProcess, surface_process
 class LoadCase:
     """The machine under one bed mass: its motion, frequencies and what the material then does."""
 
-    fraction: Optional[float]  # of M (None: the config's bed_mass)
+    fraction: float | None  # of M (None: the config's bed_mass)
     machine: LoadedMachine
     surface: SurfaceProcess
     along_mean: float
@@ -46,7 +45,7 @@ class LoadCase:
 class MaterialResult:
     surface: SurfaceProcess
     loads: tuple[LoadCase, ...]
-    bed: Optional[LoadCase]
+    bed: LoadCase | None
 
     def as_dict(self) -> dict:
         out = self.surface.as_dict()
