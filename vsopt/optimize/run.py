@@ -70,7 +70,7 @@ def stage_count(config) -> int:
     return 2 + len(config.optimize.path.split("+"))
 
 
-def _require(solution: Solution) -> Solution:
+def require_converged(solution: Solution) -> Solution:
     """Raise unless the solution converged; the message gives status, reason and last iterate."""
     if solution.success:
         return solution
@@ -253,7 +253,7 @@ def run_optimization(
                 loaded=loaded, design=design, baseline=base, solutions=solutions, final=sol, optimized_loaded=None,
                 optimized=None, verification=None, seconds=seconds, status="infeasible",
             )
-        solutions[name] = _require(sol)  # a refinement from a converged optimum must converge too
+        solutions[name] = require_converged(sol)  # a refinement from a converged optimum must converge too
         previous = sol
     final = previous
 

@@ -26,7 +26,7 @@ from ..model.parameters import PARAMETER_INDEX, PARAMETER_NAMES
 from ..optimize.design import DesignSpace
 from ..optimize.paths import HarmonicPath
 from ..optimize.problem import SUCCESS, DesignProblem, Solution
-from ..optimize.run import _require
+from ..optimize.run import require_converged
 from .local import normalization
 
 #: Relative step of the re-optimizations (per unit for angles and coordinates).
@@ -81,7 +81,7 @@ def optimum_sensitivity(loaded: LoadedConfig, model) -> OptimumSensitivity:
     design = DesignSpace.from_config(opt, params)
     points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
     problem = DesignProblem(model, design, opt, HarmonicPath(model, points))
-    return differentiate(problem, _require(problem.run()))
+    return differentiate(problem, require_converged(problem.run()))
 
 
 def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
