@@ -27,10 +27,9 @@ def workspace() -> Workspace:
 
 
 def _analysis_metrics(result) -> dict:
-    sieve = result.sieve if result.sieve is not None else result.sieve_harmonic
+    amp, sieve = result.steady()  # simulated with a forced: section, else harmonic
     f = result.modal.natural_frequencies_hz
     out = {**sieve.as_dict(), "natural_frequencies_hz": list(f), "nearest_mode_relative": resonance_margin(f, result.params.omega / (2 * np.pi))["relative"]}
-    amp = result.steady_amplitude or result.harmonic.amplitude_dict()
     out["steady_amplitude"] = amp
     return out
 
