@@ -8,6 +8,8 @@ The library in five calls (imported on first use, so ``import vsopt`` stays fast
     best = vsopt.optimize(case)           # OptimizationResult (a config with an optimize: section)
     sens = vsopt.sensitivity(case)        # SensitivityResult (needs vsopt[sensitivity])
     run = vsopt.run_study("study.yaml")   # StudyRun, written to results/<study name>/
+    vsopt.plot_response(result)           # a matplotlib Figure (every plot_* of vsopt.plotting)
+    model = vsopt.build_model(case)       # SeparatorModel: model.linearize(p), model.to_state_space(p)
 
 Every way of changing a case validates it (``vsopt.load(case, overrides=...)``,
 ``case.with_overrides(...)``). See :mod:`vsopt.api` for the parameters.
@@ -23,12 +25,15 @@ import types
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "analyse", "load", "optimize", "run_study", "sensitivity"]
-
 #: Facade functions that are plain functions of :mod:`vsopt.api`.
-_FUNCTIONS = ("analyse", "load", "run_study")
+_FUNCTIONS = ("analyse", "build_model", "load", "run_study")
+#: The figures of :mod:`vsopt.plotting` (matplotlib imported by the first call).
+_PLOTS = ("plot_convergence", "plot_frequencies", "plot_modes", "plot_response", "plot_sieve", "plot_spectrum",
+          "plot_time", "plot_transient")
 #: Facade functions that share their name with a subpackage: the package is made callable.
 _PACKAGES = ("optimize", "sensitivity")
+
+__all__ = ["__version__", *sorted(_FUNCTIONS + _PLOTS + _PACKAGES)]
 
 
 class _CallablePackage(types.ModuleType):
@@ -57,6 +62,10 @@ def __getattr__(name: str):
         from . import api
 
         return getattr(api, name)
+    if name in _PLOTS:
+        from . import plotting
+
+        return getattr(plotting, name)
     if name in _PACKAGES:
         importlib.import_module(f"{__name__}.{name}")  # sets the (callable) attribute
         return globals()[name]
@@ -64,4 +73,4 @@ def __getattr__(name: str):
 
 
 def __dir__():
-    return sorted(set(globals()) | set(_FUNCTIONS) | set(_PACKAGES))
+    return sorted(set(globals()) | set(_FUNCTIONS) | set(_PLOTS) | set(_PACKAGES))

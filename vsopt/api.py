@@ -13,7 +13,7 @@ from typing import Any, Callable, Mapping
 from .config.loader import LoadedConfig, load_data, load_text, read_file
 from .errors import ConfigError
 
-__all__ = ["analyse", "load", "optimize", "run_study", "sensitivity"]
+__all__ = ["analyse", "build_model", "load", "optimize", "run_study", "sensitivity"]
 
 #: A one-line string that is YAML text, not a path: it starts with ``key: ``.
 _YAML_MAPPING = re.compile(r"^\s*\{|^\s*[A-Za-z_]\w*\s*:\s")
@@ -65,6 +65,22 @@ def analyse(case, progress: Callable[[str], None] | None = None):
     from .analysis.pipeline import run_analysis
 
     return run_analysis(_case(case), progress)
+
+
+def build_model(case):
+    """The symbolic model of a case's variant (kinematics, spring frame): a
+    :class:`~vsopt.model.separator.SeparatorModel`.
+
+    ``case`` is anything :func:`load` takes; its parameters are ``vsopt.load(case).parameters()``.
+
+    Examples
+    --------
+    >>> case = vsopt.load("configs/baseline.yaml")                          # doctest: +SKIP
+    >>> M, C, K, f = vsopt.build_model(case).linearize(case.parameters())  # doctest: +SKIP
+    """
+    from .analysis.pipeline import build_model as build
+
+    return build(_case(case))
 
 
 def optimize(case, progress: Callable[[str], None] | None = None):

@@ -13,6 +13,7 @@ EXTRAS = {
     "dask": ("distributed", "vsopt study --scheduler (a Dask cluster)"),
     "sensitivity": ("SALib", "the global sensitivities (Sobol', Morris) of vsopt sensitivity"),
     "dataframe": ("pandas", "to_dataframe()"),
+    "control": ("control", "to_state_space() (python-control)"),
 }
 
 

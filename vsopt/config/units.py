@@ -182,3 +182,27 @@ def _parse(text: str, unit: str) -> float:
         raise UnitError(f"{shown} has the wrong dimension ({q.dimensionality}); expected {_expected(unit)}") from None
     except (OverflowError, ZeroDivisionError):
         raise UnitError(f"{shown} is beyond the range of a float; expected {_expected(unit)}") from None
+
+
+#: How a person writes a quantity of each SI unit in a config (the optimizer's export): the unit and the
+#: factor from SI. Units not listed are written in SI.
+WRITTEN_UNITS = {"m": ("mm", 1e3), "rad": ("deg", 180 / math.pi), "N/m": ("kN/m", 1e-3)}
+
+#: Significant digits of a written quantity: 5e-7 relative, below anything a drawing or a test bench holds.
+WRITTEN_DIGITS = 6
+
+
+def written(value: float, unit: str, digits: int = WRITTEN_DIGITS) -> str:
+    """``value`` (SI, in ``unit``) as a person writes it: "19.204 kN/m", "-250.002 mm", "39.0127 deg".
+
+    Examples
+    --------
+    >>> written(19203.9978, "N/m")
+    '19.204 kN/m'
+    >>> written(-0.2500020096, "m")
+    '-250.002 mm'
+    >>> written(0.68085, "rad")
+    '39.0098 deg'
+    """
+    shown, factor = WRITTEN_UNITS.get(unit, (unit, 1.0))
+    return f"{float(value) * factor:.{digits}g} {shown}"

@@ -247,3 +247,120 @@ def read_yaml(text: str, source: str) -> Any:
 def dump_yaml(data: Any) -> str:
     """YAML text that :func:`read_yaml` reads back as ``data`` (safe types, key order kept)."""
     return yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
+
+
+class _MarkComposer(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser, yaml.composer.Composer,
+                    _Resolver12):
+    """Nodes with their marks in characters (the Python reader's; libyaml's may count bytes), for editing text."""
+
+    def __init__(self, stream):
+        yaml.reader.Reader.__init__(self, stream)
+        yaml.scanner.Scanner.__init__(self)
+        yaml.parser.Parser.__init__(self)
+        yaml.composer.Composer.__init__(self)
+        _Resolver12.__init__(self)
+
+
+class NotEditable(ValueError):
+    """A document whose layout :func:`edit_yaml` does not edit in place (flow style, aliases, merge keys)."""
+
+
+def _entry(node, key: str):
+    """(key node, value node) of ``key`` in a mapping node, or None."""
+    if not isinstance(node, yaml.MappingNode):
+        raise NotEditable("not a mapping")
+    for k, v in node.value:
+        if isinstance(k, yaml.ScalarNode) and k.value == key:
+            return k, v
+    return None
+
+
+def _last_mark(node):
+    """The end of the last scalar inside ``node`` (a block collection's own end lies on the next key)."""
+    while isinstance(node, (yaml.MappingNode, yaml.SequenceNode)) and node.value and not node.flow_style:
+        node = node.value[-1][1] if isinstance(node, yaml.MappingNode) else node.value[-1]
+    return node.end_mark
+
+
+def _line_end(text: str, index: int) -> int:
+    end = text.find("\n", index)
+    return len(text) if end < 0 else end
+
+
+def edit_yaml(text: str, values: dict[tuple[str, ...], str], delete: tuple[tuple[str, ...], ...] = ()) -> str:
+    """``text`` with scalars replaced and entries removed in place, every comment and layout kept.
+
+    Parameters
+    ----------
+    text
+        A YAML document (already read by :func:`read_yaml`, so bounded and valid).
+    values
+        Key path -> the new value as plain YAML text (``("parameters", "ky"): "19.204 kN/m"``); a path whose
+        last key is missing is added to its (block) mapping after the last entry.
+    delete
+        Key paths whose whole entry (key, value and their lines) is removed.
+
+    Raises
+    ------
+    NotEditable
+        Where the document's layout is not edited in place (the caller writes it fresh instead).
+
+    Examples
+    --------
+    >>> edit_yaml("a: 1  # one\\nb:\\n  c: 2\\n", {("a",): "3 mm"}, delete=(("b",),))
+    'a: 3 mm # one\\n'
+    """
+    composer = _MarkComposer(text)
+    try:
+        root = composer.get_single_node()
+    except yaml.YAMLError as exc:
+        raise NotEditable(str(exc)) from None
+    finally:
+        composer.dispose()
+    edits = []  # (start, end, replacement), character offsets into text
+    for path, new in values.items():
+        parent = root
+        for key in path[:-1]:
+            found = _entry(parent, key)
+            if found is None:
+                raise NotEditable(f"no {'.'.join(path[:-1])} to write {path[-1]} into")
+            parent = found[1]
+        found = _entry(parent, path[-1])
+        if found is not None:
+            node = found[1]
+            if not isinstance(node, yaml.ScalarNode):
+                raise NotEditable(f"{'.'.join(path)} is not a single value")
+            start, end = node.start_mark.index, node.end_mark.index
+            gap = len(text[end:_line_end(text, end)]) - len(text[end:_line_end(text, end)].lstrip(" "))
+            if text[end + gap:end + gap + 1] == "#":  # keep the line's comment in its column (one space at least)
+                new = new + " " * max(1, gap - (len(new) - (end - start)))
+                end += gap
+            edits.append((start, end, new))
+        elif isinstance(parent, yaml.MappingNode) and parent.value and not parent.flow_style:
+            at = _line_end(text, _last_mark(parent).index)
+            edits.append((at, at, "\n" + " " * parent.value[0][0].start_mark.column + f"{path[-1]}: {new}"))
+        else:
+            raise NotEditable(f"cannot add {'.'.join(path)} to an empty or flow-style mapping")
+    for path in delete:
+        parent = root
+        for key in path[:-1]:
+            found = _entry(parent, key)
+            parent = found[1] if found is not None else None
+            if parent is None:
+                break
+        found = _entry(parent, path[-1]) if parent is not None else None
+        if found is None:
+            continue
+        key_node, value_node = found
+        start = text.rfind("\n", 0, key_node.start_mark.index) + 1
+        if text[start:key_node.start_mark.index].strip() or (parent.flow_style):
+            raise NotEditable(f"{'.'.join(path)} does not start its own line")
+        end = _line_end(text, _last_mark(value_node).index)
+        edits.append((start, min(end + 1, len(text)), ""))
+    edits.sort()
+    if any(a[1] > b[0] for a, b in zip(edits, edits[1:])):
+        raise NotEditable("overlapping edits")
+    out = text
+    for start, end, new in reversed(edits):
+        out = out[:start] + new + out[end:]
+    return out.rstrip("\n") + "\n" if out.strip() else out

@@ -16,7 +16,7 @@ import numpy as np
 from .energies import SPRING_FRAMES, build_energies, point_displacement
 from .kinematics import get_kinematics
 from .lagrange import derive
-from .parameters import N_PARAMETERS, PARAMETER_INDEX, Parameters
+from .parameters import COORDINATES, N_PARAMETERS, PARAMETER_INDEX, Parameters
 
 NQ = 6
 NX = 2 * NQ
@@ -100,9 +100,81 @@ class SeparatorModel:
 
     # numeric conveniences -------------------------------------------------
     def linearize(self, params: Parameters) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Numeric (M, C, K, f) at the static equilibrium."""
+        """The model linearized at the static equilibrium: M ddq + C dq + K q = f sin(omega t).
+
+        The matrices are Jacobians of the Lagrange residual (with the drive removed) in ddq, dq and q
+        at x = 0, formed by CasADi from the energies; the force's dependence on q (eq. 15, parametric
+        excitation) stays out of K.
+
+        Parameters
+        ----------
+        params
+            The 26 parameters (``case.parameters()``).
+
+        Returns
+        -------
+        M, C, K : numpy.ndarray
+            Mass, damping and stiffness matrices (6 x 6; rows and columns in the order x, y, z, psi, theta,
+            phi; SI: kg, kg m, kg m^2 ...; N s/m ...; N/m, N/rad ...).
+        f : numpy.ndarray
+            Amplitude (6,) of the generalized drive force at the equilibrium (N for x, y, z; N m for the
+            rotations): the unbalance F = m_d e omega^2 along (sin beta, cos beta, 0).
+
+        Examples
+        --------
+        >>> case = vsopt.load("configs/baseline.yaml")                          # doctest: +SKIP
+        >>> M, C, K, f = vsopt.build_model(case).linearize(case.parameters())  # doctest: +SKIP
+        >>> M.shape, f.shape                                                   # doctest: +SKIP
+        ((6, 6), (6,))
+        """
         M, C, K, f = self.linear(params.vector())
         return np.array(M), np.array(C), np.array(K), np.array(f).ravel()
+
+    def to_state_space(self, params: Parameters, inputs: str = "forces"):
+        """The linearized model (:meth:`linearize`) as python-control's state space (needs vsopt[control]).
+
+        States x = [q; dq] (12), outputs q (6, m and rad), with dx/dt = A x + B u, A = [[0, I], [-M^-1 K,
+        -M^-1 C]].
+
+        Parameters
+        ----------
+        params
+            The 26 parameters.
+        inputs
+            ``"forces"``: six inputs, the generalized forces (N, N m), B = [0; M^-1].
+            ``"drive"``: one input u, the drive's force f u(t) (B = [0; M^-1 f]): u = sin(omega t) is the
+            unbalance drive at the operating point, so the steady amplitude is -i G(i omega) (the harmonic
+            solution's X).
+
+        Returns
+        -------
+        control.StateSpace
+            Named states (``x`` ... ``dphi``), inputs (``Q_x`` ... or ``drive``) and outputs (``x`` ... ``phi``).
+
+        Raises
+        ------
+        MissingExtraError
+            Without the package ``control`` ("install vsopt[control]").
+        ValueError
+            For another ``inputs``.
+        """
+        from ..extras import require_extra
+
+        if inputs not in ("forces", "drive"):
+            raise ValueError(f"to_state_space: inputs must be 'forces' or 'drive', not {inputs!r}")
+        require_extra("control")
+        import control
+
+        M, C, K, f = self.linearize(params)
+        Mi = np.linalg.inv(M)
+        A = np.block([[np.zeros((NQ, NQ)), np.eye(NQ)], [-Mi @ K, -Mi @ C]])
+        forces = Mi if inputs == "forces" else Mi @ f[:, None]
+        B = np.vstack([np.zeros_like(forces), forces])
+        Cq = np.hstack([np.eye(NQ), np.zeros((NQ, NQ))])
+        names = list(COORDINATES)
+        return control.ss(A, B, Cq, np.zeros((NQ, B.shape[1])), states=names + [f"d{c}" for c in names],
+                          inputs=[f"Q_{c}" for c in names] if inputs == "forces" else ["drive"], outputs=names,
+                          name="separator")
 
     def displacement(self, q, params: Parameters, points) -> np.ndarray:
         """Displacements (n_t, n_points, 3) of body points for states q (n_t, 6)."""

@@ -1,15 +1,19 @@
-"""Figures of an analysis run (matplotlib, Agg); plotting only, no numerics."""
+"""Figures of an analysis run (matplotlib); plotting only, no numerics.
+
+Each figure is drawn by a ``*_figure`` function that returns a :class:`matplotlib.figure.Figure`
+(what a notebook shows, :mod:`vsopt.plotting`) and saved by :func:`save_figure` (what the report
+writers call). The figures are made without pyplot: no global figure registry to close, no backend
+switched under a notebook, and the same pixels on every backend.
+"""
 
 from __future__ import annotations
 
 import io
+import sys
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum
 from ..analysis.simulate import TimeSeries
@@ -40,14 +44,17 @@ def save_figure(fig, path: Path) -> str:
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, dpi=110, format="png")
-    plt.close(fig)
+    pyplot = sys.modules.get("matplotlib.pyplot")
+    if pyplot is not None:  # a figure made by pyplot (the study and sensitivity writers) is released from its registry
+        pyplot.close(fig)
     write_atomic(path, buf.getvalue())
     return path.name
 
 
-def _six_panels(title: str, xlabel: str, draw, path: Path) -> str:
+def six_panels(title: str, xlabel: str, draw) -> Figure:
     """One panel a coordinate (translations left, rotations right); ``draw(ax, i, c)`` fills each."""
-    fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex=True)
+    fig = Figure(figsize=(11, 7.5))
+    axes = fig.subplots(3, 2, sharex=True)
     for i, (ax, c) in enumerate(zip(axes.T.ravel(), COORDINATES)):
         draw(ax, i, c)
         ax.set_ylabel(LABELS[c])
@@ -55,11 +62,16 @@ def _six_panels(title: str, xlabel: str, draw, path: Path) -> str:
     for ax in axes[-1]:
         ax.set_xlabel(xlabel)
     fig.suptitle(title)
-    return save_figure(fig, path)
+    return fig
+
+
+def time_history_figure(ts: TimeSeries, title: str) -> Figure:
+    """The six coordinates against time (translations in mm, rotations in mrad), one panel each."""
+    return six_panels(title, "time [s]", lambda ax, i, c: ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7))
 
 
 def time_histories(ts: TimeSeries, title: str, path: Path) -> str:
-    return _six_panels(title, "time [s]", lambda ax, i, c: ax.plot(ts.t, ts.q[:, i] * SCALE, lw=0.7), path)
+    return save_figure(time_history_figure(ts, title), path)
 
 
 def spaced(peaks, width: float) -> list:
@@ -72,7 +84,11 @@ def spaced(peaks, width: float) -> list:
 
 
 def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 80.0) -> str:
-    """Six spectra; the title says which record, window and resolution they come from."""
+    return save_figure(spectrum_figure(spec, natural_hz, title, f_max), path)
+
+
+def spectrum_figure(spec: Spectrum, natural_hz, title: str, f_max: float = 80.0) -> Figure:
+    """Six spectra up to ``f_max`` Hz; the title says which record, window and resolution they come from."""
     keep = spec.frequency_hz <= f_max
 
     def draw(ax, i, c):
@@ -84,17 +100,25 @@ def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 8
                         textcoords="offset points")
 
     title = title + "\n" + spec.description(sep="\n")
-    return _six_panels(title, "frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least "
-                       f"{0.06 * f_max:.1f} Hz apart)", draw, path)
+    return six_panels(title, "frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least "
+                      f"{0.06 * f_max:.1f} Hz apart)", draw)
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
-    """Point trajectories over one period in the plane of the excitation, enlarged about each point."""
+    return save_figure(sieve_figure(r, label), path)
+
+
+def sieve_figure(r: AnalysisResult, label: str = "sieve") -> Figure:
+    """Point trajectories over one period in the plane of the excitation, enlarged about each point.
+
+    The reported steady state (:meth:`AnalysisResult.steady`): its first harmonics a, b per point.
+    """
     m = r.steady()[1]
     beta = r.params.beta
     e = np.array([np.sin(beta), np.cos(beta), 0.0])
     tau = np.linspace(0, 2 * np.pi, 121)
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    fig = Figure(figsize=(11, 5))
+    axes = fig.subplots(1, 2)
     span = np.ptp(m.points[:, 1:], axis=0).max() or 1.0
     amp = max(np.max(np.linalg.norm(m.a, axis=1) + np.linalg.norm(m.b, axis=1)), 1e-12)
     k = 0.08 * span / amp
@@ -118,7 +142,7 @@ def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> s
         f"{label}: along {g['along_mean'] * 1e3:.3f} mm, spread {g['along_spread']:.3f}, "
         f"transverse ratio <= {g['transverse_ratio_max']:.3f}, ellipticity <= {g['ellipticity_max']:.3f}"
     )
-    return save_figure(fig, path)
+    return fig
 
 
 #: Corners of the box faces drawn by the mode-shape figure, in outline order (corner i has bits x, y, z):
@@ -127,7 +151,7 @@ TOP_FACE = (1, 3, 7, 5, 1)
 FRONT_FACE = (4, 6, 7, 5, 4)
 
 
-def mode_shape_figure(r: AnalysisResult, model=None):
+def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
     """The displaced frame of every mode (top and front views) beside its signed modal coordinates.
 
     The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement
@@ -140,7 +164,8 @@ def mode_shape_figure(r: AnalysisResult, model=None):
     modes = [m for m in scene.motions if m.key.startswith("mode")]
     box = scene.points[scene.box]
     span = float(np.ptp(box, axis=0).max())
-    fig, axes = plt.subplots(len(modes), 3, figsize=(11, 2.6 * len(modes)), gridspec_kw={"width_ratios": (1, 1.3, 1.3)})
+    fig = Figure(figsize=(11, 2.6 * len(modes)))
+    axes = fig.subplots(len(modes), 3, gridspec_kw={"width_ratios": (1, 1.3, 1.3)})
     for row, (motion, mode) in zip(axes, zip(modes, r.modal.modes)):
         d = motion.displacement[0][scene.box]  # phase 0: the shape at its largest
         k = 0.12 * span / max(float(np.abs(d).max()), 1e-300)
@@ -180,8 +205,11 @@ def frequency_response(r: AnalysisResult, path: Path) -> str:
     return save_figure(frequency_response_figure(r), path)
 
 
-def frequency_response_figure(r: AnalysisResult):
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.5), sharex=True)
+def frequency_response_figure(r: AnalysisResult) -> Figure:
+    """Steady amplitude against the excitation frequency (harmonic solution), translations and rotations apart;
+    coordinates that do not respond are named in the title, not drawn."""
+    fig = Figure(figsize=(11, 4.5))
+    axes = fig.subplots(1, 2, sharex=True)
     f, A = r.frf.frequency_hz, r.frf.amplitude
     moving = moving_coordinates(A, max(r.params.y1, r.params.z1))
     for i in moving:  # a coordinate that does not respond is named in the title, not listed in a legend
@@ -225,10 +253,15 @@ def analysis_figures(r: AnalysisResult, folder: Path, model=None) -> dict[str, s
 
 
 def transient_history(r: AnalysisResult, path: Path) -> str:
+    return save_figure(transient_figure(r), path)
+
+
+def transient_figure(r: AnalysisResult) -> Figure:
     """Coordinates, foundation force and shaft speed over a transient, the natural frequencies marked."""
     tr = r.transient
     run = tr.run
-    fig, axes = plt.subplots(4, 1, figsize=(11, 10), sharex=True)
+    fig = Figure(figsize=(11, 10))
+    axes = fig.subplots(4, 1, sharex=True)
     for i in range(3):
         axes[0].plot(run.t, run.q[:, i] * SCALE, lw=0.5, label=SYMBOL[COORDINATES[i]])
     for i in range(3, 6):
@@ -253,4 +286,4 @@ def transient_history(r: AnalysisResult, path: Path) -> str:
     for ax in axes[:3]:
         ax.legend(fontsize=8, loc="upper right")
     fig.suptitle(f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N")
-    return save_figure(fig, path)
+    return fig

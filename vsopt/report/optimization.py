@@ -4,11 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.figure import Figure
 
 from ..model.parameters import PARAMETER_UNITS
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
@@ -59,7 +56,13 @@ def _baseline_margin(r: OptimizationResult) -> dict:
 
 
 def convergence(r: OptimizationResult, path: Path) -> str:
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4))
+    return save_figure(convergence_figure(r), path)
+
+
+def convergence_figure(r: OptimizationResult) -> Figure:
+    """IPOPT's objective and primal and dual infeasibility per iteration, on each path's best start."""
+    fig = Figure(figsize=(11, 4))
+    axes = fig.subplots(1, 2)
     for name, s in r.solutions.items():
         h = s.best.history
         it = np.arange(len(h["obj"]))
@@ -71,13 +74,19 @@ def convergence(r: OptimizationResult, path: Path) -> str:
     for ax in axes:
         ax.grid(alpha=0.3, which="both")
         ax.legend(fontsize=8)
-    return save_figure(fig, path)
+    return fig
 
 
 def frequencies(r: OptimizationResult, path: Path) -> str:
+    return save_figure(frequencies_figure(r), path)
+
+
+def frequencies_figure(r: OptimizationResult) -> Figure:
+    """The baseline's and the optimum's natural frequencies against the drive and its margin band."""
     fe = r.baseline.params.omega / (2 * np.pi)
     m = r.loaded.config.optimize.limits.frequency_margin
-    fig, ax = plt.subplots(figsize=(9, 3.8))
+    fig = Figure(figsize=(9, 3.8))
+    ax = fig.subplots()
     for row, (label, res) in enumerate((("baseline", r.baseline), ("optimized", r.optimized))):
         f = res.modal.natural_frequencies_hz
         ax.scatter(f, np.full(len(f), row), s=60, zorder=3, label=label)
@@ -92,7 +101,7 @@ def frequencies(r: OptimizationResult, path: Path) -> str:
     ax.grid(alpha=0.3, axis="x")
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title("natural frequencies before and after, against the excitation frequency")
-    return save_figure(fig, path)
+    return fig
 
 
 def optimization_report(s: dict, figures: dict[str, str]) -> str:

@@ -4,11 +4,13 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib
 import numpy as np
+from matplotlib.figure import Figure
 
 from ..analysis.material.deck import KV_ONE_PERIOD, REGIMES, regime_map
 from ..analysis.pipeline import AnalysisResult
-from .figures import plt, save_figure
+from .figures import save_figure
 
 
 def _chosen_points(points) -> list[int]:
@@ -22,7 +24,8 @@ def particle_paths(r: AnalysisResult, path: Path) -> str:
     """The particle's path over one period beside the deck point's (method b)."""
     pts = r.material.surface.points
     chosen = _chosen_points(pts)
-    fig, axes = plt.subplots(2, len(chosen), figsize=(4.2 * len(chosen), 7), squeeze=False)
+    fig = Figure(figsize=(4.2 * len(chosen), 7))
+    axes = fig.subplots(2, len(chosen), squeeze=False)
     T = 2 * np.pi / r.params.omega
     for col, k in enumerate(chosen):
         p = pts[k]
@@ -55,7 +58,8 @@ def transport_surface(r: AnalysisResult, path: Path) -> str:
     v = np.array([p.transport for p in pts])
     speed = np.linalg.norm(v, axis=1)
     kv = np.array([p.throw_index for p in pts])
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.8))
+    fig = Figure(figsize=(11, 4.8))
+    axes = fig.subplots(1, 2)
     sc = axes[0].scatter(y, z, c=speed * 1e3, s=160, cmap="viridis")
     if speed.max() > 0:
         axes[0].quiver(y, z, v[:, 0], v[:, 1], color="w", angles="xy", pivot="middle")
@@ -84,8 +88,9 @@ def regime_map_figure(r: AnalysisResult, path: Path) -> str:
     betas = np.radians(np.linspace(0.5, 90, 60))
     strokes = np.linspace(top / 80, top, 60)
     kv, reg = regime_map(deck, omega, betas, strokes)
-    fig, ax = plt.subplots(figsize=(8, 5.5))
-    cmap = plt.get_cmap("Pastel1", len(REGIMES))
+    fig = Figure(figsize=(8, 5.5))
+    ax = fig.subplots()
+    cmap = matplotlib.colormaps["Pastel1"].resampled(len(REGIMES))
     ax.pcolormesh(np.degrees(betas), strokes * 1e3, reg, cmap=cmap, vmin=-0.5, vmax=len(REGIMES) - 0.5, shading="auto")
     cs = ax.contour(np.degrees(betas), strokes * 1e3, kv, levels=[1.0, 2.0, KV_ONE_PERIOD], colors="k", linewidths=0.8)
     ax.clabel(cs, fmt={1.0: "Kv = 1", 2.0: "Kv = 2", KV_ONE_PERIOD: "Kv = 3.30"}, fontsize=8)
