@@ -37,23 +37,36 @@ def no_offsets(fig) -> None:
                 formatter.set_useOffset(False)
 
 
-def save_figure(fig, path: Path) -> str:
-    """Save as PNG (written whole or not at all, for folders that are not swapped in atomically), with no
-    offset notation on any axis (:func:`no_offsets`)."""
+def png(fig) -> bytes:
+    """The figure as the reports save it: PNG at 110 dpi, tight layout, no offset notation (:func:`no_offsets`)."""
     no_offsets(fig)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, dpi=110, format="png")
+    return buf.getvalue()
+
+
+def save_figure(fig, path: Path) -> str:
+    """Save as PNG (:func:`png`; written whole or not at all, for folders that are not swapped in atomically)."""
+    data = png(fig)
     pyplot = sys.modules.get("matplotlib.pyplot")
     if pyplot is not None:  # a figure made by pyplot (the study and sensitivity writers) is released from its registry
         pyplot.close(fig)
-    write_atomic(path, buf.getvalue())
+    write_atomic(path, data)
     return path.name
+
+
+class ShownFigure(Figure):
+    """A figure that Jupyter shows as the PNG the reports save (:func:`png`), with or without pyplot's
+    inline backend (which registers its own display of a Figure only once pyplot is imported)."""
+
+    def _repr_png_(self) -> bytes:
+        return png(self)
 
 
 def six_panels(title: str, xlabel: str, draw) -> Figure:
     """One panel a coordinate (translations left, rotations right); ``draw(ax, i, c)`` fills each."""
-    fig = Figure(figsize=(11, 7.5))
+    fig = ShownFigure(figsize=(11, 7.5))
     axes = fig.subplots(3, 2, sharex=True)
     for i, (ax, c) in enumerate(zip(axes.T.ravel(), COORDINATES)):
         draw(ax, i, c)
@@ -117,7 +130,7 @@ def sieve_figure(r: AnalysisResult, label: str = "sieve") -> Figure:
     beta = r.params.beta
     e = np.array([np.sin(beta), np.cos(beta), 0.0])
     tau = np.linspace(0, 2 * np.pi, 121)
-    fig = Figure(figsize=(11, 5))
+    fig = ShownFigure(figsize=(11, 5))
     axes = fig.subplots(1, 2)
     span = np.ptp(m.points[:, 1:], axis=0).max() or 1.0
     amp = max(np.max(np.linalg.norm(m.a, axis=1) + np.linalg.norm(m.b, axis=1)), 1e-12)
@@ -164,7 +177,7 @@ def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
     modes = [m for m in scene.motions if m.key.startswith("mode")]
     box = scene.points[scene.box]
     span = float(np.ptp(box, axis=0).max())
-    fig = Figure(figsize=(11, 2.6 * len(modes)))
+    fig = ShownFigure(figsize=(11, 2.6 * len(modes)))
     axes = fig.subplots(len(modes), 3, gridspec_kw={"width_ratios": (1, 1.3, 1.3)})
     for row, (motion, mode) in zip(axes, zip(modes, r.modal.modes)):
         d = motion.displacement[0][scene.box]  # phase 0: the shape at its largest
@@ -208,7 +221,7 @@ def frequency_response(r: AnalysisResult, path: Path) -> str:
 def frequency_response_figure(r: AnalysisResult) -> Figure:
     """Steady amplitude against the excitation frequency (harmonic solution), translations and rotations apart;
     coordinates that do not respond are named in the title, not drawn."""
-    fig = Figure(figsize=(11, 4.5))
+    fig = ShownFigure(figsize=(11, 4.5))
     axes = fig.subplots(1, 2, sharex=True)
     f, A = r.frf.frequency_hz, r.frf.amplitude
     moving = moving_coordinates(A, max(r.params.y1, r.params.z1))
@@ -260,7 +273,7 @@ def transient_figure(r: AnalysisResult) -> Figure:
     """Coordinates, foundation force and shaft speed over a transient, the natural frequencies marked."""
     tr = r.transient
     run = tr.run
-    fig = Figure(figsize=(11, 10))
+    fig = ShownFigure(figsize=(11, 10))
     axes = fig.subplots(4, 1, sharex=True)
     for i in range(3):
         axes[0].plot(run.t, run.q[:, i] * SCALE, lw=0.5, label=SYMBOL[COORDINATES[i]])

@@ -5,11 +5,10 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..model.parameters import PARAMETER_UNITS
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
-from .figures import save_figure, sieve_trajectories
+from .figures import ShownFigure, save_figure, sieve_trajectories
 from .markdown import image
 from .output import Owner, atomic_directory, write_json
 from .summary import analysis_summary, meta
@@ -59,9 +58,9 @@ def convergence(r: OptimizationResult, path: Path) -> str:
     return save_figure(convergence_figure(r), path)
 
 
-def convergence_figure(r: OptimizationResult) -> Figure:
+def convergence_figure(r: OptimizationResult) -> ShownFigure:
     """IPOPT's objective and primal and dual infeasibility per iteration, on each path's best start."""
-    fig = Figure(figsize=(11, 4))
+    fig = ShownFigure(figsize=(11, 4))
     axes = fig.subplots(1, 2)
     for name, s in r.solutions.items():
         h = s.best.history
@@ -81,11 +80,11 @@ def frequencies(r: OptimizationResult, path: Path) -> str:
     return save_figure(frequencies_figure(r), path)
 
 
-def frequencies_figure(r: OptimizationResult) -> Figure:
+def frequencies_figure(r: OptimizationResult) -> ShownFigure:
     """The baseline's and the optimum's natural frequencies against the drive and its margin band."""
     fe = r.baseline.params.omega / (2 * np.pi)
     m = r.loaded.config.optimize.limits.frequency_margin
-    fig = Figure(figsize=(9, 3.8))
+    fig = ShownFigure(figsize=(9, 3.8))
     ax = fig.subplots()
     for row, (label, res) in enumerate((("baseline", r.baseline), ("optimized", r.optimized))):
         f = res.modal.natural_frequencies_hz

@@ -6,11 +6,10 @@ from pathlib import Path
 
 import matplotlib
 import numpy as np
-from matplotlib.figure import Figure
 
 from ..analysis.material.deck import KV_ONE_PERIOD, REGIMES, regime_map
 from ..analysis.pipeline import AnalysisResult
-from .figures import save_figure
+from .figures import ShownFigure, save_figure
 
 
 def _chosen_points(points) -> list[int]:
@@ -24,7 +23,7 @@ def particle_paths(r: AnalysisResult, path: Path) -> str:
     """The particle's path over one period beside the deck point's (method b)."""
     pts = r.material.surface.points
     chosen = _chosen_points(pts)
-    fig = Figure(figsize=(4.2 * len(chosen), 7))
+    fig = ShownFigure(figsize=(4.2 * len(chosen), 7))
     axes = fig.subplots(2, len(chosen), squeeze=False)
     T = 2 * np.pi / r.params.omega
     for col, k in enumerate(chosen):
@@ -58,7 +57,7 @@ def transport_surface(r: AnalysisResult, path: Path) -> str:
     v = np.array([p.transport for p in pts])
     speed = np.linalg.norm(v, axis=1)
     kv = np.array([p.throw_index for p in pts])
-    fig = Figure(figsize=(11, 4.8))
+    fig = ShownFigure(figsize=(11, 4.8))
     axes = fig.subplots(1, 2)
     sc = axes[0].scatter(y, z, c=speed * 1e3, s=160, cmap="viridis")
     if speed.max() > 0:
@@ -88,7 +87,7 @@ def regime_map_figure(r: AnalysisResult, path: Path) -> str:
     betas = np.radians(np.linspace(0.5, 90, 60))
     strokes = np.linspace(top / 80, top, 60)
     kv, reg = regime_map(deck, omega, betas, strokes)
-    fig = Figure(figsize=(8, 5.5))
+    fig = ShownFigure(figsize=(8, 5.5))
     ax = fig.subplots()
     cmap = matplotlib.colormaps["Pastel1"].resampled(len(REGIMES))
     ax.pcolormesh(np.degrees(betas), strokes * 1e3, reg, cmap=cmap, vmin=-0.5, vmax=len(REGIMES) - 0.5, shading="auto")
