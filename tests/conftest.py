@@ -49,6 +49,14 @@ def baseline_result(baseline):
 OPTIMIZE = ROOT / "configs" / "optimize_amplitude.yaml"
 
 
+@pytest.fixture(scope="session")
+def quick_optimization():
+    """The amplitude problem on the harmonic path from one start (seconds), verified by simulation."""
+    import vsopt
+
+    return vsopt.optimize(vsopt.load(OPTIMIZE, overrides={"optimize.path": "harmonic", "optimize.solver.multistart": 0}))
+
+
 def write_config(folder: Path, name: str, base: Path = OPTIMIZE, **sections) -> Path:
     """A config derived from ``base``: each keyword replaces (dict: updates) one top-level section."""
     import yaml

@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import BASELINE, OPTIMIZE
+from conftest import BASELINE
 from pydantic import ValidationError
 
 import vsopt
@@ -96,9 +96,8 @@ def test_analysis_repr_names_the_simulated_method(baseline_result):
     assert len(text) < 1000 and "steady amplitude (simulated): y 1.3025 mm, psi 0.52866 mrad" in text
 
 
-def test_optimize_and_its_repr():
-    case = vsopt.load(OPTIMIZE, overrides={"optimize.path": "harmonic", "optimize.solver.multistart": 0})
-    result = vsopt.optimize(case)
+def test_optimize_and_its_repr(quick_optimization):
+    result = quick_optimization
     text = repr(result)
     assert len(text) < 1000 and text.startswith("OptimizationResult of optimize")
     assert "status: optimal" in text and "harmonic path (IPOPT): optimal" in text

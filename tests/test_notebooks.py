@@ -19,8 +19,11 @@ def execute(nb, cwd):
 
 
 def test_the_three_notebooks_are_there():
-    assert [p.name for p in NOTEBOOKS] == ["01_paper_machine.ipynb", "02_your_machine.ipynb",
-                                           "03_optimize_and_compare.ipynb"]
+    assert [p.name for p in NOTEBOOKS] == [
+        "01_paper_machine.ipynb",
+        "02_your_machine.ipynb",
+        "03_optimize_and_compare.ipynb",
+    ]
 
 
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=lambda p: p.stem)

@@ -33,7 +33,9 @@ _PLOTS = ("plot_convergence", "plot_frequencies", "plot_modes", "plot_response",
 #: Facade functions that share their name with a subpackage: the package is made callable.
 _PACKAGES = ("optimize", "sensitivity")
 
-__all__ = ["__version__", *sorted(_FUNCTIONS + _PLOTS + _PACKAGES)]
+__all__ = ["__version__", "analyse", "build_model", "load", "optimize", "plot_convergence", "plot_frequencies",
+           "plot_modes", "plot_response", "plot_sieve", "plot_spectrum", "plot_time", "plot_transient", "run_study",
+           "sensitivity"]
 
 
 class _CallablePackage(types.ModuleType):

@@ -14,14 +14,26 @@ Examples
 
 from __future__ import annotations
 
-__all__ = ["plot_convergence", "plot_frequencies", "plot_modes", "plot_response", "plot_sieve", "plot_spectrum",
-           "plot_time", "plot_transient"]
+__all__ = [
+    "plot_convergence",
+    "plot_frequencies",
+    "plot_modes",
+    "plot_response",
+    "plot_sieve",
+    "plot_spectrum",
+    "plot_time",
+    "plot_transient",
+]
 
 #: The time records an analysis may hold: result attribute -> (its spectrum, the config section that asks for it,
 #: the figure's title as the report writes it).
 RECORDS = {
-    "forced": ("forced_spectrum", "forced", "forced vibration (paper fig. 10)",
-               "forced vibration spectrum of the steady motion (paper fig. 11)"),
+    "forced": (
+        "forced_spectrum",
+        "forced",
+        "forced vibration (paper fig. 10)",
+        "forced vibration spectrum of the steady motion (paper fig. 11)",
+    ),
     "free": ("free_spectrum", "free", "free vibration (paper fig. 8)", "free vibration spectrum (paper fig. 9)"),
 }
 
@@ -31,8 +43,10 @@ def _analysis(result, what: str):
     from .analysis.pipeline import AnalysisResult
 
     if not isinstance(result, AnalysisResult):
-        raise TypeError(f"{what} takes an AnalysisResult (vsopt.analyse(case)); got {type(result).__name__}"
-                        + (": pass result.baseline or result.optimized" if hasattr(result, "optimized") else ""))
+        raise TypeError(
+            f"{what} takes an AnalysisResult (vsopt.analyse(case)); got {type(result).__name__}"
+            + (": pass result.baseline or result.optimized" if hasattr(result, "optimized") else "")
+        )
     return result
 
 
@@ -49,8 +63,9 @@ def _record(result, which: str, what: str):
         raise ValueError(f"{what}: unknown record {which!r}; expected one of {', '.join(RECORDS)}")
     r = _analysis(result, what)
     if getattr(r, which) is None:
-        raise ValueError(f"{what}: {r.loaded.name} has no {which} vibration (its config has no "
-                         f"{RECORDS[which][1]}: section)")
+        raise ValueError(
+            f"{what}: {r.loaded.name} has no {which} vibration (its config has no {RECORDS[which][1]}: section)"
+        )
     return r
 
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from itertools import pairwise
 from typing import Any
 
 import yaml
@@ -358,7 +359,7 @@ def edit_yaml(text: str, values: dict[tuple[str, ...], str], delete: tuple[tuple
         end = _line_end(text, _last_mark(value_node).index)
         edits.append((start, min(end + 1, len(text)), ""))
     edits.sort()
-    if any(a[1] > b[0] for a, b in zip(edits, edits[1:])):
+    if any(a[1] > b[0] for a, b in pairwise(edits)):
         raise NotEditable("overlapping edits")
     out = text
     for start, end, new in reversed(edits):

@@ -35,8 +35,10 @@ def optimized_text(loaded: LoadedConfig, design: dict[str, float], params: Param
     """The optimized config's YAML: the source's text with the design written in and no optimize section."""
     values = optimized_values(loaded, design, params)
     delete = (("optimize",),) + ((("parameters", "r_c"),) if ("parameters", "x5") in values else ())
-    header = (f"# Optimized design from {loaded.source} (config hash {loaded.hash}); written by vsopt: the design "
-              f"variables to {WRITTEN_DIGITS} significant digits,\n# everything else as the source has it.\n")
+    header = (
+        f"# Optimized design from {loaded.source} (config hash {loaded.hash}); written by vsopt: the design "
+        f"variables to {WRITTEN_DIGITS} significant digits,\n# everything else as the source has it.\n"
+    )
     try:
         body = edit_yaml(loaded.text, values, delete)
         if not _holds(read_yaml(body, loaded.source), values, delete):
@@ -53,6 +55,7 @@ def optimized_text(loaded: LoadedConfig, design: dict[str, float], params: Param
 
 def _holds(data: dict, values: dict[tuple[str, ...], str], delete) -> bool:
     """Whether ``data`` has every written value and none of the deleted entries."""
+
     def get(path):
         node = data
         for key in path:
