@@ -231,3 +231,35 @@ def test_configuration_reference_is_current():
         assert f"| `parameters.{name}` | quantity |" in text, name
     assert "| `simulation.max_num_steps` | integer |  | `100000` |" in text  # a default from the schema
     assert "| `drive.omega` | quantity | rad/s |  | yes |" in text
+
+
+def test_init_then_run_with_the_installed_package_only(tmp_path):
+    """`vsopt init x.yaml && vsopt run x.yaml` for a pip-installed user: the package as setuptools installs it
+    (build_py: the modules and the package data pyproject.toml names, nothing else of the checkout), run as a
+    separate process in an empty folder, so neither configs/ nor the checkout's vsopt/ can be what it reads."""
+    import shutil
+    import subprocess
+
+    src, lib, work = tmp_path / "src", tmp_path / "lib", tmp_path / "empty"
+    shutil.copytree(ROOT / "vsopt", src / "vsopt", ignore=shutil.ignore_patterns("__pycache__"))
+    for name in ("pyproject.toml", "README.md", "LICENSE"):
+        shutil.copy(ROOT / name, src / name)
+    build = "import setuptools, sys; sys.argv = ['setup.py', '-q', 'build_py', '--build-lib', sys.argv[1]]; setuptools.setup()"
+    subprocess.run([sys.executable, "-c", build, str(lib)], cwd=src, check=True, capture_output=True)
+    work.mkdir()
+    env = {**__import__("os").environ, "PYTHONPATH": str(lib)}
+    vsopt_cmd = [sys.executable, "-m", "vsopt"]
+    where = subprocess.run([sys.executable, "-c", "import vsopt; print(vsopt.__file__)"], cwd=work, env=env,
+                           capture_output=True, text=True, check=True).stdout.strip()
+    assert where == str(lib / "vsopt" / "__init__.py")
+    init = subprocess.run([*vsopt_cmd, "init", "x.yaml"], cwd=work, env=env, capture_output=True, text=True)
+    assert init.returncode == 0, init.stderr
+    # the static PNGs (12 s) need no package data and are drawn by the in-process tests; the page needs the templates
+    run = subprocess.run([*vsopt_cmd, "run", "x.yaml", "-q", "--figures", "html"], cwd=work, env=env,
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    out = work / "results" / "x"
+    assert {"summary.json", "report.md", "report.html", "timeseries.npz"} <= {p.name for p in out.iterdir()}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["natural_frequencies_hz"][0] == pytest.approx(3.3066, abs=1e-4)  # the paper's machine
+    assert sorted(p.name for p in work.iterdir()) == ["results", "x.yaml"]

@@ -61,7 +61,7 @@ def test_the_design_is_written_in_a_persons_units_and_digits(quick_optimization,
         number, unit = NUMBER.match(text).groups()
         assert unit == expected_unit[name], text
         assert significant_digits(number) <= WRITTEN_DIGITS, text
-        shown, factor = WRITTEN_UNITS[PARAMETER_UNITS[name]]
+        _, factor = WRITTEN_UNITS[PARAMETER_UNITS[name]]
         # the written number is the optimum rounded to six significant digits
         assert float(number) == float(f"{value * factor:.{WRITTEN_DIGITS}g}"), (name, text, value)
 
@@ -98,7 +98,7 @@ def test_re_analysing_the_export_moves_the_objective_by_the_roundings_effect(
     assert j_written == pytest.approx(objective(again.params), rel=1e-12)  # the analysis is the same expression
     bound = 0.0
     for name, value in best.final.design_dict().items():
-        shown, factor = WRITTEN_UNITS[PARAMETER_UNITS[name]]
+        _, factor = WRITTEN_UNITS[PARAMETER_UNITS[name]]
         half_unit = 0.5 * 10 ** (math.floor(math.log10(abs(value * factor))) - WRITTEN_DIGITS + 1) / factor
         h = 1e-4 * max(abs(value), half_unit)
         slope = (
