@@ -237,6 +237,7 @@ def test_init_then_run_with_the_installed_package_only(tmp_path):
     """`vsopt init x.yaml && vsopt run x.yaml` for a pip-installed user: the package as setuptools installs it
     (build_py: the modules and the package data pyproject.toml names, nothing else of the checkout), run as a
     separate process in an empty folder, so neither configs/ nor the checkout's vsopt/ can be what it reads."""
+    import os
     import shutil
     import subprocess
 
@@ -247,16 +248,16 @@ def test_init_then_run_with_the_installed_package_only(tmp_path):
     build = "import setuptools, sys; sys.argv = ['setup.py', '-q', 'build_py', '--build-lib', sys.argv[1]]; setuptools.setup()"
     subprocess.run([sys.executable, "-c", build, str(lib)], cwd=src, check=True, capture_output=True)
     work.mkdir()
-    env = {**__import__("os").environ, "PYTHONPATH": str(lib)}
+    env = {**os.environ, "PYTHONPATH": str(lib)}
     vsopt_cmd = [sys.executable, "-m", "vsopt"]
     where = subprocess.run([sys.executable, "-c", "import vsopt; print(vsopt.__file__)"], cwd=work, env=env,
                            capture_output=True, text=True, check=True).stdout.strip()
     assert where == str(lib / "vsopt" / "__init__.py")
-    init = subprocess.run([*vsopt_cmd, "init", "x.yaml"], cwd=work, env=env, capture_output=True, text=True)
+    init = subprocess.run([*vsopt_cmd, "init", "x.yaml"], cwd=work, env=env, capture_output=True, text=True, check=False)
     assert init.returncode == 0, init.stderr
     # the static PNGs (12 s) need no package data and are drawn by the in-process tests; the page needs the templates
     run = subprocess.run([*vsopt_cmd, "run", "x.yaml", "-q", "--figures", "html"], cwd=work, env=env,
-                         capture_output=True, text=True)
+                         capture_output=True, text=True, check=False)
     assert run.returncode == 0, run.stderr
     out = work / "results" / "x"
     assert {"summary.json", "report.md", "report.html", "timeseries.npz"} <= {p.name for p in out.iterdir()}
