@@ -33,8 +33,7 @@ def significant_digits(number: str) -> int:
 
 @pytest.fixture(scope="module")
 def export(quick_optimization):
-    """The optimum exported from the commented source file (the quick run's own text is a re-dump: it was
-    loaded with overrides)."""
+    """The optimum exported from the source file as it is (the quick run was loaded with overrides)."""
     best = quick_optimization
     return optimized_config(vsopt.load(OPTIMIZE), best.final.design_dict(), best.final.parameters())
 

@@ -176,3 +176,17 @@ def test_load_dict_with_python_types_keeps_a_readable_text():
     assert [tuple(p) for p in again.config.sieve.points] == [(0.0, 0.1, 0.1), (0.0, -0.1, 0.1)]
     assert again.config.parameters.M == 70.0
     assert vsopt.load(case.text).hash == case.hash
+
+
+def test_overrides_keep_the_files_comments():
+    """Scalar overrides and deletions are written into the file's own text (what an exported optimum starts
+    from); a section set as a whole is written fresh. Either way the text reads back as the config."""
+    source = BASELINE.read_text()
+    case = vsopt.load(BASELINE, overrides={"parameters.beta": "30 deg", "simulation.reltol": 1e-9, "free": None})
+    assert "beta: 30 deg                # the paper's range is 0 to 90 deg" in case.text
+    kept = [line for line in source.splitlines() if line.lstrip().startswith("#")]
+    assert kept and all(line in case.text.splitlines() for line in kept)
+    assert "free" not in read_yaml(case.text, "x") and vsopt.load(case.text).hash == case.hash
+    assert "# the paper's range" in case.with_overrides({"parameters.M": 70}).text
+    whole = vsopt.load(BASELINE, overrides={"forced": {"duration": "2 s", "settle": "1 s"}})
+    assert "#" not in whole.text and vsopt.load(whole.text).hash == whole.hash

@@ -19,7 +19,7 @@ from ..model.parameters import Parameters
 from .overrides import apply_overrides
 from .schema import Config
 from .text import excerpt
-from .yaml_io import dump_yaml, read_yaml
+from .yaml_io import NotEditable, dump_yaml, edit_yaml, read_yaml
 
 __all__ = ["LoadedConfig", "dump_yaml", "format_validation_error", "load_config", "load_data", "load_text",
            "parameters_of", "read_file", "read_yaml", "validate"]
@@ -182,7 +182,7 @@ def load_data(data: Any, source: str = "<dict>", default_name: str = "config",
         if not isinstance(data, dict):
             validate(data, source)  # the top-level message
         data = apply_overrides(data, overrides, source)
-        text = None
+        text = edited_text(text, data, overrides) if text is not None else None
     config = validate(data, source)
     if text is None:
         try:
@@ -191,6 +191,26 @@ def load_data(data: Any, source: str = "<dict>", default_name: str = "config",
             text = dump_yaml(config.model_dump(mode="json", exclude_unset=True))
     name = config.name or default_name
     return LoadedConfig(config=config, name=name, source=source, text=text)
+
+
+def edited_text(text: str, data: dict, overrides: Mapping[str, Any]) -> str | None:
+    """``text`` with scalar overrides written in and deleted entries removed in place (its comments kept), or
+    None where that is not possible (a section or list set, a key the text lacks a section for) or does not
+    read back as ``data`` (then the data is written fresh)."""
+    values, delete = {}, []
+    for key, value in overrides.items():
+        path = tuple(key.split("."))
+        if value is None:
+            delete.append(path)
+        elif isinstance(value, (str, int, float)) and "\n" not in str(value):
+            values[path] = dump_yaml(value).split("\n", 1)[0]
+        else:
+            return None
+    try:
+        edited = edit_yaml(text, values, tuple(delete))
+        return edited if read_yaml(edited, "<edited>") == data else None
+    except (NotEditable, ConfigError):
+        return None
 
 
 @dataclass(frozen=True)
@@ -215,8 +235,9 @@ class LoadedConfig:
         """A new validated config with dotted-key overrides applied to this one's data
         (``{"parameters.beta": "45 deg"}``; None deletes an entry); this one is unchanged."""
         data = read_yaml(self.text, self.source)
-        data.setdefault("name", self.name)
-        return load_data(data, self.source, self.name, overrides)
+        if "name" in data:
+            return load_data(data, self.source, self.name, overrides, self.text)
+        return load_data({**data, "name": self.name}, self.source, self.name, overrides)
 
 
 def parameters_of(config: Config) -> Parameters:
