@@ -190,3 +190,18 @@ def test_overrides_keep_the_files_comments():
     assert "# the paper's range" in case.with_overrides({"parameters.M": 70}).text
     whole = vsopt.load(BASELINE, overrides={"forced": {"duration": "2 s", "settle": "1 s"}})
     assert "#" not in whole.text and vsopt.load(whole.text).hash == whole.hash
+
+
+def test_analyse_reuses_a_model_of_the_same_variant():
+    import numpy as np
+
+    case = vsopt.load(BASELINE, overrides=FAST)
+    model = vsopt.build_model(case)
+    changed = vsopt.load(case, overrides={"parameters.beta": "30 deg"})
+    again, fresh = vsopt.analyse(changed, model=model), vsopt.analyse(changed)
+    assert again.params.beta == pytest.approx(math.radians(30), rel=1e-15)
+    for a, b in ((again.modal.natural_frequencies_hz, fresh.modal.natural_frequencies_hz),
+                 (again.harmonic.X, fresh.harmonic.X), (again.frf.amplitude, fresh.frf.amplitude)):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
+    with pytest.raises(ValueError, match="kinematics='small_angle'.*the case needs.*kinematics='exact'"):
+        vsopt.analyse(vsopt.load(case, overrides={"model.kinematics": "exact"}), model=model)

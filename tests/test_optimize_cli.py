@@ -58,8 +58,8 @@ def test_optimized_config_round_trips_through_vsopt_run(run_dir, summary, tmp_pa
     assert main(["run", str(run_dir / "optimized.yaml"), "--out", str(out), "--quiet"]) == 0
     again = json.loads((out / "summary.json").read_text())
     np.testing.assert_allclose(again["natural_frequencies_hz"], summary["optimized"]["natural_frequencies_hz"], rtol=1e-10)
-    for k, d in summary["design"].items():
-        assert again["parameters"][k] == pytest.approx(d["value"], rel=1e-12), k
+    for k, d in summary["design"].items():  # optimized.yaml writes the design to 6 significant digits (issue 11)
+        assert again["parameters"][k] == pytest.approx(d["value"], rel=5e-6), k
     assert again["sieve"]["along_mean"] == pytest.approx(summary["optimized"]["sieve"]["along_mean"], rel=1e-9)
 
 

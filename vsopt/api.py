@@ -57,14 +57,25 @@ def _case(case) -> LoadedConfig:
     return case if isinstance(case, LoadedConfig) else load(case)
 
 
-def analyse(case, progress: Callable[[str], None] | None = None):
+def analyse(case, progress: Callable[[str], None] | None = None, model=None):
     """Run every analysis the config asks for; an :class:`~vsopt.analysis.pipeline.AnalysisResult`.
 
-    ``case`` is anything :func:`load` takes. Nothing is written (see ``vsopt.report.write_analysis``).
-    """
-    from .analysis.pipeline import run_analysis
+    ``case`` is anything :func:`load` takes; ``model`` (:func:`build_model` of a case with the same
+    ``model:`` section) saves building the symbolic model again, a few seconds a call. Nothing is
+    written (see ``vsopt.report.write_analysis``).
 
-    return run_analysis(_case(case), progress)
+    Raises
+    ------
+    ValueError
+        When ``model`` is of another variant (kinematics, spring frame) than the case.
+    """
+    from .analysis.pipeline import model_variant, run_analysis
+
+    loaded = _case(case)
+    if model is not None and model.variant != model_variant(loaded):
+        raise ValueError(f"analyse: the model is {model.variant}, the case needs {model_variant(loaded)}: "
+                         "build it with vsopt.build_model(case)")
+    return run_analysis(loaded, progress, model)
 
 
 def build_model(case):
