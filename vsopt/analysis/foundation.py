@@ -50,6 +50,22 @@ def _linear_parts(variant):
     return ca.Function("support_linear", [p], [J[:, :NQ], J[:, NQ:]], ["p"], ["Gq", "Gdq"])
 
 
+def support_phasors(model: SeparatorModel, p, Xr, Xi) -> dict:
+    """``deflection``, ``elastic``, ``damping``: (re, im) pairs of 3 x 5 complex amplitudes of the support quantities
+    (:data:`SUPPORTS` columns) for coordinate amplitudes q = Re((Xr + i Xi) e^{i w t}), linearized at rest.
+
+    The harmonic solution's X gives the operating point's; the periodic path's first harmonics of the orbit
+    (Xr = qa, Xi = -qb) give the first harmonic of the linearized supports along the orbit.
+    """
+    Gq, Gdq = _linear_parts(model.variant)(p)
+    w = p[PARAMETER_INDEX["omega"]]
+    Gr = Gq @ Xr - w * (Gdq @ Xi)
+    Gi = Gq @ Xi + w * (Gdq @ Xr)
+    n = 3 * N_SUPPORTS
+    return {name: (ca.reshape(Gr[k * n : (k + 1) * n], 3, N_SUPPORTS), ca.reshape(Gi[k * n : (k + 1) * n], 3, N_SUPPORTS))
+            for k, name in enumerate(("deflection", "elastic", "damping"))}
+
+
 def foundation_expressions(model: SeparatorModel, p):
     """Complex amplitudes (real, imaginary parts) of the support quantities for parameters ``p``.
 
@@ -57,15 +73,9 @@ def foundation_expressions(model: SeparatorModel, p):
     ``total`` ((re, im) of the resultant 3-vector), ``resultant`` (its peak magnitude over a period, N)
     and ``transmissibility`` (resultant / m_d e omega^2).
     """
-    Gq, Gdq = _linear_parts(model.variant)(p)
     Xr, Xi = harmonic_expressions(model, p)
     w = p[PARAMETER_INDEX["omega"]]
-    Gr = Gq @ Xr - w * (Gdq @ Xi)
-    Gi = Gq @ Xi + w * (Gdq @ Xr)
-    n = 3 * N_SUPPORTS
-    parts = {}
-    for k, name in enumerate(("deflection", "elastic", "damping")):
-        parts[name] = (ca.reshape(Gr[k * n : (k + 1) * n], 3, N_SUPPORTS), ca.reshape(Gi[k * n : (k + 1) * n], 3, N_SUPPORTS))
+    parts = support_phasors(model, p, Xr, Xi)
     tr = ca.sum2(parts["elastic"][0] + parts["damping"][0])
     ti = ca.sum2(parts["elastic"][1] + parts["damping"][1])
     parts["total"] = (tr, ti)

@@ -31,15 +31,36 @@ def beam_stiffness(E: float, I: float, L: float, ends: str) -> float:
     return END_CONDITIONS[ends][0] * E * I / L**3
 
 
+def corner_stress_sq(dy_re, dy_im, dz_re, dz_im, h: float, b: float, E: float, L: float, ends: str) -> tuple:
+    """Squared stress amplitudes (Pa^2) of the two corner pairs, sigma = kappa E (h delta_y +- b delta_z) / L^2,
+    for the complex deflection amplitudes delta = re + i im along y_sp and z_sp.
+
+    Arithmetic only, so the same lines serve numpy arrays and CasADi expressions (the NLP's
+    ``spring_stress`` limit, :mod:`vsopt.optimize.springs`): squared, hence smooth where a modulus is not.
+    """
+    c = (END_CONDITIONS[ends][1] * E / L**2) ** 2
+    plus = c * ((h * dy_re + b * dz_re) ** 2 + (h * dy_im + b * dz_im) ** 2)
+    minus = c * ((h * dy_re - b * dz_re) ** 2 + (h * dy_im - b * dz_im) ** 2)
+    return plus, minus
+
+
 def corner_stress_amplitude(dy, dz, h: float, b: float, E: float, L: float, ends: str):
     """Largest |sigma| over the four corners for deflections along y_sp and z_sp (complex or real arrays)."""
-    kappa = END_CONDITIONS[ends][1]
-    return kappa * E / L**2 * np.maximum(np.abs(h * dy + b * dz), np.abs(h * dy - b * dz))
+    dy, dz = np.asarray(dy), np.asarray(dz)
+    return np.sqrt(np.maximum(*corner_stress_sq(dy.real, dy.imag, dz.real, dz.imag, h, b, E, L, ends)))
 
 
 def goodman(sigma_a: float, sigma_m: float, endurance: float, ultimate: float) -> float:
     """Goodman safety factor n: 1/n = sigma_a / sigma_e + sigma_m / sigma_u."""
     return 1.0 / (sigma_a / endurance + sigma_m / ultimate)
+
+
+def goodman_allowed_amplitude(safety: float, sigma_m: float, endurance: float, ultimate: float) -> float:
+    """The stress amplitude at which the Goodman factor equals ``safety``: sigma_e (1/n - sigma_m / sigma_u), Pa.
+
+    Zero or negative when the mean stress alone leaves less than ``safety``.
+    """
+    return endurance * (1.0 / safety - sigma_m / ultimate)
 
 
 @dataclass(frozen=True)

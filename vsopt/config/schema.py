@@ -305,6 +305,20 @@ class Config(Strict):
                 raise ValueError(problem)
         if self.optimize is not None and self.forced is None:
             raise ValueError("an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation")
+        lim = self.optimize.limits if self.optimize is not None else None
+        stress = [k for k in ("spring_stress", "goodman_safety") if lim is not None and getattr(lim, k) is not None]
+        if stress and self.springs is None:
+            raise ValueError(
+                f"optimize.limits.{stress[0]} needs a springs: section (the leaves' length, width, thickness, "
+                "youngs_modulus, ultimate_strength, endurance_limit): the stress follows from the leaf geometry, "
+                "which the stiffnesses alone do not give")
+        if lim is not None and lim.goodman_safety is not None and self.springs is not None:
+            left = self.springs.ultimate_strength / self.springs.mean_stress if self.springs.mean_stress > 0 else float("inf")
+            if left <= lim.goodman_safety:
+                raise ValueError(
+                    f"optimize.limits.goodman_safety ({lim.goodman_safety:g}) cannot be met by any design: the mean "
+                    f"stress alone (springs.mean_stress {self.springs.mean_stress:.4g} Pa) leaves a Goodman factor of "
+                    f"{left:.4g}; expected a limit below {left:.4g}")
         moving = [n for n in ("y1", "z1") if self.optimize is not None and n in self.optimize.variables]
         if moving and self.sieve.points is None:
             raise ValueError(
@@ -412,6 +426,13 @@ class Limits(Strict):
     passage_force: Optional[_quantity("N", positive=True)] = Field(
         None, description="max steady resultant force on the foundation at any speed below the drive under "
         "m_d e Omega^2 (passage through resonance; needs frequency_margin), N"
+    )
+    spring_stress: Optional[_quantity("Pa", positive=True)] = Field(
+        None, description="max bending stress amplitude of the leaf springs at the operating point, at every corner "
+        "of every leaf (needs a springs: section), Pa"
+    )
+    goodman_safety: Optional[_quantity("1", positive=True)] = Field(
+        None, description="min Goodman safety factor of the leaf springs at the operating point (needs a springs: section)"
     )
 
     @model_validator(mode="after")

@@ -21,6 +21,7 @@ from ..analysis.foundation import foundation_harmonic, isolation_ratios
 from ..analysis.harmonic import build_harmonic_function, harmonic_response
 from ..analysis.modal import modal_analysis
 from ..analysis.sieve import sieve_from_harmonic
+from ..analysis.springs import spring_report
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import SeparatorModel
 from ..model.supports import SUPPORTS
@@ -39,8 +40,11 @@ def _entry(value: float, limit: float, upper: bool, unit: str) -> dict:
             "excess": float(excess), "missed": bool(excess > MISS_TOLERANCE)}
 
 
-def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None) -> dict:
-    """{limit name: value, limit, kind (max/min), unit, excess, missed} for every limit that is set."""
+def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None, springs=None) -> dict:
+    """{limit name: value, limit, kind (max/min), unit, excess, missed} for every limit that is set.
+
+    ``springs``: the config's ``springs:`` section, for the spring limits (the analysis' beam closed forms).
+    """
     hf = harmonic if harmonic is not None else build_harmonic_function(model)
     h = harmonic_response(hf, params)
     sieve = sieve_from_harmonic(model, h, params, points)
@@ -74,6 +78,12 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
                                    "per_support_N": {s: forces.support_peak(j) for j, s in enumerate(SUPPORTS)}}
     if limits.transmissibility is not None:
         out["transmissibility"] = _entry(forces.transmissibility, limits.transmissibility, True, "1")
+    if getattr(limits, "spring_stress", None) is not None or getattr(limits, "goodman_safety", None) is not None:
+        rep = spring_report(springs, params, forces)
+        if limits.spring_stress is not None:
+            out["spring_stress"] = _entry(rep.stress_amplitude, limits.spring_stress, True, "Pa")
+        if limits.goodman_safety is not None:
+            out["goodman_safety"] = _entry(rep.goodman_safety, limits.goodman_safety, False, "1")
     if limits.isolation_ratio is not None or any(getattr(limits, q) is not None for q in QUANTITIES):
         f = np.asarray(modal_analysis(model, params).natural_frequencies_hz)
         if limits.isolation_ratio is not None:

@@ -53,6 +53,10 @@ class HarmonicPath:
         self._X, self._p = (Xr, Xi), p
         return Response(a=a, b=b, amplitude=ca.sqrt(Xr**2 + Xi**2 + 1e-300))
 
+    def phasors(self):
+        """Complex coordinate amplitudes (Xr, Xi), q = Re((Xr + i Xi) e^{i w t}), as expressions."""
+        return self._X
+
     def add_amplitude_limit(self, nlp: NLPBuilder, i: int, limit: float, name: str) -> None:
         Xr, Xi = self._X
         nlp.add_constraints(name, (Xr[i] ** 2 + Xi[i] ** 2) / limit**2, -np.inf, 1.0)
@@ -155,6 +159,11 @@ class PeriodicPath:
             nlp.add_constraints("sieve_harmonics", AB - ab, 0.0, 0.0)
             a, b = AB[:, :npts] * ref, AB[:, npts:] * ref
         return Response(a=a, b=b, amplitude=ca.sqrt(qa**2 + qb**2 + 1e-300))
+
+    def phasors(self):
+        """The orbit's first harmonics as complex amplitudes: q1 = qa cos + qb sin = Re((qa - i qb) e^{i w t})."""
+        qa, qb = self._harmonics
+        return qa, -qb
 
     def add_amplitude_limit(self, nlp: NLPBuilder, i: int, limit: float, name: str) -> None:
         nlp.add_constraints(name, self._nodes[i, :] / limit, -1.0, 1.0)

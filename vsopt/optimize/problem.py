@@ -30,6 +30,8 @@ from .limits import limit_misses, worst_excess
 from .margin import add_frequency_margin
 from .nlp import NLPBuilder
 from .passage import METHOD_NLP, QUANTITIES, add_passage
+from .springs import METHOD_NLP as STRESS_METHOD
+from .springs import add_spring_stress, needs_springs
 
 #: A bound multiplier above this (relative to the objective) marks the bound active.
 ACTIVE_MULTIPLIER = 1e-6
@@ -95,6 +97,7 @@ class Solution:
     active: tuple  # per variable: "lower", "upper" or None, from the bound multipliers
     misses: dict | None = None  # infeasible: the limits the closest design misses (limits.limit_misses)
     passage: dict = field(default_factory=dict)  # passage limit -> the NLP grid's largest value (passage.py)
+    spring_stress: dict | None = None  # the NLP's largest leaf stress amplitude, with a spring limit (springs.py)
 
     @property
     def success(self) -> bool:
@@ -152,10 +155,15 @@ class DesignProblem:
     The fixed parameters and the bounds are NLP parameters, not constants: one built
     problem serves every case with the same variables and limits (study cases,
     perturbed parameters), and IPOPT's parametric sensitivities are available.
+    ``springs``: the config's ``springs:`` section, needed by the spring limits.
     """
 
-    def __init__(self, model: SeparatorModel, design: DesignSpace, optimize, path, warm: bool = False):
+    def __init__(self, model: SeparatorModel, design: DesignSpace, optimize, path, warm: bool = False, springs=None):
         self.model, self.design, self.settings, self.path = model, design, optimize, path
+        self.springs = springs
+        stress_limits = needs_springs(optimize.limits)
+        if stress_limits and springs is None:
+            raise ValueError(f"optimize.limits.{stress_limits[0]} needs the springs: section's leaf geometry")
         P = path.symbol.sym("nlp_parameters", design.n_nlp_parameters())
         nlp = NLPBuilder(P)
         z = path.symbol.sym("z", design.size)
@@ -201,6 +209,7 @@ class DesignProblem:
             path.add_force_limit(nlp, lim.foundation_force)
         if lim.transmissibility is not None:
             path.add_force_limit(nlp, lim.transmissibility, "transmissibility", per_force=True)
+        stress = add_spring_stress(nlp, model, p, path.phasors(), lim, springs) if stress_limits else None
 
         self.nlp = nlp
         x = nlp.x
@@ -225,6 +234,7 @@ class DesignProblem:
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
         self._passage = {q: ca.Function(q, [x, P], [e]) for q, e in passage.items()}
+        self._stress = None if stress is None else ca.Function("spring_stress", [x, P], [stress])
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
 
     def start(self, case: DesignSpace | None = None) -> np.ndarray:
@@ -305,7 +315,8 @@ class DesignProblem:
         values = case.from_scaled(attempt.x[self._design_slice])  # as Solution.values reports them
         if self._harmonic is None:
             self._harmonic = build_harmonic_function(self.model)
-        return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic)
+        return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic,
+                            springs=self.springs)
 
     def refine(self, previous: Solution) -> Solution:
         """Solve from another path's optimum (same case)."""
@@ -321,7 +332,15 @@ class DesignProblem:
             metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
             constraints=self.violations(g), active=self.active_bounds(best), misses=misses,
             passage={q: self.passage_value(best, q) for q in self._passage},
+            spring_stress=self.stress_value(best),
         )
+
+    def stress_value(self, attempt: Attempt) -> dict | None:
+        """The NLP's largest leaf stress amplitude at the attempt (None without a spring limit)."""
+        if self._stress is None:
+            return None
+        v = float(self._stress(attempt.x, attempt.design.nlp_parameters()))
+        return {"stress_amplitude_Pa": v, "method": f"{STRESS_METHOD} ({self.path.name} path)"}
 
     def passage_value(self, attempt: Attempt, quantity: str) -> dict:
         """The NLP's passage bound at the attempt: the largest gated grid value and its speed."""

@@ -25,12 +25,18 @@ from .limits import METHOD, missed
 from .passage import QUANTITIES, fine_sweep
 from .paths import HarmonicPath, PeriodicPath, make_transcription
 from .problem import DesignProblem, Solution
+from .springs import needs_springs
 
 Progress = Callable[[str], None]
 
 #: An eigen-analysis may put a frequency this far (relative) inside the band: the
 #: NLP's own feasibility tolerance on the scaled margin matrix.
 MARGIN_RTOL = 1e-6
+#: The analysis' stress may exceed a spring limit by this (relative): an active inequality is met to IPOPT's
+#: complementarity (tol 1e-8 on the scaled constraint, ~1e-6 relative; NOTES-optim); after a periodic
+#: refinement the orbit's first harmonic and the harmonic solution the analysis uses differ by ~7e-10 relative
+#: (measured on optimize_amplitude.yaml with a 60 MPa limit).
+STRESS_RTOL = 1e-5
 
 
 @dataclass(frozen=True)
@@ -190,6 +196,26 @@ def passage_check(final: Solution, optimized: AnalysisResult, model: SeparatorMo
     return out
 
 
+def stress_check(final: Solution, optimized: AnalysisResult, limits) -> dict:
+    """The NLP's leaf stress at the optimum against the analysis of the exported design (harmonic deflections,
+    :func:`vsopt.analysis.springs.spring_report`), and each spring limit met by the analysis' value."""
+    rep = optimized.springs
+    tol = STRESS_RTOL
+    nlp = final.spring_stress["stress_amplitude_Pa"]
+    out = {"nlp": final.spring_stress, "analysis": {"stress_amplitude_Pa": rep.stress_amplitude,
+                                                    "goodman_safety_factor": rep.goodman_safety,
+                                                    "method": "beam closed forms on the harmonic deflections (Roark table 8.1)"},
+           "relative_difference": abs(nlp / rep.stress_amplitude - 1) if rep.stress_amplitude > 0 else None}
+    ok = True
+    if limits.spring_stress is not None:
+        ok = ok and rep.stress_amplitude <= limits.spring_stress * (1 + tol)
+    if limits.goodman_safety is not None:
+        ok = ok and rep.goodman_safety >= limits.goodman_safety * (1 - tol)
+    out["tolerance"] = tol
+    out["passed"] = bool(ok)
+    return out
+
+
 def paths_difference(a: Solution, b: Solution) -> dict:
     """How far two optima (e.g. harmonic and periodic) lie apart."""
     za, zb = a.design.to_scaled(a.values), b.design.to_scaled(b.values)
@@ -208,11 +234,16 @@ def build_path(name: str, model: SeparatorModel, points, settings):
     return PeriodicPath(model, points, make_transcription(model, settings.periodic))
 
 
-def problem_for(workspace: Workspace, model: SeparatorModel, design: DesignSpace, opt, path: str, points, warm: bool) -> DesignProblem:
-    """The built NLP for this structure (variables, limits, objective, path, surface points)."""
+def problem_for(workspace: Workspace, model: SeparatorModel, design: DesignSpace, opt, path: str, points, warm: bool,
+                springs=None) -> DesignProblem:
+    """The built NLP for this structure (variables, limits, objective, path, surface points; the leaf geometry
+    ``springs`` when a spring limit is set)."""
     settings = opt.model_dump(mode="json", exclude={"variables": True, "solver": {"multistart", "seed", "confirm_infeasible"}, "verification": True})
-    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm)
-    return workspace.get(key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm))
+    springs = springs if needs_springs(opt.limits) else None  # the geometry enters the NLP only through these limits
+    leaf = None if springs is None else springs.model_dump(mode="json")
+    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm, leaf)
+    return workspace.get(key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm,
+                                                    springs=springs))
 
 
 def run_optimization(
@@ -244,7 +275,7 @@ def run_optimization(
     for name in opt.path.split("+"):
         step(f"optimizing on the {name} path")
         t = time.perf_counter()
-        problem = problem_for(ws, model, design, opt, name, points, warm=previous is not None)
+        problem = problem_for(ws, model, design, opt, name, points, warm=previous is not None, springs=cfg.springs)
         sol = problem.run(design, opt.solver) if previous is None else problem.refine(previous)
         seconds[name] = time.perf_counter() - t
         if previous is None and sol.status == "infeasible":  # a result: no design meets the limits
@@ -269,6 +300,9 @@ def run_optimization(
             v["passed"] = bool(v["run_down"]["peak"] <= v["limit"] * (1 + tol))
         verification["passage"] = passage
         verification["passed"] = bool(verification["passed"] and all(v["passed"] for v in passage.values()))
+    if final.spring_stress is not None:
+        verification["spring_stress"] = stress_check(final, optimized, opt.limits)
+        verification["passed"] = bool(verification["passed"] and verification["spring_stress"]["passed"])
     seconds["verification"] = time.perf_counter() - t
     return OptimizationResult(
         loaded=loaded, design=design, baseline=base, solutions=solutions, final=final,

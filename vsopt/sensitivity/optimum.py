@@ -80,7 +80,7 @@ def optimum_sensitivity(loaded: LoadedConfig, model) -> OptimumSensitivity:
     params = loaded.parameters()
     design = DesignSpace.from_config(opt, params)
     points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
-    problem = DesignProblem(model, design, opt, HarmonicPath(model, points))
+    problem = DesignProblem(model, design, opt, HarmonicPath(model, points), springs=cfg.springs)
     return differentiate(problem, require_converged(problem.run()))
 
 
