@@ -81,10 +81,54 @@ def sweep_figure(rows: list[dict], key: str, key_label: str, scale: float) -> di
     return {"data": data, "layout": lay}
 
 
-def study_html(name: str, header: list[str], rows: list[dict], counts: str, swept: tuple | None = None) -> str:
-    """The page; ``swept`` is (column, label with unit, display factor) of a one-parameter sweep, else None."""
+def pareto_figure(rows: list[dict], criteria: list[tuple]) -> dict:
+    """Every pair of criteria ((column, label, display factor, sense) each); the rows' ``pareto`` flag
+    (True non-dominated, False dominated, None not taking part) marks the front."""
+    part = [r for r in rows if r.get("pareto") is not None]
+    pairs = [(a, b) for i, a in enumerate(criteria) for b in criteria[i + 1:]]
+    ncol = min(3, len(pairs))
+    nrow = -(-len(pairs) // ncol)
+    lay = grid(nrow, ncol, gap=0.1, height=380 * nrow)
+    data = []
+    for k, (a, b) in enumerate(pairs):
+        sx = "" if k == 0 else str(k + 1)
+        xa = lay[f"xaxis{sx}"]
+        xa.pop("matches", None)
+        xa.update(showticklabels=True, title={"text": f"{a[1]} ({a[3]})", "font": {"size": 11}})
+        lay[f"yaxis{sx}"]["title"] = {"text": f"{b[1]} ({b[3]})", "font": {"size": 11}}
+        for on, label, marker in ((False, "dominated", {"symbol": "circle-open", "size": 9, "color": "#7f7f7f"}),
+                                  (True, "non-dominated", {"symbol": "circle", "size": 10, "color": "#d62728"})):
+            sel = [r for r in part if r["pareto"] is on]
+            data.append({
+                "type": "scatter", "mode": "markers", "x": [r[a[0]] * a[2] for r in sel], "y": [r[b[0]] * b[2] for r in sel],
+                "xaxis": f"x{sx}", "yaxis": f"y{sx}", "name": label, "showlegend": k == 0, "legendgroup": label,
+                "marker": marker, "hovertext": [f"case {r['id']} ({label})" for r in sel],
+                "hovertemplate": "%{x:.5g}, %{y:.5g}<br>%{hovertext}<extra></extra>",
+            })
+    for ax in range(len(pairs), nrow * ncol):
+        sx = "" if ax == 0 else str(ax + 1)
+        lay[f"xaxis{sx}"]["visible"] = False
+        lay[f"yaxis{sx}"]["visible"] = False
+    lay["title"] = {"text": "Pareto front: " + ", ".join(f"{c[0]} ({c[3]})" for c in criteria), "x": 0.02}
+    return {"data": data, "layout": lay}
+
+
+def study_html(name: str, header: list[str], rows: list[dict], counts: str, swept: tuple | None = None,
+               pareto: list[tuple] | None = None) -> str:
+    """The page; ``swept`` is (column, label with unit, display factor) of a one-parameter sweep, else None;
+    ``pareto`` the study's criteria as (column, label with unit, display factor, min/max), else None."""
     t0 = time.perf_counter()
     plots = []
+    if pareto and any(r.get("pareto") is not None for r in rows):
+        plots.append(
+            {
+                "id": "pareto",
+                "heading": "Pareto front",
+                "figure": compact(pareto_figure(rows, pareto)),
+                "note": "verified cases only; filled red: no other case is at least as good in every criterion and "
+                        "better in one (over all the criteria at once, not only the two of a panel).",
+            }
+        )
     if swept is not None:
         plots.append(
             {

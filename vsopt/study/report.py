@@ -16,10 +16,12 @@ import numpy as np
 from ..model.parameters import PARAMETER_UNITS
 from ..report.figures import save_figure
 from ..report.output import to_jsonable, write_atomic
+from .pareto import CRITERIA, pareto_mask
 from .runner import StudyRun
 
 METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
-           "nearest_mode_relative", "objective", "verified")
+           "nearest_mode_relative", "foundation_force_N", "transmissibility", "isolation_ratio_min", "passage_force_N",
+           "passage_amplitude_m", "objective", "verified")
 
 
 def _display(key: str, value):
@@ -36,6 +38,8 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
     design = sorted({n for r in run.rows if r["result"] for n in r["result"].get("design", {})})
     header = ["id", "status", "overrides", *keys, *METRICS, *[f"f{i + 1}_hz" for i in range(6)],
               *[f"design.{n}" for n in design], "seconds", "session", "missed", "error"]
+    if run.study.study.pareto:
+        header.insert(header.index("status") + 1, "pareto")
     rows = []
     for r in run.rows:
         res = r["result"] or {}
@@ -49,6 +53,9 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
         # an infeasible case: the limits its closest design misses, relative excess
         row["missed"] = "; ".join(f"{k} {v:.4g}" for k, v in res.get("missed", {}).items())
         rows.append(row)
+    if run.study.study.pareto:
+        for row, on in zip(rows, pareto_mask(rows, run.study.study.pareto)):
+            row["pareto"] = on  # True on the front, False dominated, None not taking part
     return header, rows
 
 
@@ -71,6 +78,7 @@ def study_summary(run: StudyRun) -> dict:
                    "build_share": build_s / worker_s if worker_s > 0 else None,
                    "cases_per_s": run.ran / run.seconds if run.seconds > 0 and run.ran else None},
         "statistics": metric_statistics(run),
+        **({"pareto": pareto_summary(run)} if run.study.study.pareto else {}),
         "cases": [{"id": r["id"], "overrides": r["overrides"], "status": r["status"], "error": r["error"],
                    "attempts": r["attempts"], "session": r["session"], **(r["result"] or {})} for r in rows],
     }
@@ -164,6 +172,48 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
     return names
 
 
+def pareto_summary(run: StudyRun) -> dict:
+    """The criteria and the ids of the non-dominated cases."""
+    _, rows = case_table(run)
+    return {"criteria": dict(run.study.study.pareto), "front": [r["id"] for r in rows if r.get("pareto")],
+            "dominated": [r["id"] for r in rows if r.get("pareto") is False],
+            "method": "non-dominated among the verified cases, every criterion at once (vsopt.study.pareto)"}
+
+
+def plot_pareto(run: StudyRun, folder: Path) -> list[str]:
+    """Every pair of the ``pareto:`` criteria, the non-dominated cases (over all criteria) filled."""
+    crit = run.study.study.pareto
+    _, rows = case_table(run)
+    part = [r for r in rows if r.get("pareto") is not None]
+    if not part:
+        return []
+    names = list(crit)
+    pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
+    ncol = min(3, len(pairs))
+    nrow = -(-len(pairs) // ncol)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 4.0 * nrow), squeeze=False)
+    front = np.array([bool(r["pareto"]) for r in part])
+    for ax, (a, b) in zip(axes.ravel(), pairs):
+        (la, fa), (lb, fb) = CRITERIA[a], CRITERIA[b]
+        x = np.array([r[a] * fa for r in part])
+        y = np.array([r[b] * fb for r in part])
+        ax.plot(x[~front], y[~front], "o", mfc="none", color="0.5", label="dominated")
+        ax.plot(x[front], y[front], "o", color="C3", label="non-dominated")
+        for xi, yi, r in zip(x, y, part):
+            ax.annotate(r["id"][:6], (xi, yi), fontsize=6, xytext=(3, 3), textcoords="offset points", color="0.35")
+        ax.set_xlabel(f"{la} ({crit[a]})", fontsize=8)
+        ax.set_ylabel(f"{lb} ({crit[b]})", fontsize=8)
+        ax.ticklabel_format(useOffset=False, style="plain")
+        ax.grid(alpha=0.3)
+    for ax in axes.ravel()[len(pairs):]:
+        ax.set_visible(False)
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle(f"{run.study.name}: {front.sum()} of {len(part)} verified cases non-dominated over "
+                 + ", ".join(f"{n} ({s})" for n, s in crit.items()), fontsize=10)
+    fig.tight_layout()
+    return [save_figure(fig, folder / "pareto.png")]
+
+
 def plot_histograms(run: StudyRun, folder: Path) -> list[str]:
     ok = _ok(run)
     if not ok:
@@ -223,6 +273,19 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
                 cells.append(f"{v:.5g}" if isinstance(v, float) else ("-" if v is None else str(v)))
             lines.append("| " + " | ".join(cells) + " |")
         lines.append("")
+    if run.study.study.pareto and "pareto" in summary:
+        crit = run.study.study.pareto
+        lines += ["## Pareto front", "",
+                  f"Non-dominated over {', '.join(f'{n} ({s})' for n, s in crit.items())}: no other verified case is at "
+                  f"least as good in every criterion and better in one ({len(summary['pareto']['front'])} of "
+                  f"{len(summary['pareto']['front']) + len(summary['pareto']['dominated'])}).", ""]
+        cols = ["id", *keys, *crit]
+        lines += ["| " + " | ".join(cols) + " | front |", "|" + "---|" * (len(cols) + 1)]
+        for r in sorted((r for r in rows if r.get("pareto") is not None), key=lambda r: not r["pareto"]):
+            shown = [_display(k, r.get(k))[0] for k in keys] + [r[k] for k in crit]
+            cells = [r["id"], *("-" if v is None else f"{v:.5g}" for v in shown)]
+            lines.append("| " + " | ".join(cells) + f" | {'yes' if r['pareto'] else 'no'} |")
+        lines.append("")
     if run.infeasible:
         lines += ["## Infeasible cases", "",
                   "No design within the bounds meets every limit: every start of the case ended at a point of local "
@@ -252,10 +315,13 @@ def write_study(run: StudyRun) -> None:
     write_atomic(folder / "summary.json", (json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n").encode())
     key = _swept_key(run)
     figures = plot_sweep(run, key, folder) if key else plot_histograms(run, folder) if run.study.study.samples else []
+    if run.study.study.pareto:
+        figures += plot_pareto(run, folder)
     write_atomic(folder / "report.md", study_report(run, summary, figures).encode())
     from ..report.study_html import study_html  # plotly and jinja2 only for the page
 
     swept = (key, f"{key} [{_display(key, 0.0)[1]}]", _display(key, 1.0)[0]) if key else None
     c = summary["counts"]
     counts = ", ".join(f"{v} {k.replace('_', ' ')}" for k, v in c.items() if isinstance(v, int))
-    write_atomic(folder / "report.html", study_html(run.study.name, header, rows, counts, swept).encode())
+    pareto = [(n, CRITERIA[n][0], CRITERIA[n][1], s) for n, s in run.study.study.pareto.items()] or None
+    write_atomic(folder / "report.html", study_html(run.study.name, header, rows, counts, swept, pareto).encode())

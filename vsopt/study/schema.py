@@ -8,6 +8,7 @@ from typing import Annotated, Any, Literal
 from pydantic import Field, model_validator
 
 from ..config.schema import FolderName, Strict
+from .pareto import CRITERIA
 
 #: An override key is a dotted path into the config, e.g. "parameters.beta" or
 #: "optimize.variables.beta"; the value null deletes the entry.
@@ -55,9 +56,18 @@ class Study(Strict):
     cases: list[dict[Key, Any]] = Field(default_factory=list, description="explicit cases")
     samples: Samples | None = None
     baseline: bool = Field(False, description="optimize mode: also analyse each case's starting design")
+    pareto: dict[str, Literal["min", "max"]] = Field(
+        default_factory=dict, description="criteria traded in the report's Pareto front: metric -> min or max "
+        f"(metrics: {', '.join(CRITERIA)})"
+    )
 
     @model_validator(mode="after")
     def _some_cases(self):
+        unknown = [k for k in self.pareto if k not in CRITERIA]
+        if unknown:
+            raise ValueError(f"pareto: unknown metric {unknown[0]!r}; expected some of {', '.join(CRITERIA)}")
+        if len(self.pareto) == 1:
+            raise ValueError("pareto: give at least two criteria to trade (one criterion has no front, only a best case)")
         for k, v in self.grid.items():
             if not v:
                 raise ValueError(f"grid.{k}: empty list of values")

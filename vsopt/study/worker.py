@@ -13,8 +13,10 @@ import traceback
 
 import numpy as np
 
+from ..analysis.foundation import isolation_ratios
 from ..config.loader import LoadedConfig, read_yaml, validate
 from ..errors import VsoptError
+from ..optimize.passage import QUANTITIES
 from ..report.output import to_jsonable
 from ..report.summary import resonance_margin
 from ..workspace import Workspace
@@ -31,6 +33,19 @@ def _analysis_metrics(result) -> dict:
     f = result.modal.natural_frequencies_hz
     out = {**sieve.as_dict(), "natural_frequencies_hz": list(f), "nearest_mode_relative": resonance_margin(f, result.params.omega / (2 * np.pi))["relative"]}
     out["steady_amplitude"] = amp
+    out.update(_life_metrics(result))
+    return out
+
+
+def _life_metrics(result, passage: dict | None = None) -> dict:
+    """The machine-life figures a study trades (vsopt.study.pareto.CRITERIA): the harmonic force on the foundation,
+    transmissibility and isolation ratio at the drive and, when the optimization verified passage limits, their
+    fine-sweep envelopes (the sweep is not repeated for cases without them: ~1 s each)."""
+    iso = isolation_ratios(result.modal.natural_frequencies_hz, result.params.omega / (2 * np.pi))
+    out = {"foundation_force_N": result.foundation.resultant, "transmissibility": result.foundation.transmissibility,
+           "isolation_ratio_min": min(iso.values()) if iso else None}
+    for q, v in (passage or {}).items():
+        out[f"{q}_{QUANTITIES[q]}"] = v["fine_sweep"]["value"]
     return out
 
 
@@ -51,6 +66,7 @@ def _optimization_outcome(r) -> tuple[str, str | None, dict]:
         }
         return "infeasible", None, result
     metrics = _analysis_metrics(r.optimized)
+    metrics.update(_life_metrics(r.optimized, r.verification.get("passage")))
     metrics.update(objective=r.final.best.objective, verified=r.verified)
     result = {
         "metrics": metrics,

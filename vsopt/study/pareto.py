@@ -1,0 +1,53 @@
+"""Non-dominated cases of a study over named criteria (the ``pareto:`` entry of a study file).
+
+A case dominates another when it is at least as good in every criterion and better in one; the
+Pareto front is the set of finished cases no other finished case dominates. Only cases whose
+optimum was verified (status ok) take part: a failed or infeasible case is no design to trade.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: The criteria a study may trade: result column -> (label with unit, display factor). The columns are the
+#: metrics every optimized or analysed case records (vsopt.study.worker, vsopt.study.report.METRICS).
+CRITERIA = {
+    "along_mean": ("mean along amplitude [mm]", 1e3),
+    "along_spread": ("along spread (max - min) / mean", 1.0),
+    "transverse_ratio_max": ("largest transverse ratio", 1.0),
+    "ellipticity_max": ("largest ellipticity", 1.0),
+    "foundation_force_N": ("force on the foundation at the drive [N]", 1.0),
+    "transmissibility": ("transmissibility", 1.0),
+    "passage_force_N": ("passage peak: force on the foundation below the drive [N]", 1.0),
+    "passage_amplitude_m": ("passage peak: O1 along the excitation below the drive [mm]", 1e3),
+    "isolation_ratio_min": ("isolation ratio f_drive / f_1", 1.0),
+}
+SENSES = ("min", "max")
+
+
+def non_dominated(values: np.ndarray, senses) -> np.ndarray:
+    """Boolean mask of the rows of ``values`` (cases x criteria) that no other row dominates.
+
+    ``senses``: "min" or "max" per column. Equal rows do not dominate each other (both stay on the front).
+    """
+    v = np.asarray(values, dtype=float)
+    sign = np.array([1.0 if s == "min" else -1.0 for s in senses])
+    c = v * sign  # every column minimized
+    no_worse = (c[:, None, :] <= c[None, :, :]).all(axis=2)  # [i, j]: i no worse than j in every criterion
+    better = (c[:, None, :] < c[None, :, :]).any(axis=2)
+    dominated = (no_worse & better).any(axis=0)  # j is dominated by some i
+    return ~dominated
+
+
+def pareto_mask(rows: list[dict], criteria: dict) -> list[bool | None]:
+    """Per row: True on the front, False dominated, None when it takes no part (not ok, or a criterion missing)."""
+    names = list(criteria)
+    usable = [r["status"] == "ok" and all(isinstance(r.get(n), (int, float)) and np.isfinite(r[n]) for n in names)
+              for r in rows]
+    idx = [i for i, u in enumerate(usable) if u]
+    out: list[bool | None] = [None] * len(rows)
+    if idx:
+        mask = non_dominated(np.array([[rows[i][n] for n in names] for i in idx]), [criteria[n] for n in names])
+        for i, m in zip(idx, mask):
+            out[i] = bool(m)
+    return out
