@@ -54,19 +54,25 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for label, d in (("with the passage limits", data), ("without", without)):
             problem, build = problem_of(d, Path(tmp), "bench_passage")
-            best, a = float("inf"), None
+            best, cpu = float("inf"), float("inf")
             for _ in range(args.repeat):
-                t = time.perf_counter()
+                t, c = time.perf_counter(), time.process_time()
                 sol = problem.run()
-                best = min(best, time.perf_counter() - t)
+                best, cpu = min(best, time.perf_counter() - t), min(cpu, time.process_time() - c)
             iters = sum(x.iterations for x in sol.attempts)
-            rows.append((label, build, best, sol.best, iters, len(sol.attempts)))
+            rows.append((label, build, best, sol.best, iters, len(sol.attempts), cpu, sol, problem.nlp.x.numel()))
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    print(f"{'':26s} {'build':>9s} {'solve':>9s} {'build+solve':>12s} {'iterations':>10s}  starts, best status, objective")
-    for label, build, solve, a, iters, n in rows:
-        print(f"{label:26s} {build:8.2f}s {solve:8.2f}s {build + solve:11.2f}s {iters:10d}  {n}, {a.status}, {a.objective:.7f}")
-    (_, b1, s1, *_), (_, b0, s0, *_) = rows
-    print(f"ratio with/without: solve {s1 / s0:.2f}x, build+solve {(b1 + s1) / (b0 + s0):.2f}x (aim: at most 2x)")
+    print(f"{'':26s} {'build':>9s} {'solve':>9s} {'solve CPU':>10s} {'build+solve':>12s} {'iterations':>10s} {'unknowns':>9s}"
+          "  starts, best status, objective")
+    for label, build, solve, a, iters, n, cpu, _sol, nx in rows:
+        print(f"{label:26s} {build:8.2f}s {solve:8.2f}s {cpu:9.2f}s {build + solve:11.2f}s {iters:10d} {nx:9d}  "
+              f"{n}, {a.status}, {a.objective:.7f}")
+    for label, *_, sol, _nx in rows:
+        print(f"  {label}: per start (status, iterations, side choices, wall s): "
+              + "; ".join(f"{x.status}, {x.iterations}, {x.side_choices}, {x.seconds:.1f}" for x in sol.attempts))
+    (_, b1, s1, _, i1, _, c1, *_), (_, b0, s0, _, i0, _, c0, *_) = rows
+    print(f"ratio with/without: solve {s1 / s0:.2f}x (CPU {c1 / c0:.2f}x), build+solve {(b1 + s1) / (b0 + s0):.2f}x "
+          f"(aim: at most 2x); iterations {i1 / i0:.2f}x, CPU per iteration {(c1 / i1) / (c0 / i0):.2f}x")
 
 
 if __name__ == "__main__":

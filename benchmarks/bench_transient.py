@@ -87,6 +87,50 @@ def main():
         diff = np.abs(x[:, :3] - ref[:, :3]).max() / np.abs(ref[:, 1]).max()
         print(f"{name:18s} {t * 1e3:9.1f} ms   x{t / t_vsopt:7.1f} vs vsopt   max diff {diff:.1e} of |y|")
     print(f"load average after: {', '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    where_the_time_goes(model, profile, duration, dt, s, x0, p)
+
+
+def where_the_time_goes(model, profile, duration, dt, s, x0, p):
+    """CPU split of one vsopt run (the integrator's own timers): the ODE's right-hand side, its Jacobian
+    (Newton's matrix), the rest (CVODES' steps and the output grid), and the same run with 11 outputs.
+
+    CPU (process) time, not wall: on a loaded machine the wall time of a 0.1 s run is mostly waiting.
+    Measured (load 8 on 2 cores): 69 ms, of which the right-hand side 37 ms (6459 calls, 612 SX instructions,
+    5.7 us each), the Jacobian 11 ms, the rest 21 ms; with 11 outputs instead of 10001, 64 ms: the output grid
+    costs 7 %, so evaluating the outputs in bulk cannot buy the 1.3x that 30x needs. The right-hand side's
+    cost is the model itself (the residual without the accelerations is 481 of the 612 instructions; only 49
+    purely parametric subexpressions can be hoisted out of it, ``casadi.extract_parametric``: 612 -> 589, no
+    gain measured), and a JIT-compiled DAE Function does not reach CVODES here (CasADi 3.8.2 regenerates its
+    daeF from the expression: the same 37 ms, measured).
+    """
+    import casadi as ca
+
+    opts = {**s.options(), "record_time": True}
+    F, _ = build_transient_integrator(model, profile, duration, dt, s)
+    dae = _dae_of(F)
+    for label, m in (("the output grid", round(duration / dt)), ("11 outputs", 10)):
+        G = ca.integrator("transient_timed", s.plugin, dae, 0.0, list(np.linspace(0, duration, m + 1)[1:]), opts)
+        G(x0=x0, p=p.vector())
+        c0 = time.process_time()
+        G(x0=x0, p=p.vector())
+        cpu = time.process_time() - c0
+        st = G.stats()
+        rhs, jac = st["t_proc_daeF"], st["t_proc_jacF"]
+        print(f"vsopt CPU, {label:15s}: {cpu * 1e3:6.1f} ms; right-hand side {rhs * 1e3:5.1f} ms ({st['nfevals']} calls, "
+              f"{rhs / st['nfevals'] * 1e6:.1f} us each), Jacobian {jac * 1e3:5.1f} ms ({st['nlinsetups']} setups), "
+              f"rest {(cpu - rhs - jac) * 1e3:5.1f} ms; {st['nsteps']} steps")
+
+
+def _dae_of(F):
+    """The DAE dict behind an integrator built by build_transient_integrator (rebuilt with its ODE)."""
+    import casadi as ca
+
+    dae = F.oracle()
+    names = dae.name_in()
+    x, t, p = (ca.SX.sym(n, dae.size1_in(names.index(n))) for n in ("x", "t", "p"))
+    args = {n: ca.SX(dae.sparsity_in(i)) for i, n in enumerate(names)}
+    args.update(x=x, t=t, p=p)
+    return {"x": x, "t": t, "p": p, "ode": dae(**args)["ode"]}
 
 
 if __name__ == "__main__":
