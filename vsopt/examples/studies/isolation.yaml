@@ -5,8 +5,9 @@
 # ratio and the spread, weights 1), the isolation ratio held at the practice of 3 rather than the
 # paper's 5.04, so that the force limits, not the isolation, decide how much amplitude a design may
 # buy. Harmonic path, one start, the run-down of optimize.yaml verifying each passage limit: 9 cases,
-# about a minute and a half on 2 cores. The report marks the cases no other case beats in every one of
-# along amplitude (more), transverse ratio (less), foundation force (less) and passage peak (less).
+# 65 s of CPU in all (measured; 165 s wall on the shared 2-core machine at load 4). The report marks
+# the cases no other case beats in every one of along amplitude (more), transverse ratio (less),
+# foundation force (less) and passage peak (less).
 name: isolation
 base: ../optimize.yaml
 overrides:
