@@ -8,6 +8,7 @@ say the unit.
 from __future__ import annotations
 
 import difflib
+import math
 import re
 from typing import Annotated, Literal, Optional
 
@@ -305,6 +306,8 @@ class Config(Strict):
                 raise ValueError(problem)
         if self.optimize is not None and self.forced is None:
             raise ValueError("an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation")
+        if self.optimize is not None:
+            _material_rules(self.optimize, self.process)
         moving = [n for n in ("y1", "z1") if self.optimize is not None and n in self.optimize.variables]
         if moving and self.sieve.points is None:
             raise ValueError(
@@ -313,6 +316,31 @@ class Config(Strict):
                 f"keep {moving[0]} fixed, or give explicit sieve.points (points fixed on the frame)"
             )
         return self
+
+
+def _material_rules(opt, process) -> None:
+    """The material in the design problem (issue 13): what a transport objective, a transport or Kv limit and
+    the inclination as a design variable need of the process: section."""
+    lim = opt.limits
+    uses = [f"objective kind {opt.objective.kind}"] if opt.objective.transport else []
+    uses += [f"limits.{k}" for k in ("throw_index", "transport_min", "transport_spread") if getattr(lim, k) is not None]
+    if "inclination" in opt.variables:
+        uses.append("variables.inclination")
+    if not uses:
+        return
+    if process is None:
+        raise ValueError(f"optimize: {', '.join(uses)} need a process: section (the deck's inclination, gravity, friction)")
+    if (opt.objective.transport or lim.transport) and lim.throw_index is None:
+        raise ValueError(
+            f"optimize: {', '.join(u for u in uses if u != 'limits.throw_index')} need limits.throw_index, a band [min, max] "
+            f"inside (1, {KV_ONE_PERIOD:.4f}]: the NLP's transport is the throw solution (a), which holds in the throw "
+            "regime only")
+    if lim.throw_index is not None and process.restitution != 0:
+        raise ValueError(f"optimize: the throw solution (a) in the NLP assumes plastic impact; process.restitution is "
+                         f"{process.restitution:g}, expected 0")
+    if "inclination" in opt.variables and process.gravity_direction is not None:
+        raise ValueError("optimize.variables.inclination turns the deck about z: give process.inclination, not "
+                         "process.gravity_direction")
 
 
 # -- the design problem (issue 3) ------------------------------------------------
@@ -331,6 +359,17 @@ class DesignVariable(Strict):
         if self.initial is not None and not self.lower <= self.initial <= self.upper:
             raise ValueError(f"initial ({self.initial:.6g}) must lie within [{self.lower:.6g}, {self.upper:.6g}]")
         return self
+
+
+#: Design variables that are not model parameters: the deck's inclination (``process.inclination``), rad.
+PROCESS_VARIABLES = {"inclination": "rad"}
+
+#: The throw index at which a flight lasts exactly one period, sqrt(1 + pi^2) (the same value as
+#: :data:`vsopt.analysis.material.deck.KV_ONE_PERIOD`, which the config may not import; a test keeps them equal).
+KV_ONE_PERIOD = math.sqrt(1.0 + math.pi**2)
+
+#: |alpha| must stay below this (a deck at 90 deg stands on its edge).
+_RIGHT_ANGLE = math.pi / 2
 
 
 def _known_parameter(name) -> None:
@@ -353,7 +392,8 @@ def _design_variables(v):
         raise ValueError("expected a non-empty mapping of parameter names to {lower, upper[, initial]}")
     out = {}
     for name, spec in v.items():
-        _known_parameter(name)
+        if name not in PROCESS_VARIABLES:
+            _known_parameter(name)
         if not isinstance(spec, dict):
             raise ValueError(
                 f"{name}: expected a mapping with lower, upper and optionally initial, got {excerpt(spec)}"
@@ -362,10 +402,15 @@ def _design_variables(v):
         for key, val in spec.items():
             if key in ("lower", "upper", "initial") and val is not None:
                 try:
-                    conv[key] = to_si(val, PARAMETER_UNITS[name])
+                    conv[key] = to_si(val, PROCESS_VARIABLES.get(name) or PARAMETER_UNITS[name])
                 except ValueError as exc:
                     raise ValueError(f"{name}.{key}: {exc}") from None
-                _in_range(name, key, conv[key])
+                if name in PROCESS_VARIABLES:
+                    if not abs(conv[key]) < _RIGHT_ANGLE:
+                        raise ValueError(f"{name}.{key}: {math.degrees(conv[key]):.6g} deg must lie strictly between "
+                                         "-90 and 90 deg (the deck's inclination)")
+                else:
+                    _in_range(name, key, conv[key])
             else:
                 conv[key] = val
         out[name] = conv
@@ -373,12 +418,55 @@ def _design_variables(v):
 
 
 class Objective(Strict):
-    """minimize  -along_mean / along_reference + weights x (mean squared transverse ratio, ellipticity; spread^2)."""
+    """minimize  -along_mean / along_reference + weights x (mean squared transverse ratio, ellipticity; spread^2).
+
+    ``kind: max_transport`` replaces the first term by -transport_mean / transport_reference (the material's
+    mean transport velocity by the throw solution (a), issue 13); ``kind: target_transport`` holds the mean at
+    ``transport_target`` and minimizes the transport spread over the surface (plus the weighted terms).
+    """
+
+    kind: Literal["along", "max_transport", "target_transport"] = Field(
+        "along", description="along (the along amplitude), max_transport, or target_transport (least spread at a target)")
+    transport_reference: _quantity("m/s", positive=True) = Field(
+        0.1, description="transport velocity that scales the max_transport objective, m/s")
+    transport_target: Optional[_quantity("m/s", positive=True)] = Field(
+        None, description="target_transport: the mean transport velocity to reach, m/s")
 
     along_reference: PositiveLength = Field(1e-3, description="amplitude that scales the objective, m")
     transverse_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the mean squared transverse ratio")
     ellipticity_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the mean squared ellipticity")
     spread_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the squared along-amplitude spread")
+
+    @model_validator(mode="after")
+    def _target(self):
+        if self.kind == "target_transport" and self.transport_target is None:
+            raise ValueError("kind target_transport needs transport_target (the mean transport velocity, e.g. 0.2 m/s)")
+        if self.kind != "target_transport" and self.transport_target is not None:
+            raise ValueError(f"transport_target is used by kind target_transport only (kind is {self.kind})")
+        return self
+
+    @property
+    def transport(self) -> bool:
+        """The objective is the material's transport (needs the throw solution in the NLP)."""
+        return self.kind != "along"
+
+
+def _band(v):
+    """[min, max] of the throw index: both inside the throw regime (1, sqrt(1 + pi^2)], min below max."""
+    if v is None:
+        return None
+    if not isinstance(v, (list, tuple)) or len(v) != 2:
+        raise ValueError(f"expected [min, max], got {excerpt(v)}")
+    lo, hi = (to_si(x, "1") for x in v)
+    if not lo < hi:
+        raise ValueError(f"min ({lo:.6g}) must be below max ({hi:.6g})")
+    if not 1.0 < lo:
+        raise ValueError(f"min ({lo:.6g}) must be above 1: below Kv = 1 the material does not lift off, and the throw "
+                         "solution's lift-off phase asin(1/Kv) has an infinite derivative at 1")
+    if hi > KV_ONE_PERIOD * (1 + 1e-12):
+        raise ValueError(f"max ({hi:.6g}) must not exceed sqrt(1 + pi^2) = {KV_ONE_PERIOD:.6f}: beyond it a flight lasts "
+                         "longer than one period and the throw solution (a) does not hold")
+    return (lo, hi)
 
 
 class Limits(Strict):
@@ -413,6 +501,21 @@ class Limits(Strict):
         None, description="max steady resultant force on the foundation at any speed below the drive under "
         "m_d e Omega^2 (passage through resonance; needs frequency_margin), N"
     )
+    throw_index: Annotated[Optional[tuple[float, float]], BeforeValidator(_band)] = Field(
+        None, description="[min, max] band of the throw index Kv at every sieve point, inside (1, sqrt(1 + pi^2)] "
+        "(the throw regime, where the throw solution (a) holds), e.g. [2, 3.29]"
+    )
+    transport_min: Optional[_quantity("m/s", positive=True)] = Field(
+        None, description="min transport speed of the material at every sieve point (throw solution (a)), m/s"
+    )
+    transport_spread: Optional[_quantity("1", positive=True)] = Field(
+        None, description="max (max - min)/mean of the transport speed over the surface (throw solution (a))"
+    )
+
+    @property
+    def transport(self) -> bool:
+        """A limit on the material's transport is set (needs the throw solution in the NLP)."""
+        return self.transport_min is not None or self.transport_spread is not None
 
     @model_validator(mode="after")
     def _modes_needed(self):
@@ -446,6 +549,11 @@ class Solver(Strict):
 class Verification(Strict):
     along_rtol: PositiveNumber = Field(2e-3, description="re-simulated vs optimized along amplitude, relative")
     ratio_atol: PositiveNumber = Field(2e-3, description="re-simulated vs optimized transverse ratio and ellipticity, absolute")
+    transport_rtol: Annotated[float, Field(gt=0, lt=1)] = Field(
+        0.05, description="particle simulation (b) vs the NLP's throw solution (a): transport speed at every point, relative "
+        "((a) neglects slip in contact: docs/process.md)")
+    flight_rtol: Annotated[float, Field(gt=0, lt=1)] = Field(
+        1e-6, description="particle simulation (b) vs throw solution (a): flight time at every point, relative")
 
 
 class Optimize(Strict):

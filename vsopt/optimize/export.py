@@ -15,12 +15,15 @@ def optimized_data(loaded: LoadedConfig, design: dict[str, float], params: Param
     data.pop("optimize", None)
     data["name"] = f"{loaded.name}_optimized"
     machine = data["parameters"]
+    design = dict(design)
     if "r_c" in machine and {"x5", "y5"} & set(design):
         # r_c and an explicit coupling point exclude each other in a config: write the point
         machine.pop("r_c")
         x5, y5, _ = params.coupling_point
         machine["x5"], machine["y5"] = f"{x5!r} m", f"{y5!r} m"
         design = {k: v for k, v in design.items() if k not in ("x5", "y5", "r_c")}
+    if "inclination" in design:  # the deck's, in the process: section (the config requires one)
+        data["process"]["inclination"] = f"{float(design.pop('inclination'))!r} rad"
     for name, value in design.items():
         section = data["drive"] if name in Drive.model_fields else machine
         section[name] = f"{float(value)!r} {PARAMETER_UNITS[name]}"

@@ -19,6 +19,8 @@ import numpy as np
 
 from ..analysis.foundation import foundation_harmonic, isolation_ratios
 from ..analysis.harmonic import build_harmonic_function, harmonic_response
+from ..analysis.material.deck import Deck, PointMotion, throw_index
+from ..analysis.material.throw import throw_solution
 from ..analysis.modal import modal_analysis
 from ..analysis.sieve import sieve_from_harmonic
 from ..model.parameters import COORDINATES, Parameters
@@ -32,6 +34,9 @@ MISS_TOLERANCE = 1e-6
 
 METHOD = "harmonic steady state of the linear model and eigen-analysis of the design"
 
+#: The throw index of a miss: from the harmonic sieve motion's normal amplitude.
+METHOD_THROW_INDEX = "harmonic solution"
+
 
 def _entry(value: float, limit: float, upper: bool, unit: str) -> dict:
     excess = value / limit - 1.0 if upper else 1.0 - value / limit
@@ -39,8 +44,9 @@ def _entry(value: float, limit: float, upper: bool, unit: str) -> dict:
             "excess": float(excess), "missed": bool(excess > MISS_TOLERANCE)}
 
 
-def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None) -> dict:
-    """{limit name: value, limit, kind (max/min), unit, excess, missed} for every limit that is set."""
+def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None, gravity=None) -> dict:
+    """{limit name: value, limit, kind (max/min), unit, excess, missed} for every limit that is set;
+    ``gravity`` (3,), the deck's (with a process: section), for the material's limits."""
     hf = harmonic if harmonic is not None else build_harmonic_function(model)
     h = harmonic_response(hf, params)
     sieve = sieve_from_harmonic(model, h, params, points)
@@ -85,6 +91,28 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
                 sweep = fine_sweep(model, params, q, f)
                 out[q] = {**_entry(sweep["value"], getattr(limits, q), True, QUANTITIES[q]),
                           "speed_rad_s": sweep["speed_rad_s"], "method": sweep["method"]}
+    if gravity is not None and limits.throw_index is not None:
+        out.update(material_misses(sieve, params.omega, limits, gravity))
+    return out
+
+
+def material_misses(sieve, omega: float, limits, gravity) -> dict:
+    """The material's limits (issue 13) on the harmonic sieve motion: the Kv band's ends and, by the throw
+    solution (a), the transport limits (a point outside the throw regime transports nothing by (a))."""
+    deck = Deck(tuple(map(float, gravity)), friction=0.0)
+    motions = [PointMotion(a, b, omega) for a, b in zip(sieve.a, sieve.b)]
+    kv = np.array([throw_index(m, deck) for m in motions])
+    lo, hi = limits.throw_index
+    out = {"throw_index_min": {**_entry(kv.min(), lo, False, "1"), "method": METHOD_THROW_INDEX},
+           "throw_index_max": {**_entry(kv.max(), hi, True, "1"), "method": METHOD_THROW_INDEX}}
+    if limits.transport_min is not None or limits.transport_spread is not None:
+        sol = [throw_solution(m, deck) for m in motions]
+        speed = np.array([0.0 if s is None else float(np.linalg.norm(s["transport"])) for s in sol])
+        if limits.transport_min is not None:
+            out["transport_min"] = {**_entry(speed.min(), limits.transport_min, False, "m/s"), "method": "throw solution"}
+        if limits.transport_spread is not None:
+            spread = (speed.max() - speed.min()) / speed.mean() if speed.mean() > 0 else np.inf
+            out["transport_spread"] = {**_entry(spread, limits.transport_spread, True, "1"), "method": "throw solution"}
     return out
 
 

@@ -30,6 +30,8 @@ from .limits import limit_misses, worst_excess
 from .margin import add_frequency_margin
 from .nlp import NLPBuilder
 from .passage import METHOD_NLP, QUANTITIES, add_passage
+from .transport import METHOD_NLP as TRANSPORT_METHOD_NLP
+from .transport import add_material, transport_objective
 
 #: A bound multiplier above this (relative to the objective) marks the bound active.
 ACTIVE_MULTIPLIER = 1e-6
@@ -95,6 +97,7 @@ class Solution:
     active: tuple  # per variable: "lower", "upper" or None, from the bound multipliers
     misses: dict | None = None  # infeasible: the limits the closest design misses (limits.limit_misses)
     passage: dict = field(default_factory=dict)  # passage limit -> the NLP grid's largest value (passage.py)
+    throw: dict = field(default_factory=dict)  # the NLP's material prediction (transport.py): per point and over the surface
 
     @property
     def success(self) -> bool:
@@ -133,10 +136,11 @@ class Solution:
         }
 
 
-def objective(per: dict, mean, spread, obj):
-    """J = -along_mean / A_ref + w_t mean(tr_i^2) + w_e mean(el_i^2) + w_s spread^2 (README)."""
+def objective(per: dict, mean, spread, obj, material=None):
+    """J = -along_mean / A_ref + w_t mean(tr_i^2) + w_e mean(el_i^2) + w_s spread^2 (README); for a transport
+    kind the first term is the material's (:func:`vsopt.optimize.transport.transport_objective`)."""
     n = per["along"].shape[1]
-    J = -mean / obj.along_reference
+    J = transport_objective(material, obj) if obj.transport else -mean / obj.along_reference
     if obj.transverse_weight:
         J += obj.transverse_weight * ca.sum2(per["transverse_ratio_sq"]) / n
     if obj.ellipticity_weight:
@@ -185,7 +189,8 @@ class DesignProblem:
             if lim.along_spread is not None:
                 nlp.add_constraints("along_spread", (band[1] - band[0]) / lim.along_spread, -np.inf, 1.0)
             spread = band[1] - band[0]  # the exact (max - min) / mean at the optimum, smooth
-        J = objective(per, mean, spread, obj)
+        material = add_material(nlp, resp.a, resp.b, z, p, design, optimize)
+        J = objective(per, mean, spread, obj, material)
         passage = {}
         if lim.frequency_margin is not None:
             mu, c = add_frequency_margin(nlp, model, p, lim.frequency_margin, lim.isolation_ratio)
@@ -225,6 +230,13 @@ class DesignProblem:
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
         self._passage = {q: ca.Function(q, [x, P], [e]) for q, e in passage.items()}
+        self._throw = None
+        if material is not None and material.transport is not None:
+            m = material
+            self._throw = ca.Function("throw_nlp", [x, P], [m.kv, m.flight_fraction, m.transport, m.speed, m.mean,
+                                                            resp.a, resp.b, m.gravity, p[PARAMETER_INDEX["omega"]]])
+        elif material is not None:
+            self._throw = ca.Function("throw_nlp", [x, P], [material.kv])
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
 
     def start(self, case: DesignSpace | None = None) -> np.ndarray:
@@ -305,7 +317,9 @@ class DesignProblem:
         values = case.from_scaled(attempt.x[self._design_slice])  # as Solution.values reports them
         if self._harmonic is None:
             self._harmonic = build_harmonic_function(self.model)
-        return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic)
+        gravity = None if case.gravity is None else case.gravity_at(values)
+        return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic,
+                            gravity=gravity)
 
     def refine(self, previous: Solution) -> Solution:
         """Solve from another path's optimum (same case)."""
@@ -321,7 +335,22 @@ class DesignProblem:
             metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
             constraints=self.violations(g), active=self.active_bounds(best), misses=misses,
             passage={q: self.passage_value(best, q) for q in self._passage},
+            throw=self.throw_value(best),
         )
+
+    def throw_value(self, attempt: Attempt) -> dict:
+        """The NLP's material prediction at the attempt (empty without a Kv band): the throw index per point
+        and, with transport, (a)'s flight fraction and transport per point and over the surface, with the motion."""
+        if self._throw is None:
+            return {}
+        out = [np.array(v) for v in self._throw(attempt.x, attempt.design.nlp_parameters())]
+        res = {"throw_index": out[0].ravel(), "method": TRANSPORT_METHOD_NLP}
+        if len(out) > 1:
+            speed = out[3].ravel()
+            res.update(flight_fraction=out[1].ravel(), transport=out[2].T, speed=speed, mean=float(out[4].item()),
+                       spread=float((speed.max() - speed.min()) / speed.mean()), a=out[5].T, b=out[6].T,
+                       gravity=out[7].ravel(), omega=float(out[8].item()))
+        return res
 
     def passage_value(self, attempt: Attempt, quantity: str) -> dict:
         """The NLP's passage bound at the attempt: the largest gated grid value and its speed."""

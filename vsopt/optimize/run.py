@@ -22,6 +22,7 @@ from .design import DesignSpace
 from .display import optimization_rows
 from .export import optimized_config
 from .limits import METHOD, missed
+from .material_check import verify_transport
 from .passage import QUANTITIES, fine_sweep
 from .paths import HarmonicPath, PeriodicPath, make_transcription
 from .problem import DesignProblem, Solution
@@ -67,7 +68,8 @@ class OptimizationResult:
 
 def stage_count(config) -> int:
     """Progress messages :func:`run_optimization` sends."""
-    return 2 + len(config.optimize.path.split("+"))
+    o = config.optimize
+    return 2 + len(o.path.split("+")) + bool(o.objective.transport or o.limits.transport)
 
 
 def require_converged(solution: Solution) -> Solution:
@@ -211,7 +213,8 @@ def build_path(name: str, model: SeparatorModel, points, settings):
 def problem_for(workspace: Workspace, model: SeparatorModel, design: DesignSpace, opt, path: str, points, warm: bool) -> DesignProblem:
     """The built NLP for this structure (variables, limits, objective, path, surface points)."""
     settings = opt.model_dump(mode="json", exclude={"variables": True, "solver": {"multistart", "seed", "confirm_infeasible"}, "verification": True})
-    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm)
+    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm,
+                        design.gravity is not None)
     return workspace.get(key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm))
 
 
@@ -236,7 +239,7 @@ def run_optimization(
         base = run_analysis(loaded, model=model)
         seconds["baseline"] = time.perf_counter() - t0
     params = loaded.parameters()
-    design = DesignSpace.from_config(opt, params)
+    design = DesignSpace.from_config(opt, params, cfg.process)
     points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
 
     solutions: dict[str, Solution] = {}
@@ -269,6 +272,10 @@ def run_optimization(
             v["passed"] = bool(v["run_down"]["peak"] <= v["limit"] * (1 + tol))
         verification["passage"] = passage
         verification["passed"] = bool(verification["passed"] and all(v["passed"] for v in passage.values()))
+    if final.throw.get("transport") is not None:
+        step("verifying the transport by the particle simulation")
+        verification["transport"] = verify_transport(final.throw, cfg.process, opt.verification)
+        verification["passed"] = bool(verification["passed"] and verification["transport"]["passed"])
     seconds["verification"] = time.perf_counter() - t
     return OptimizationResult(
         loaded=loaded, design=design, baseline=base, solutions=solutions, final=final,

@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections import Counter
 from pathlib import Path
 
-from ..model.parameters import PARAMETER_UNITS
+from ..optimize.design import variable_unit
 from ..optimize.limits import METHOD, missed
 from ..optimize.run import OptimizationResult
 from .output import Owner, atomic_directory, write_json
@@ -31,7 +31,7 @@ def infeasible_summary(r: OptimizationResult) -> dict:
         "starts_tried": len(sol.attempts),
         "start_statuses": dict(statuses),
         "closest_design": {
-            n: {"value": float(v), "unit": PARAMETER_UNITS[n], "start": float(s),
+            n: {"value": float(v), "unit": variable_unit(n), "start": float(s),
                 "lower": float(lo), "upper": float(hi)}
             for n, v, s, lo, hi in zip(r.design.names, sol.values, r.design.start, r.design.lower, r.design.upper)
         },

@@ -10,7 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from ..model.parameters import PARAMETER_UNITS
+from ..optimize.design import variable_unit
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
 from .figures import save_figure, sieve_trajectories
 from .markdown import image
@@ -22,7 +22,7 @@ def design_block(r: OptimizationResult) -> dict:
     d, sol = r.design, r.final
     active = sol.active
     return {
-        n: {"value": float(v), "unit": PARAMETER_UNITS[n], "start": float(s), "lower": float(lo), "upper": float(hi), "active_bound": a}
+        n: {"value": float(v), "unit": variable_unit(n), "start": float(s), "lower": float(lo), "upper": float(hi), "active_bound": a}
         for n, v, s, lo, hi, a in zip(d.names, sol.values, d.start, d.lower, d.upper, active)
     }
 

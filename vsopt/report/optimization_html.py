@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..model.parameters import PARAMETER_UNITS
+from ..optimize.design import variable_unit
 from ..optimize.run import OptimizationResult
 from .html import analysis_plots, compact, environment, mode_rows, plotly_js, scene_data
 from .output import write_atomic
@@ -65,10 +65,10 @@ def design_figure(r: OptimizationResult) -> dict:
     d, sol = r.design, r.final
     z_opt, z_start = d.to_scaled(sol.values), d.to_scaled(d.start)
     text = [
-        f"{n}: {v:.6g} {PARAMETER_UNITS[n]} in [{lo:.6g}, {hi:.6g}]" + (f", active {a} bound" if a else "")
+        f"{n}: {v:.6g} {variable_unit(n)} in [{lo:.6g}, {hi:.6g}]" + (f", active {a} bound" if a else "")
         for n, v, lo, hi, a in zip(d.names, sol.values, d.lower, d.upper, sol.active)
     ]
-    start_text = [f"{n} start: {v:.6g} {PARAMETER_UNITS[n]}" for n, v in zip(d.names, d.start)]
+    start_text = [f"{n} start: {v:.6g} {variable_unit(n)}" for n, v in zip(d.names, d.start)]
     names = list(d.names)
     data = [
         {
@@ -230,7 +230,7 @@ def optimization_html(r: OptimizationResult) -> str:
         "plotly_js": plotly_js(),
         "verified": r.verified,
         "facts": solver
-        + ["design: " + ", ".join(f"{k} = {v:.6g} {PARAMETER_UNITS[k]}" for k, v in r.final.design_dict().items())],
+        + ["design: " + ", ".join(f"{k} = {v:.6g} {variable_unit(k)}" for k, v in r.final.design_dict().items())],
         "warnings": list(r.optimized.warnings),
         "views": views,
         "plots": plots,

@@ -78,7 +78,7 @@ def optimum_sensitivity(loaded: LoadedConfig, model) -> OptimumSensitivity:
     cfg = loaded.config
     opt = cfg.optimize
     params = loaded.parameters()
-    design = DesignSpace.from_config(opt, params)
+    design = DesignSpace.from_config(opt, params, cfg.process)
     points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
     problem = DesignProblem(model, design, opt, HarmonicPath(model, points))
     return differentiate(problem, require_converged(problem.run()))

@@ -13,6 +13,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..config.schema import PROCESS_VARIABLES
 from ..model.parameters import PARAMETER_UNITS
 from ..report.figures import save_figure
 from ..report.output import to_jsonable, write_atomic
@@ -25,9 +26,10 @@ METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_ma
 def _display(key: str, value):
     """Angles in degrees for plots and tables; everything else SI."""
     name = key.rsplit(".", 1)[-1]
-    if value is not None and PARAMETER_UNITS.get(name) == "rad":
+    unit = PROCESS_VARIABLES.get(name) or PARAMETER_UNITS.get(name, "")
+    if value is not None and unit == "rad":
         return float(np.degrees(value)), "deg"
-    return value, PARAMETER_UNITS.get(name, "")
+    return value, unit
 
 
 def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:

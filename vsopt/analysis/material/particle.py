@@ -90,6 +90,7 @@ class ParticleResult:
     path_t: np.ndarray = field(repr=False)  # one period's times (averaging window's last period)
     path_particle: np.ndarray = field(repr=False)  # (n, 3) particle position (its start on the deck point)
     path_deck: np.ndarray = field(repr=False)  # (n, 3) deck point position
+    slide_fraction: float = 0.0  # time sliding over the deck per period / period (the slip the throw solution (a) neglects)
 
     @property
     def speed(self) -> float:
@@ -415,9 +416,10 @@ class ParticleSimulation:
         lift_phase = float(np.mod(self.tau(last_lo[0]), 2 * np.pi)) if last_lo else None
         W = _first_harmonic(segments, ta, tb, self.w)
         pt, pp, pd = self._path(segments, bounds[k1 - 1], bounds[k1])
+        slide = sum(max(0.0, min(sg.t1, tb) - max(sg.t0, ta)) for sg in segments if sg.kind == "slide") / (tb - ta)
         return ParticleResult(transport=transport, flight_fraction=flight, lift_off_phase=lift_phase,
                               periodic=periodic, periods=checked, relative_velocity_harmonic=W,
-                              path_t=pt, path_particle=pp, path_deck=pd)
+                              path_t=pt, path_particle=pp, path_deck=pd, slide_fraction=float(slide))
 
     def _period_stats(self, segments, ta, tb):
         s_a, w_a = _rel_at(segments, ta)

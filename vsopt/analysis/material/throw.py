@@ -82,7 +82,7 @@ def flight_angle_function() -> ca.Function:
     return ca.Function("flight_angle", [k], [solver(flight_angle_guess(k), k)], ["kappa"], ["theta"])
 
 
-def throw_expressions(a, b, omega, gravity):
+def throw_expressions(a, b, omega, gravity, kappa=None, theta=None):
     """Method (a) for symbolic a, b (3 x 1, m), omega (rad/s) and gravity (3 x 1, m/s^2, frame).
 
     Returns a dict of expressions: ``kv``, ``lift_off_phase`` tau_0 (rad, of the normal motion),
@@ -90,16 +90,24 @@ def throw_expressions(a, b, omega, gravity):
     the deck's y and z), ``speed`` and ``relative_velocity(tau)`` (the particle's velocity over the
     deck's during the flight, 3 x 1, for :func:`throw_force_harmonic`). Valid for
     1 < Kv <= sqrt(1 + pi^2) with plastic impact.
+
+    ``kappa`` and ``theta`` may be given instead (an NLP's unknowns, tied to the motion by
+    kappa^2 = Kv^2 - 1 and G(theta; kappa) = 0 as its constraints: :mod:`vsopt.optimize.transport`);
+    then Kv = sqrt(1 + kappa^2), smooth for every kappa, and no rootfinder is called.
     """
     g_n = -gravity[0]
     g_t = gravity[1:3]
     A_n = ca.sqrt(a[0] ** 2 + b[0] ** 2)
-    kv = A_n * omega**2 / g_n
+    if kappa is None:
+        kv = A_n * omega**2 / g_n
+        kappa = ca.sqrt(kv**2 - 1)
+    else:
+        kv = ca.sqrt(1 + kappa**2)
     s0 = 1 / kv
-    c0 = ca.sqrt(1 - s0**2)
-    kappa = ca.sqrt(kv**2 - 1)
-    theta = flight_angle_function()(kappa)
-    tau0 = ca.asin(s0)
+    c0 = kappa / kv
+    if theta is None:
+        theta = flight_angle_function()(kappa)
+    tau0 = ca.atan2(1, kappa)  # asin(1 / Kv), smooth in kappa
     # tangential motion as a function of tau: u_t = c_t cos(tau) + s_t sin(tau) (omega t = tau - phi_n)
     cphi, sphi = b[0] / A_n, a[0] / A_n
     c_t = a[1:3] * cphi - b[1:3] * sphi
