@@ -244,9 +244,15 @@ def _optimize(loaded, out: Path, quiet: bool, force: bool, figures: tuple[str, .
               f"transverse ratio {g0['transverse_ratio_max']:.4f} -> {g1['transverse_ratio_max']:.4f}")
         print(f"verification by simulation: {'passed' if v['passed'] else 'FAILED'} "
               f"(along amplitude differs by {v['differences']['along_mean_rel']:.2e})")
+        if "transport" in v:
+            t = result.final.throw
+            spread = "none" if t["spread"] is None else f"{t['spread']:.4f}"
+            print(f"transport (throw solution (a)): mean {t['mean'] * 1e3:.2f} mm/s, spread {spread}, "
+                  f"Kv {t['throw_index'].min():.4f} to {t['throw_index'].max():.4f}; particle simulation (b): {v['transport']['verdict']}")
         print(f"results written to {out}/")
     if not v["passed"]:
-        print(f"vsopt: error: the optimum failed its verification (see {out}/summary.json, 'verification')", file=sys.stderr)
+        why = f": {v['transport']['verdict']}" if "transport" in v and not v["transport"]["passed"] else ""
+        print(f"vsopt: error: the optimum failed its verification{why} (see {out}/summary.json, 'verification')", file=sys.stderr)
         return 1
     return 0
 

@@ -69,13 +69,14 @@ def verify_transport(throw: dict, process, tolerances) -> dict:
                        ample_rel=None)
         else:
             va = np.asarray(sa["transport"], float)
+            scale = max(np.linalg.norm(va), throw["zero_speed"])  # a zero transport (to rounding) is not divided by
             row.update(
                 speed_a=float(np.linalg.norm(va)), flight_fraction_a=sa["flight_fraction"],
-                nlp_vs_a=float(max(np.linalg.norm(v_nlp - va) / max(np.linalg.norm(va), 1e-300),
+                nlp_vs_a=float(max(np.linalg.norm(v_nlp - va) / scale,
                                    _rel(row["flight_fraction_nlp"], sa["flight_fraction"]))),
-                transport_rel=float(np.linalg.norm(pb.transport - va) / max(np.linalg.norm(va), 1e-300)),
+                transport_rel=float(np.linalg.norm(pb.transport - va) / scale),
                 flight_rel=_rel(pb.flight_fraction, sa["flight_fraction"]),
-                ample_rel=float(max(np.linalg.norm(pn.transport - va) / max(np.linalg.norm(va), 1e-300),
+                ample_rel=float(max(np.linalg.norm(pn.transport - va) / scale,
                                     _rel(pn.flight_fraction, sa["flight_fraction"]))),
             )
         rows.append(row)

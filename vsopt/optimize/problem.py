@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.harmonic import build_harmonic_function
+from ..analysis.material.surface import ZERO_SPEED
 from ..analysis.sieve import AGGREGATES, excitation_direction, point_metrics, surface_metrics
 from ..model.parameters import COORDINATES, PARAMETER_INDEX
 from ..model.separator import SeparatorModel
@@ -346,10 +347,13 @@ class DesignProblem:
         out = [np.array(v) for v in self._throw(attempt.x, attempt.design.nlp_parameters())]
         res = {"throw_index": out[0].ravel(), "method": TRANSPORT_METHOD_NLP}
         if len(out) > 1:
-            speed = out[3].ravel()
+            speed, a, b, omega = out[3].ravel(), out[5].T, out[6].T, float(out[8].item())
+            # as the analysis reports it (surface.py): no spread where the transport is zero to rounding
+            deck_speed = omega * max(np.linalg.norm(ai) + np.linalg.norm(bi) for ai, bi in zip(a, b))
+            zero = speed.mean() <= ZERO_SPEED * deck_speed
             res.update(flight_fraction=out[1].ravel(), transport=out[2].T, speed=speed, mean=float(out[4].item()),
-                       spread=float((speed.max() - speed.min()) / speed.mean()), a=out[5].T, b=out[6].T,
-                       gravity=out[7].ravel(), omega=float(out[8].item()))
+                       spread=None if zero else float((speed.max() - speed.min()) / speed.mean()), a=a, b=b,
+                       gravity=out[7].ravel(), omega=omega, zero_speed=float(ZERO_SPEED * deck_speed))
         return res
 
     def passage_value(self, attempt: Attempt, quantity: str) -> dict:

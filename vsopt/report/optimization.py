@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ..optimize.design import variable_unit
+from ..analysis.pipeline import METHODS
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
 from .figures import save_figure, sieve_trajectories
 from .markdown import image
@@ -44,6 +45,7 @@ def optimization_summary(r: OptimizationResult) -> dict:
         "solver": {name: s.solver_summary() for name, s in r.solutions.items()},
         "predicted": {name: {"sieve": s.metrics, "steady_amplitude": s.amplitude, "constraint_violation": s.constraints} for name, s in r.solutions.items()},
         "verification": r.verification,
+        **material_summary(r),
         "baseline_frequency_margin": _baseline_margin(r),
         "time_s": r.seconds,
     }
@@ -52,6 +54,65 @@ def optimization_summary(r: OptimizationResult) -> dict:
         out["paths_difference"] = paths_difference(a, b)
     out["meta"] = meta(r.loaded.hash, r.loaded.source)
     return out
+
+
+def material_summary(r: OptimizationResult) -> dict:
+    """The material's prediction and its verification (issue 13), each number labelled with its method in
+    ``methods`` (keys of :data:`vsopt.analysis.pipeline.METHODS`); empty without a Kv band."""
+    throw = r.final.throw
+    if not throw:
+        return {}
+    block = {"throw_index": {"min": float(throw["throw_index"].min()), "max": float(throw["throw_index"].max()),
+                             "per_point": throw["throw_index"].tolist()}}
+    methods = {"predicted_material": {"throw_index": "harmonic" if r.final.path == "harmonic" else "periodic"}}
+    if "transport" in throw:
+        block.update(transport_velocity={"mean": throw["mean"], "spread": throw["spread"],
+                                         "per_point": throw["transport"].tolist(), "speed": throw["speed"].tolist()},
+                     flight_fraction=throw["flight_fraction"].tolist(), gravity=throw["gravity"].tolist())
+        methods["predicted_material"].update(transport_velocity=throw["method"], flight_fraction=throw["method"])
+        methods["verification.transport"] = {"speed_a": "throw solution", "flight_fraction_a": "throw solution",
+                                             "speed_b": "particle simulation", "flight_fraction_b": "particle simulation",
+                                             "slide_fraction_b": "particle simulation",
+                                             "speed_b_ample_friction": "particle simulation"}
+    used = {m for v in methods.values() for m in v.values()}
+    return {"predicted_material": block, "methods": methods,
+            "method_descriptions": {m: METHODS[m] for m in sorted(used)}}
+
+
+def material_report(s: dict) -> list[str]:
+    """report.md's section on the material: the NLP's prediction by (a) and its verification by (b)."""
+    if "predicted_material" not in s:
+        return []
+    pm = s["predicted_material"]
+    kv = pm["throw_index"]
+    lines = ["## The material", "",
+             f"Throw index Kv over the surface (the optimum's steady motion, {s['methods']['predicted_material']['throw_index']} "
+             f"path): {kv['min']:.4f} to {kv['max']:.4f}, held in the band "
+             f"{s['formulation']['limits']['throw_index']} by the NLP.", ""]
+    t = s["verification"].get("transport")
+    if "transport_velocity" not in pm or t is None:
+        return lines
+    tv = pm["transport_velocity"]
+    spread = "none (no transport)" if tv["spread"] is None else f"{tv['spread']:.4f}"
+    lines += [f"Mean transport velocity {tv['mean'] * 1e3:.2f} mm/s, spread (max - min)/mean {spread}, by the "
+              "throw solution (a) inside the NLP. Checked at every sieve point by the particle simulation (b) on the same "
+              "motion (and by (b) with ample friction, the no-slip case (a) assumes):", "",
+              f"**{t['verdict'][0].upper() + t['verdict'][1:]}.**", "",
+              "| point | Kv | speed NLP [mm/s] | speed (a) [mm/s] | speed (b) [mm/s] | (b) vs (a) | flight (a) | "
+              "flight (b) vs (a) | sliding (b) | (b), ample friction, vs (a) |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    for i, p in enumerate(t["per_point"]):
+        def f(v, scale=1.0, fmt=".3f"):
+            return "-" if v is None else f"{v * scale:{fmt}}"
+        lines.append(f"| {i} | {p['throw_index_nlp']:.4f} | {f(p['speed_nlp'], 1e3, '.2f')} | {f(p['speed_a'], 1e3, '.2f')} | "
+                     f"{f(p['speed_b'], 1e3, '.2f')} | {f(p['transport_rel'], 1, '.2e')} | {f(p['flight_fraction_a'], 1, '.4f')} | "
+                     f"{f(p['flight_rel'], 1, '.1e')} | {f(p['slide_fraction_b'], 100, '.1f')} % | {f(p['ample_rel'], 1, '.1e')} |")
+    tol = t["tolerances"]
+    lines += ["", f"Tolerances: transport {100 * tol['transport_rtol']:g} % (optimize.verification.transport_rtol: (a) neglects "
+              f"slip in contact, which (b) models), flight time {tol['flight_rtol']:g}, NLP vs (a) {tol['nlp_vs_a']:g}, "
+              f"(b) at ample friction (mu = {t['ample_friction']:g}) vs (a) {tol['ample_friction']:g}. Sliding: (b)'s time "
+              "sliding over the deck per period.", ""]
+    return lines
 
 
 def _baseline_margin(r: OptimizationResult) -> dict:
@@ -99,17 +160,24 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
     v = s["verification"]
     b, o = s["baseline"], s["optimized"]
     bm = s["baseline_frequency_margin"]
+    goal = {"along": "maximize the mean amplitude of the sieve surface along the excitation direction (scaled by "
+                     "`along_reference`)",
+            "max_transport": "maximize the material's mean transport velocity over the sieve points (throw solution (a), "
+                             "scaled by `transport_reference`)",
+            "target_transport": "the least spread of the material's transport velocity over the surface at the mean "
+                                "transport velocity `transport_target` (throw solution (a))"}[s["formulation"]["objective"]["kind"]]
     lines = [
         f"# vsopt optimization: {s['name']}",
         "",
-        f"Path: `{s['formulation']['path']}`. Objective: maximize the mean amplitude of the sieve surface along the "
-        "excitation direction (scaled by `along_reference`), with the weighted terms and limits of the config "
+        f"Path: `{s['formulation']['path']}`. Objective: {goal}, with the weighted terms and limits of the config "
         "(README, *The design problem*). Config hash `" + s["meta"]["config_hash"] + "`.",
         "",
         "## Result",
         "",
-        ("**Verified**: the re-simulated optimum agrees with the optimizer's prediction and clears the frequency margin."
-         if v["passed"] else "**FLAGGED**: the verification of the optimum failed; see the verification section."),
+        ("**Verified**: the re-simulated optimum agrees with the optimizer's prediction and clears the frequency margin"
+         + (" and the particle simulation (b) confirms the material's transport." if "transport" in v else ".")
+         if v["passed"] else "**FLAGGED**: the verification of the optimum failed; see the verification section"
+         + (" and *The material*." if "transport" in v else ".")),
         "",
         "| quantity | baseline | optimized |",
         "|---|---|---|",
@@ -172,6 +240,7 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         f"{'met' if v['frequency_margin']['passed'] else 'NOT met'}; angles within the limit: {'yes' if v['angles_within_limit'] else 'NO'}.",
         "",
         *image(figures, "frequencies", "natural frequencies"),
+        *material_report(s),
         "## Sieve motion before and after",
         "",
         *image(figures, "sieve_baseline", "baseline"),

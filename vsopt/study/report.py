@@ -18,6 +18,7 @@ from ..model.parameters import PARAMETER_UNITS
 from ..report.figures import save_figure
 from ..report.output import to_jsonable, write_atomic
 from .runner import StudyRun
+from .transport_plot import has_transport, plot_transport, transport_table
 
 METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
            "nearest_mode_relative", "objective", "verified")
@@ -254,7 +255,11 @@ def write_study(run: StudyRun) -> None:
     write_atomic(folder / "summary.json", (json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n").encode())
     key = _swept_key(run)
     figures = plot_sweep(run, key, folder) if key else plot_histograms(run, folder) if run.study.study.samples else []
-    write_atomic(folder / "report.md", study_report(run, summary, figures).encode())
+    text = study_report(run, summary, figures)
+    if has_transport(run):  # the material's transport (issue 13): against the two swept keys
+        figures = plot_transport(run, folder, _display)
+        text += "\n" + "\n".join([*(f"![{f}]({f})\n" for f in figures), *transport_table(run, _display)])
+    write_atomic(folder / "report.md", text.encode())
     from ..report.study_html import study_html  # plotly and jinja2 only for the page
 
     swept = (key, f"{key} [{_display(key, 0.0)[1]}]", _display(key, 1.0)[0]) if key else None

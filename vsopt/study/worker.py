@@ -60,7 +60,30 @@ def _optimization_outcome(r) -> tuple[str, str | None, dict]:
         "solver": _solver(r),
         "verification_differences": r.verification["differences"],
     }
-    return ("ok", None, result) if r.verified else ("failed", "the optimum failed its verification by simulation", result)
+    error = "the optimum failed its verification by simulation"
+    if r.final.throw:
+        result["material"] = _material_outcome(r)
+        t = r.verification.get("transport")
+        if t is not None and not t["passed"]:
+            error = f"the optimum failed its verification by the particle simulation (b): {t['verdict']}"
+    return ("ok", None, result) if r.verified else ("failed", error, result)
+
+
+def _material_outcome(r) -> dict:
+    """The material's figures of an optimum: the NLP's (throw solution (a)) and the particle simulation's (b)."""
+    th = r.final.throw
+    out = {"throw_index_min": float(th["throw_index"].min()), "throw_index_max": float(th["throw_index"].max())}
+    t = r.verification.get("transport")
+    if t is not None:
+        speeds_b = np.array([p["speed_b"] for p in t["per_point"]])
+        out.update(transport_mean=th["mean"], transport_spread=th["spread"],
+                   transport_mean_speed_b=float(speeds_b.mean()),
+                   transport_spread_b=float((speeds_b.max() - speeds_b.min()) / speeds_b.mean()) if th["spread"] is not None else None,
+                   transport_rel_max=t["transport_rel_max"], flight_rel_max=t["flight_rel_max"],
+                   transport_verified=t["passed"], verdict=t["verdict"],
+                   methods={"transport_mean": "throw solution", "transport_spread": "throw solution",
+                            "transport_mean_speed_b": "particle simulation", "transport_spread_b": "particle simulation"})
+    return out
 
 
 def run_case(payload: dict) -> dict:

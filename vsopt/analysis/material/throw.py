@@ -45,6 +45,9 @@ from .deck import KV_ONE_PERIOD, Deck, PointMotion
 #: cancellation in theta - sin theta).
 _SERIES_BELOW = 0.1
 
+#: The normal amplitude's floor, as a throw index (see throw_expressions).
+_KV_FLOOR = 1e-12
+
 #: Gauss-Legendre nodes of the first-harmonic integral over a flight (the integrand is entire).
 _GL_NODES = 24
 
@@ -97,7 +100,9 @@ def throw_expressions(a, b, omega, gravity, kappa=None, theta=None):
     """
     g_n = -gravity[0]
     g_t = gravity[1:3]
-    A_n = ca.sqrt(a[0] ** 2 + b[0] ** 2)
+    # floored at the amplitude of Kv = 1e-12: smooth (and no 0 / 0 in the phase below) where a design has no normal
+    # motion at all (beta = 0), which an optimizer may visit; 1e-24 relative in the throw regime
+    A_n = ca.sqrt(a[0] ** 2 + b[0] ** 2 + (_KV_FLOOR * g_n / omega**2) ** 2)
     if kappa is None:
         kv = A_n * omega**2 / g_n
         kappa = ca.sqrt(kv**2 - 1)
