@@ -43,6 +43,9 @@ METHOD_NLP = "throw solution"
 #: theta's upper bound: 2 pi (a flight of one period, Kv = sqrt(1 + pi^2)), with room for rounding.
 THETA_MAX = 2 * np.pi * (1 + 1e-9)
 
+#: How far the kappa bounds are drawn in (relative): twice IPOPT's default bound relaxation.
+_BOUND_INSET = 2e-8
+
 #: Added under the square root of a speed: |v| stays smooth at v = 0 (1e-12 m/s, far below any transport).
 _TINY_SPEED_SQ = 1e-24
 
@@ -67,6 +70,9 @@ def add_throw(nlp: NLPBuilder, a, b, p, gravity, band, need_transport: bool, nee
     g_n = -gravity[0]
     kv_sq = (a[0, :] ** 2 + b[0, :] ** 2) * w**4 / g_n**2
     lo, hi = (float(np.sqrt(k**2 - 1)) for k in band)
+    # IPOPT relaxes every bound by bound_relax_factor (1e-8) x max(1, |bound|): drawn in by twice that, so that even
+    # a relaxed iterate stays inside the band (and, at a band's max of sqrt(1 + pi^2), inside the throw regime)
+    lo, hi = lo + _BOUND_INSET * max(1.0, lo), hi - _BOUND_INSET * max(1.0, hi)
     kappa = ca.SX.sym("throw_kappa", 1, n)
     kv_of = nlp.evaluator(kv_sq)
 
