@@ -559,7 +559,9 @@ class Verification(Strict):
 class Optimize(Strict):
     """The design problem: variables, objective, limits, evaluation path, solver."""
 
-    variables: Annotated[dict[str, DesignVariable], BeforeValidator(_design_variables)]
+    variables: Annotated[dict[str, DesignVariable], BeforeValidator(_design_variables)] = Field(
+        description="model parameters set free, each {lower, upper[, initial]} in its unit; also the deck's "
+        "inclination (rad, strictly within +-90 deg; needs a process: section with inclination)")
     objective: Objective = Field(default_factory=Objective)
     limits: Limits = Field(default_factory=Limits)
     path: Literal["harmonic+periodic", "harmonic", "periodic"] = Field(
