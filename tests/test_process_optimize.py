@@ -32,7 +32,6 @@ from vsopt.optimize.design import DesignSpace
 from vsopt.optimize.material_check import NLP_RTOL, verify_transport
 from vsopt.optimize.paths import HarmonicPath
 from vsopt.optimize.problem import DesignProblem
-from vsopt.optimize.run import run_optimization
 from vsopt.workspace import Workspace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -198,7 +197,7 @@ def test_bad_material_setting_on_the_command_line_exits_2_writing_nothing(tmp_pa
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     r = subprocess.run([sys.executable, "-m", "vsopt", "run", str(cfg), "-o", str(out)], capture_output=True, text=True,
-                       env=env, timeout=120)
+                       env=env, timeout=120, check=False)
     assert r.returncode == 2
     assert "throw_index" in r.stderr and "min (3) must be below max (2.5)" in r.stderr
     assert "Traceback" not in r.stderr
@@ -216,7 +215,7 @@ def test_optimize_throw_run_writes_the_verification_with_its_methods(tmp_path):
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     r = subprocess.run([sys.executable, "-m", "vsopt", "run", str(cfg), "-o", str(out), "--figures", "png"],
-                       capture_output=True, text=True, env=env, timeout=600)
+                       capture_output=True, text=True, env=env, timeout=600, check=False)
     s = json.loads((out / "summary.json").read_text())
     t = s["verification"]["transport"]
     assert s["methods"]["predicted_material"]["transport_velocity"] == "throw solution"

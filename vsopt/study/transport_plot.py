@@ -51,7 +51,7 @@ def plot_transport(run, folder: Path, display) -> list[str]:
         x = np.array([display(xkey, cases[r["id"]].values.get(xkey))[0] for r in mine], dtype=float)
         mats = [_material(r) for r in mine]
 
-        def series(k, scale=1.0):
+        def series(k, scale=1.0, mats=mats):
             return np.array([np.nan if m is None or m.get(k) is None else m[k] * scale for m in mats], dtype=float)
 
         verified = np.array([m is not None and bool(m["transport_verified"]) for m in mats])
@@ -92,11 +92,11 @@ def transport_table(run, display) -> list[str]:
     cases = {c.id: c for c in run.study.cases}
     keys = [k for k, v in run.study.study.grid.items() if len(v) > 1]
     lines = ["## The material's transport", "",
-             "Per case: the optimum's mean transport velocity and spread by the throw solution (a) inside the NLP, by the "
-             "particle simulation (b) on the same motion, the worst point's relative difference, and whether (b) verifies "
-             "the optimum (the tolerance and the physics: the optimization report's *The material*).", "",
-             "| id | " + " | ".join(f"{k} [{display(k, 0.0)[1]}]" for k in keys)
-             + " | status | Kv | transport (a) [mm/s] | spread (a) | transport (b) [mm/s] | spread (b) | (b) vs (a) | verified by (b) |",
+             ("Per case: the optimum's mean transport velocity and spread by the throw solution (a) inside the NLP, by the "
+              "particle simulation (b) on the same motion, the worst point's relative difference, and whether (b) verifies "
+              "the optimum (the tolerance and the physics: the optimization report's *The material*)."), "",
+             ("| id | " + " | ".join(f"{k} [{display(k, 0.0)[1]}]" for k in keys)
+              + " | status | Kv | transport (a) [mm/s] | spread (a) | transport (b) [mm/s] | spread (b) | (b) vs (a) | verified by (b) |"),
              "|---|" + "---|" * len(keys) + "---|---|---|---|---|---|---|---|"]
 
     def f(v, scale=1.0, fmt=".4g"):
