@@ -17,7 +17,7 @@ __all__ = ["EXAMPLES", "STARTERS", "example_text", "starter_files", "write_start
 
 #: The example configs in ``vsopt/examples/`` (relative paths; the study's base is ``../optimize.yaml``).
 EXAMPLES = ("baseline.yaml", "optimize.yaml", "optimize_amplitude.yaml", "optimized.yaml", "rundown.yaml", "startup_dc.yaml", "throw.yaml",
-            "studies/beta_sweep.yaml", "studies/tolerance.yaml")
+            "optimize_throw.yaml", "studies/beta_sweep.yaml", "studies/tolerance.yaml", "studies/throw_angle.yaml")
 
 #: ``vsopt init --from KIND``: the example each starter is made from.
 STARTERS = {"baseline": "baseline.yaml", "optimize": "optimize.yaml", "study": "studies/beta_sweep.yaml"}
