@@ -25,6 +25,9 @@ def optimized_values(loaded: LoadedConfig, design: dict[str, float], params: Par
         x5, y5, _ = params.coupling_point
         values[("parameters", "x5")], values[("parameters", "y5")] = written(x5, "m"), written(y5, "m")
         design = {k: v for k, v in design.items() if k not in ("x5", "y5", "r_c")}
+    if "inclination" in design:  # the deck's, in the process: section (the config requires one)
+        design = dict(design)
+        values[("process", "inclination")] = written(design.pop("inclination"), "rad")
     for name, value in design.items():
         section = "drive" if name in Drive.model_fields else "parameters"
         values[(section, name)] = written(value, PARAMETER_UNITS[name])

@@ -22,6 +22,7 @@ from .design import DesignSpace
 from .display import optimization_rows
 from .export import optimized_config
 from .limits import METHOD, missed
+from .material_check import verify_transport
 from .passage import QUANTITIES, fine_sweep
 from .paths import HarmonicPath, PeriodicPath, make_transcription
 from .problem import DesignProblem, Solution
@@ -73,7 +74,8 @@ class OptimizationResult:
 
 def stage_count(config) -> int:
     """Progress messages :func:`run_optimization` sends."""
-    return 2 + len(config.optimize.path.split("+"))
+    o = config.optimize
+    return 2 + len(o.path.split("+")) + bool(o.objective.transport or o.limits.transport)
 
 
 def require_converged(solution: Solution) -> Solution:
@@ -241,7 +243,8 @@ def problem_for(workspace: Workspace, model: SeparatorModel, design: DesignSpace
     settings = opt.model_dump(mode="json", exclude={"variables": True, "solver": {"multistart", "seed", "confirm_infeasible"}, "verification": True})
     springs = springs if needs_springs(opt.limits) else None  # the geometry enters the NLP only through these limits
     leaf = None if springs is None else springs.model_dump(mode="json")
-    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm, leaf)
+    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm, leaf,
+                        design.gravity is not None)
     return workspace.get(key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm,
                                                     springs=springs))
 
@@ -267,7 +270,7 @@ def run_optimization(
         base = run_analysis(loaded, model=model)
         seconds["baseline"] = time.perf_counter() - t0
     params = loaded.parameters()
-    design = DesignSpace.from_config(opt, params)
+    design = DesignSpace.from_config(opt, params, cfg.process)
     points = surface_points(params, cfg.sieve.grid, cfg.sieve.points)
 
     solutions: dict[str, Solution] = {}
@@ -303,6 +306,10 @@ def run_optimization(
     if final.spring_stress is not None:
         verification["spring_stress"] = stress_check(final, optimized, opt.limits)
         verification["passed"] = bool(verification["passed"] and verification["spring_stress"]["passed"])
+    if final.throw.get("transport") is not None:
+        step("verifying the transport by the particle simulation")
+        verification["transport"] = verify_transport(final.throw, cfg.process, opt.verification)
+        verification["passed"] = bool(verification["passed"] and verification["transport"]["passed"])
     seconds["verification"] = time.perf_counter() - t
     return OptimizationResult(
         loaded=loaded, design=design, baseline=base, solutions=solutions, final=final,

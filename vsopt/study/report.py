@@ -13,11 +13,13 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..config.schema import PROCESS_VARIABLES
 from ..model.parameters import PARAMETER_UNITS
 from ..report.figures import save_figure
 from ..report.output import to_jsonable, write_atomic
 from .pareto import CRITERIA, pareto_mask
 from .runner import StudyRun
+from .transport_plot import has_transport, plot_transport, transport_table
 
 METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
            "nearest_mode_relative", "foundation_force_N", "transmissibility", "isolation_ratio_min", "passage_force_N",
@@ -27,9 +29,10 @@ METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_ma
 def _display(key: str, value):
     """Angles in degrees for plots and tables; everything else SI."""
     name = key.rsplit(".", 1)[-1]
-    if value is not None and PARAMETER_UNITS.get(name) == "rad":
+    unit = PROCESS_VARIABLES.get(name) or PARAMETER_UNITS.get(name, "")
+    if value is not None and unit == "rad":
         return float(np.degrees(value)), "deg"
-    return value, PARAMETER_UNITS.get(name, "")
+    return value, unit
 
 
 def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
@@ -317,7 +320,12 @@ def write_study(run: StudyRun) -> None:
     figures = plot_sweep(run, key, folder) if key else plot_histograms(run, folder) if run.study.study.samples else []
     if run.study.study.pareto:
         figures += plot_pareto(run, folder)
-    write_atomic(folder / "report.md", study_report(run, summary, figures).encode())
+    text = study_report(run, summary, figures)
+    if has_transport(run):  # the material's transport (issue 13): against the two swept keys
+        transport_figures = plot_transport(run, folder, _display)
+        figures += transport_figures
+        text += "\n" + "\n".join([*(f"![{f}]({f})\n" for f in transport_figures), *transport_table(run, _display)])
+    write_atomic(folder / "report.md", text.encode())
     from ..report.study_html import study_html  # plotly and jinja2 only for the page
 
     swept = (key, f"{key} [{_display(key, 0.0)[1]}]", _display(key, 1.0)[0]) if key else None
