@@ -61,25 +61,27 @@ def test_fixed_guided_stress_from_the_deflection_closed_form():
 def test_spring_limit_binds_and_matches_the_analysis_of_the_optimum(tmp_path, limit):
     """Without the limit the amplitude optimum's leaves carry 77.7 MPa (Goodman 6.43 against 500 MPa): both bind.
 
-    The harmonic path alone, so the analysis and the NLP evaluate the same linear model: they agree to the
-    solver's tolerance on the stress itself, not only at the bound."""
+    The harmonic path alone, so the analysis and the NLP evaluate the same linear model: they agree on the
+    stress itself, not only at the bound, to the export's rounding (the analysis is of the written design,
+    6 significant digits: 5e-7 relative per variable, and the stress is first order in each)."""
     res = run_optimization(load_config(_config(tmp_path, limit)), baseline=False)
     assert res.status == "optimal" and res.verified, res.verification
     v = res.verification["spring_stress"]
     rep = res.optimized.springs
-    assert v["nlp"]["stress_amplitude_Pa"] == pytest.approx(rep.stress_amplitude, rel=1e-9)
+    assert v["nlp"]["stress_amplitude_Pa"] == pytest.approx(rep.stress_amplitude, rel=5e-6)
     if "spring_stress" in limit:
         assert rep.stress_amplitude == pytest.approx(60e6, rel=ACTIVE_RTOL)
     else:
         assert rep.goodman_safety == pytest.approx(8.0, rel=ACTIVE_RTOL)
         assert rep.stress_amplitude == pytest.approx(500e6 / 8.0, rel=ACTIVE_RTOL)
     assert res.final.metrics["along_mean"] < 1.4850721e-3 * (1 - 1e-3), "the limit must cost along amplitude"
-    # the infeasible case's evaluation (limits.limit_misses) reports the same value
+    # the infeasible case's evaluation (limits.limit_misses, of the unrounded optimum) reports the same value,
+    # to the export's rounding (rep is the analysis of the written design)
     loaded = res.loaded
     m = limit_misses(build_model(loaded), res.final.parameters(), np.zeros((1, 3)), loaded.config.optimize.limits,
                      springs=loaded.config.springs)
     key = next(iter(limit))
-    assert m[key]["value"] == pytest.approx(rep.stress_amplitude if key == "spring_stress" else rep.goodman_safety, rel=1e-12)
+    assert m[key]["value"] == pytest.approx(rep.stress_amplitude if key == "spring_stress" else rep.goodman_safety, rel=5e-6)
     assert not m[key]["missed"]
 
 

@@ -25,6 +25,7 @@ import vsopt
 from vsopt.analysis.material.deck import KV_ONE_PERIOD, Deck, PointMotion
 from vsopt.analysis.material.particle import simulate_particle
 from vsopt.analysis.pipeline import model_variant
+from vsopt.config.units import to_si
 from vsopt.analysis.sieve import surface_points
 from vsopt.config import schema
 from vsopt.errors import ConfigError
@@ -229,9 +230,10 @@ def test_optimize_throw_run_writes_the_verification_with_its_methods(tmp_path):
     if not t["passed"]:
         assert "slip" in r.stderr and "Traceback" not in r.stderr
     assert "inclination" in yaml.safe_load((out / "optimized.yaml").read_text())["process"]
-    # the optimized design's inclination is the optimizer's
+    # the optimized design's inclination is the optimizer's, written in deg to 6 significant digits
     opt = yaml.safe_load((out / "optimized.yaml").read_text())
-    assert float(opt["process"]["inclination"].split()[0]) == pytest.approx(s["design"]["inclination"]["value"], rel=1e-15)
+    assert opt["process"]["inclination"].endswith(" deg")
+    assert to_si(opt["process"]["inclination"], "rad") == pytest.approx(s["design"]["inclination"]["value"], rel=5e-6)
 
 
 def test_throw_angle_study_reduced(tmp_path):
