@@ -1,5 +1,8 @@
 """Benchmark: the optimization of configs/optimize.yaml with its passage limits against the same problem without.
 
+The passage limits by each NLP method (``optimize.limits.passage_method``: resonance, the default, and grid)
+and without them, in one run; the ratios are against "without" (what a user would pick who left the limits out).
+
 Both on the harmonic path with the config's multi-start (its start and 4 samples; the config's own start
 ends infeasible in both problems, the samples converge), in one run: the NLP build once each, the
 multi-start best of ``--repeat``. The aim (issue 12): with the passage bound at most 2x slower.
@@ -22,6 +25,7 @@ from vsopt.analysis.pipeline import build_model
 from vsopt.analysis.sieve import surface_points
 from vsopt.config.loader import load_config
 from vsopt.optimize.design import DesignSpace
+from vsopt.optimize.passage import fine_sweep
 from vsopt.optimize.paths import HarmonicPath
 from vsopt.optimize.problem import DesignProblem
 
@@ -50,9 +54,12 @@ def main() -> None:
     data["optimize"]["path"] = "harmonic"
     without = copy.deepcopy(data)
     without["optimize"]["limits"].update(passage_force=None, passage_amplitude=None)
+    grid = copy.deepcopy(data)
+    data["optimize"]["limits"]["passage_method"] = "resonance"
+    grid["optimize"]["limits"]["passage_method"] = "grid"
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
-        for label, d in (("with the passage limits", data), ("without", without)):
+        for label, d in (("passage, resonance method", data), ("passage, grid method", grid), ("without", without)):
             problem, build = problem_of(d, Path(tmp), "bench_passage")
             best, cpu = float("inf"), float("inf")
             for _ in range(args.repeat):
@@ -61,6 +68,12 @@ def main() -> None:
                 best, cpu = min(best, time.perf_counter() - t), min(cpu, time.process_time() - c)
             iters = sum(x.iterations for x in sol.attempts)
             rows.append((label, build, best, sol.best, iters, len(sol.attempts), cpu, sol, problem.nlp.x.numel()))
+            if label != "without":
+                nlp = {q: sol.passage[q]["value"] for q in sol.passage}
+                sweep = {q: fine_sweep(problem.model, sol.parameters(), q)["value"] for q in sol.passage}
+                print(f"  {label}: NLP bound / fine sweep - 1 at the optimum: "
+                      + ", ".join(f"{q} {nlp[q] / sweep[q] - 1:.2e} ({nlp[q]:.6g} vs {sweep[q]:.6g})" for q in nlp))
+                print(f"  {label}: design {sol.design_dict()}")
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print(f"{'':26s} {'build':>9s} {'solve':>9s} {'solve CPU':>10s} {'build+solve':>12s} {'iterations':>10s} {'unknowns':>9s}"
           "  starts, best status, objective")
@@ -70,9 +83,11 @@ def main() -> None:
     for label, *_, sol, _nx in rows:
         print(f"  {label}: per start (status, iterations, side choices, wall s): "
               + "; ".join(f"{x.status}, {x.iterations}, {x.side_choices}, {x.seconds:.1f}" for x in sol.attempts))
-    (_, b1, s1, _, i1, _, c1, *_), (_, b0, s0, _, i0, _, c0, *_) = rows
-    print(f"ratio with/without: solve {s1 / s0:.2f}x (CPU {c1 / c0:.2f}x), build+solve {(b1 + s1) / (b0 + s0):.2f}x "
-          f"(aim: at most 2x); iterations {i1 / i0:.2f}x, CPU per iteration {(c1 / i1) / (c0 / i0):.2f}x")
+    _, b0, s0, _, i0, _, c0, *_ = rows[-1]
+    for label, b1, s1, _, i1, _, c1, *_ in rows[:-1]:
+        print(f"ratio {label} / without: solve {s1 / s0:.2f}x (CPU {c1 / c0:.2f}x), build+solve "
+              f"{(b1 + s1) / (b0 + s0):.2f}x (aim: at most 2x); iterations {i1 / i0:.2f}x, "
+              f"CPU per iteration {(c1 / i1) / (c0 / i0):.2f}x")
 
 
 if __name__ == "__main__":

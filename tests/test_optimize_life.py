@@ -23,7 +23,7 @@ from vsopt.analysis.sieve import surface_points
 from vsopt.config.loader import load_config
 from vsopt.optimize.design import DesignSpace
 from vsopt.optimize.limits import limit_misses, missed
-from vsopt.optimize.passage import MODE_OFFSETS, fine_sweep
+from vsopt.optimize.passage import METHOD_NLP, MODE_OFFSETS, fine_sweep
 from vsopt.optimize.paths import HarmonicPath
 from vsopt.optimize.problem import DesignProblem
 from vsopt.optimize.run import run_optimization
@@ -104,25 +104,49 @@ def _unbalance_peak(p, quantity):
 
 
 @pytest.mark.parametrize("quantity, limit", [("passage_amplitude", 6e-3), ("passage_force", 300.0)])
-def test_passage_bound_binds_and_matches_the_single_mass_closed_form(tmp_path, quantity, limit):
-    problem, model, loaded = _problem(tmp_path, quantity, {quantity: limit}, variables=KY, parameters=SINGLE)
+@pytest.mark.parametrize("method", ["resonance", "grid"])
+def test_passage_bound_binds_and_matches_the_single_mass_closed_form(tmp_path, quantity, limit, method):
+    problem, model, loaded = _problem(tmp_path, quantity, {quantity: limit, "passage_method": method},
+                                      variables=KY, parameters=SINGLE)
     sol, p = _solve(problem)
     nlp = sol.passage[quantity]
     assert nlp["value"] == pytest.approx(limit, rel=ACTIVE_RTOL), f"{quantity} bound not active: {nlp}"
+    assert nlp["method"] == METHOD_NLP[method]
     peak, where, value = _unbalance_peak(p, quantity)
     wn = np.sqrt((4 * p.ky + p.ky5) / p.M)
-    # the same grid in the closed form: the NLP's largest grid value to rounding
-    grid = max(value(wn * r) for r in MODE_OFFSETS if wn * r <= p.omega)
-    assert nlp["value"] == pytest.approx(grid, rel=1e-6)
-    # the grid bounds the sup from below, within its spacing (0.01 in r): relative gap <= (0.005/zeta)^2/2
     zeta = (4 * p.by + p.by5) / (2 * np.sqrt((4 * p.ky + p.ky5) * p.M))
-    assert nlp["value"] <= peak * (1 + 1e-9)
-    assert peak / nlp["value"] - 1 <= 0.5 * (0.005 / zeta) ** 2
+    assert nlp["value"] <= peak * (1 + 1e-9)  # both methods bound the sup from below
+    if method == "grid":
+        # the same grid in the closed form: the NLP's largest grid value to rounding
+        grid = max(value(wn * r) for r in MODE_OFFSETS if wn * r <= p.omega)
+        assert nlp["value"] == pytest.approx(grid, rel=1e-6)
+        # within the grid's spacing (0.01 in r): relative gap <= (0.005/zeta)^2/2
+        assert peak / nlp["value"] - 1 <= 0.5 * (0.005 / zeta) ** 2
+    else:
+        # one mode: the closed form at the single-mode peak wn / sqrt(1 - 2 zeta^2) (or the drive) to rounding
+        rd = wn / np.sqrt(1 - 2 * zeta**2)
+        assert nlp["value"] == pytest.approx(max(value(rd), value(p.omega)), rel=1e-6)
+        if quantity == "passage_amplitude":  # the displacement's exact peak
+            assert nlp["value"] == pytest.approx(peak, rel=1e-6)
+        else:  # the force peaks a little above: gap 8 zeta^6 to leading order (bounded search, zeta 0.02-0.3: 7.9-9.1)
+            assert 1 - nlp["value"] / peak <= 10 * zeta**6
     # the fine sweep (passage.fine_sweep, the report's second method) finds the closed-form peak and its speed
     sweep = fine_sweep(model, p, quantity)
     assert sweep["value"] == pytest.approx(peak, rel=1e-6)
     assert sweep["speed_rad_s"] == pytest.approx(where, rel=2e-4)  # the sweep's spacing near wn: 1e-4 wn
     assert limit_misses(model, p, problem.path.points, loaded.config.optimize.limits)[quantity]["value"] == sweep["value"]
+
+
+def test_passage_method_must_be_known(tmp_path):
+    from vsopt.errors import ConfigError
+
+    data = yaml.safe_load((ROOT / "configs" / "optimize.yaml").read_text())
+    data["optimize"]["limits"]["passage_method"] = "peaks"
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(data))
+    with pytest.raises(ConfigError, match="passage_method") as err:
+        load_config(path)
+    assert "resonance" in str(err.value) and "grid" in str(err.value)
 
 
 def test_passage_limits_need_a_frequency_margin(tmp_path):
@@ -155,6 +179,10 @@ def test_default_problem_converges_and_meets_every_limit(tmp_path):
     for q, v in res.verification["passage"].items():
         assert v["run_down"]["peak"] <= v["fine_sweep"]["value"], (q, v)
         assert v["nlp"]["value"] <= v["fine_sweep"]["value"] * (1 + 1e-9)
+        # the resonance method's bound (the default) within the verification's tolerance of the fine sweep: the
+        # single-mode peaks are exact for the amplitude, 8 zeta^6 low for the force (zeta_1 0.138: 5.5e-5)
+        assert v["nlp"]["method"] == METHOD_NLP["resonance"]
+        assert 1 - v["nlp"]["value"] / v["fine_sweep"]["value"] <= loaded.config.optimize.verification.along_rtol, (q, v)
 
 
 def test_periodic_refinement_keeps_the_foundation_force_limit(tmp_path):

@@ -427,6 +427,11 @@ class Limits(Strict):
         None, description="max steady resultant force on the foundation at any speed below the drive under "
         "m_d e Omega^2 (passage through resonance; needs frequency_margin), N"
     )
+    passage_method: Literal["resonance", "grid"] = Field(
+        "resonance", description="how the NLP evaluates the passage limits: the harmonic solution at each mode's "
+        "single-mode peak and at the drive (resonance), or on a grid of 12 speeds around each mode and 8 up to the "
+        "drive (grid; 8x the unknowns); the fine sweep verifies either (vsopt/optimize/passage.py)"
+    )
     spring_stress: Optional[_quantity("Pa", positive=True)] = Field(
         None, description="max bending stress amplitude of the leaf springs at the operating point, at every corner "
         "of every leaf (needs a springs: section), Pa"

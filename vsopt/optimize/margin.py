@@ -66,9 +66,28 @@ def scaled_pencil(model: SeparatorModel, p, margin: float):
     M, _C, K, _f = model.linear(p)
     lo, hi = band(p[PARAMETER_INDEX["omega"]], margin)
     c = (lo + hi) / 2
-    D = ca.diag(1 / ca.sqrt(ca.diag(M)))
+    D = _scaling(M)
     Mt, Kt = D @ M @ D, D @ K @ D / c
     return 0.5 * (Mt + Mt.T), 0.5 * (Kt + Kt.T)
+
+
+def _scaling(M):
+    """D = diag(M)^-1/2: the pencil's order-one scaling (physical mode shapes are D W)."""
+    return ca.diag(1 / ca.sqrt(ca.diag(M)))
+
+
+def modal_damping_ratios(nlp: NLPBuilder, model: SeparatorModel, p, mu, c):
+    """zeta_i = (Phi^T C Phi)_ii / (2 omega_i) on the mode unknowns of :func:`add_frequency_margin` (symbolic).
+
+    Phi = D W are the mass-normalized mode shapes (Phi^T M Phi = W^T M~ W = I) and omega_i = sqrt(mu_i c);
+    the modal damping ratio, exact for a single mode or proportional damping and the off-diagonal
+    modal damping neglected otherwise (what it is used for says how much that costs: passage.py).
+    """
+    W = ca.reshape(next(b.sym for b in nlp.variables if b.name == "mode_shapes"), NQ, NQ)
+    M, C, _K, _f = model.linear(p)
+    D = _scaling(M)
+    Ct = W.T @ (D @ C @ D) @ W
+    return ca.vertcat(*[Ct[i, i] for i in range(NQ)]) / (2 * ca.sqrt(ca.fmax(mu, 0.0) * c + 1e-12))
 
 
 def mode_sides(mu: np.ndarray, edges: tuple[float, float] = (0.0, 2.0)) -> np.ndarray:

@@ -3,21 +3,41 @@
 A slow start or stop approaches, at every speed Omega it passes, the steady response to the
 unbalance force m_d e Omega^2 (the run-down test of tests/test_transient.py: the peak rises towards
 the steady resonance peak as the ramp slows, never above). The limit bounds that envelope,
-sup over 0 < Omega <= omega of the steady amplitude, by its values on a grid of speeds:
+sup over 0 < Omega <= omega of the steady amplitude, by its values at a few speeds, by one of two
+methods (``optimize.limits.passage_method``):
 
-* around every natural frequency omega_i = sqrt(mu_i c) (the frequency margin's mode unknowns,
-  :mod:`vsopt.optimize.margin`), Omega = omega_i r_k, r_k in :data:`MODE_OFFSETS` (dense, 0.01 apart,
-  in 0.97-1.05, where the peaks lie: for a single mass the displacement's at r = 1 / sqrt(1 - 2 zeta^2),
+``resonance`` (the default): one speed per mode, at the peak of a single lightly damped mode under an
+Omega^2 force, Omega_i = omega_i / sqrt(1 - 2 zeta_i^2), with omega_i = sqrt(mu_i c) and the modal damping
+ratio zeta_i = (Phi^T C Phi)_ii / (2 omega_i) both expressions of the frequency margin's mode unknowns
+(:mod:`vsopt.optimize.margin`), and the drive itself. For one mode (a single mass) Omega_i is the
+displacement's exact peak; the natural frequency itself would be low by 1 / sqrt(1 - zeta^2) - 1 ~ zeta^2 / 2
+(0.9 % at the paper machine's first mode, zeta 0.134: measured 0.93 % for the amplitude, 1.06 % for the
+force, above the verification's 2e-3). At Omega_i the paper design's envelopes are low by 1.7e-6 (amplitude)
+and 6.7e-5 (force: its single-mode peak lies at 1 + 2 zeta^2 + O(zeta^4) too, the same to first order), the
+machine-life optimum's by 4.9e-6 and 9.4e-5 (NOTES-passage.md); the other modes' coupling and the
+neglected off-diagonal modal damping enter the same way, through zeta^4-small shifts of the peak.
+Between the resonances the envelope falls and rises again towards the next mode, so below the drive
+its largest value is a resonance peak or the drive's own response.
+
+``grid`` (the method before): a grid of speeds
+
+* around every natural frequency omega_i, Omega = omega_i r_k, r_k in :data:`MODE_OFFSETS` (dense, 0.01
+  apart, in 0.97-1.05, where the peaks lie: for a single mass the displacement's at r = 1 / sqrt(1 - 2 zeta^2),
   the transmitted force's near 1), so the points follow the resonances as the design moves;
 * an even background grid over (0, omega] (its last point the drive itself, where the gate below is
   1/2: the operating response enters with 0.71 of its amplitude; the points at 7/8 omega and below in full).
 
-Speeds above the drive do not count: each point's squared value is multiplied by the smooth gate
-(1 - tanh((Omega / omega - 1) / GATE_WIDTH)) / 2, 1 to 1e-8 below 0.95 omega (where the margin puts
-a mode below the drive) and 0 to 1e-8 above 1.05 omega. The grid gives a lower bound of the sup:
-between points the response may rise by up to about (h / 2 zeta)^2 / 2 relative, h the local spacing of
-r (tests/test_optimize_life.py checks this bound against the single-mass closed form), which is why
-the report adds a fine sweep (:func:`fine_sweep`) and the verification a simulated run-down.
+  Between points the response may rise by up to about (h / 2 zeta)^2 / 2 relative, h the local spacing of
+  r. Eight times the resonance method's unknowns (1010 against 134 in configs/optimize.yaml) and, by the
+  benchmark, the slower; kept for designs whose modes the single-mode peak would not describe (strongly
+  coupled, heavily damped modes), where its denser sampling is the safer lower bound.
+
+Speeds that follow a mode above the drive do not count: each such point's squared value is multiplied by
+the smooth gate (1 - tanh((Omega / omega - 1) / GATE_WIDTH)) / 2, 1 to 1e-8 below 0.95 omega (where the
+margin puts a mode below the drive) and 0 to 1e-8 above 1.05 omega. Both methods give a lower bound of the
+sup, which is why the report adds a fine sweep (:func:`fine_sweep`) and the verification a simulated
+run-down, and the verified figure is the fine sweep's (tests/test_optimize_life.py checks each method
+against the single-mass closed form and the resonance method against the fine sweep).
 
 Two quantities, each a limit of ``optimize.limits``: ``passage_amplitude`` (the peak over a period of
 O1's displacement along the excitation direction n, |n . X_xyz|) and ``passage_force`` (the peak
@@ -36,6 +56,7 @@ from ..analysis.modal import modal_analysis
 from ..analysis.sieve import excitation_direction
 from ..model.parameters import PARAMETER_INDEX, Parameters
 from ..model.separator import NQ, SeparatorModel
+from .margin import modal_damping_ratios
 from .nlp import NLPBuilder
 
 #: Offsets r = Omega / omega_i around each natural frequency: dense where the peaks lie (0.97-1.05 for
@@ -46,9 +67,18 @@ GATE_WIDTH = 0.005
 
 QUANTITIES = {"passage_amplitude": "m", "passage_force": "N"}
 
-METHOD_NLP = (f"harmonic solution (unknowns of the NLP) on {len(MODE_OFFSETS)} speeds around each natural frequency "
-              f"(r = Omega / omega_i in {MODE_OFFSETS[0]}-{MODE_OFFSETS[-1]}, spacing 0.01 in 0.97-1.05) and "
-              f"{BACKGROUND_POINTS} evenly up to the drive")
+#: zeta^2 at most 1/4 in the resonance speed omega_i / sqrt(1 - 2 zeta^2): a mode damped beyond zeta = 0.71
+#: has no peak (the response under Omega^2 rises to the drive, whose own point covers it).
+ZETA2_MAX = 0.25
+
+#: ``optimize.limits.passage_method`` -> the NLP's method, as the report names it
+METHOD_NLP = {
+    "resonance": "harmonic solution (unknowns of the NLP) at each mode's single-mode peak omega_i / sqrt(1 - 2 zeta_i^2) "
+                 "(natural frequency and modal damping ratio from the mode unknowns) and at the drive",
+    "grid": (f"harmonic solution (unknowns of the NLP) on {len(MODE_OFFSETS)} speeds around each natural frequency "
+             f"(r = Omega / omega_i in {MODE_OFFSETS[0]}-{MODE_OFFSETS[-1]}, spacing 0.01 in 0.97-1.05) and "
+             f"{BACKGROUND_POINTS} evenly up to the drive"),
+}
 METHOD_SWEEP = "harmonic solution on a fine sweep of speeds below the drive (refined at the natural frequencies)"
 
 
@@ -60,25 +90,39 @@ def grid_speeds(mu, c, omega):
     return ca.vertcat(*parts)
 
 
+def resonance_speeds(mu, c, zeta):
+    """Each mode's single-mode peak under an Omega^2 force, omega_i / sqrt(1 - 2 zeta_i^2) (symbolic or numeric)."""
+    wi = ca.sqrt(ca.fmax(mu, 0.0) * c + 1e-12)
+    return wi / ca.sqrt(1 - 2 * ca.fmin(zeta**2, ZETA2_MAX))
+
+
 def gate(speeds, omega):
     """Smooth 1 below the drive, 0 above (module docstring)."""
     return 0.5 * (1 - ca.tanh((speeds / omega - 1) / GATE_WIDTH))
 
 
-def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict) -> dict:
-    """The steady responses on the grid as NLP unknowns and the passage limits on them.
+def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict, method: str = "resonance") -> dict:
+    """The steady responses at the method's speeds (module docstring) as NLP unknowns and the passage limits on them.
 
     Each speed's complex amplitude X_k = Y_k ref (ref = m_d e / M, the amplitude far above every
     resonance) is a block of 12 unknowns with the 12 linear equations (K - W^2 M + i W C) X = -i f(W),
     f(W) = f (W / omega)^2 (the unbalance force m_d e W^2), divided by m_d e omega^2: sparse and bilinear,
     where closed-form solves at every speed made the exact Hessian 25x costlier to build (measured).
-    ``limits``: {quantity: limit}. Returns {quantity: (values (n,), speeds (n,))} for the report.
+    ``limits``: {quantity: limit}; ``method``: a key of :data:`METHOD_NLP`. Returns {quantity: (values (n,),
+    speeds (n,))} for the report.
     """
+    if method not in METHOD_NLP:
+        raise ValueError(f"passage method {method!r}: expected one of {', '.join(METHOD_NLP)}")
     M, C, K, f = model.linear(p)
     w = p[PARAMETER_INDEX["omega"]]
     F = p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] * w**2
     ref = p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] / p[PARAMETER_INDEX["M"]]
-    W = grid_speeds(mu, c, w)
+    if method == "grid":
+        W = grid_speeds(mu, c, w)
+        g = gate(W, w)
+    else:  # the drive's own point is below it by definition: not gated
+        res = resonance_speeds(mu, c, modal_damping_ratios(nlp, model, p, mu, c))
+        W, g = ca.vertcat(res, w), ca.vertcat(gate(res, w), 1.0)
     n = W.shape[0]
     Y = type(p).sym("passage_response", 2 * NQ, n)
     speeds_of = nlp.evaluator(W)
@@ -101,7 +145,6 @@ def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict) 
         gr.append(Xr)
         gi.append(Xi)
     nlp.add_constraints("passage_response", ca.vertcat(*eqs), 0.0, 0.0)
-    g = gate(W, w)
     out = {}
     for q, limit in limits.items():
         vals = []

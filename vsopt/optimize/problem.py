@@ -199,7 +199,8 @@ class DesignProblem:
             mu, c = add_frequency_margin(nlp, model, p, lim.frequency_margin, lim.isolation_ratio)
             wanted = {q: getattr(lim, q) for q in QUANTITIES if getattr(lim, q) is not None}
             if wanted:
-                passage = {q: ca.horzcat(v, s) for q, (v, s) in add_passage(nlp, model, p, mu, c, wanted).items()}
+                passage = {q: ca.horzcat(v, s)
+                           for q, (v, s) in add_passage(nlp, model, p, mu, c, wanted, lim.passage_method).items()}
         angle_limits = {c: lim.max_angle for c in ("psi", "theta", "phi")} if lim.max_angle is not None else {}
         for c, v in lim.amplitude.items():
             angle_limits[c] = min(v, angle_limits.get(c, np.inf))
@@ -234,6 +235,7 @@ class DesignProblem:
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
         self._passage = {q: ca.Function(q, [x, P], [e]) for q, e in passage.items()}
+        self._passage_method = METHOD_NLP[lim.passage_method]
         self._stress = None if stress is None else ca.Function("spring_stress", [x, P], [stress])
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
 
@@ -347,7 +349,7 @@ class DesignProblem:
         vs = np.array(self._passage[quantity](attempt.x, attempt.design.nlp_parameters()))
         k = int(np.argmax(vs[:, 0]))
         return {"value": float(vs[k, 0]), "speed_rad_s": float(vs[k, 1]), "unit": QUANTITIES[quantity],
-                "points": int(vs.shape[0]), "method": METHOD_NLP}
+                "points": int(vs.shape[0]), "method": self._passage_method}
 
     def active_bounds(self, attempt: Attempt) -> tuple:
         """A bound is active where its multiplier is not negligible (CasADi: < 0 lower, > 0 upper)."""
