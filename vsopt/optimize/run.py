@@ -165,10 +165,11 @@ def run_down(optimized: AnalysisResult, model: SeparatorModel):
 
 
 def passage_check(final: Solution, optimized: AnalysisResult, model: SeparatorModel, limits) -> dict:
-    """Each passage limit three ways: the NLP's grid bound, a fine harmonic sweep, and a simulated run-down.
+    """Each passage limit three ways: the NLP's bound, a fine harmonic sweep, and a simulated run-down.
 
-    The run-down approaches the steady envelope from below (slow ramps rise towards it, never above), so
-    the check passes when the simulated peak is within the limit (to the verification's along_rtol).
+    The run-down approaches the steady envelope from below (slow ramps rise towards it, never above); the
+    reported ``value`` is the fine sweep's envelope, and the check passes when it and the simulated peak are
+    within the limit (to the verification's along_rtol: the NLP's methods sample the envelope a little low).
     """
     out = {}
     rep = None
@@ -187,6 +188,8 @@ def passage_check(final: Solution, optimized: AnalysisResult, model: SeparatorMo
         sweep = fine_sweep(model, p, q, optimized.modal.natural_frequencies_hz)
         out[q] = {
             "limit": float(limit), "unit": QUANTITIES[q],
+            # the reported envelope is the verified one: the fine sweep's (the NLP's bound samples a few speeds)
+            "value": sweep["value"], "method": sweep["method"],
             "nlp": final.passage.get(q),
             "fine_sweep": sweep,
             "run_down": {"peak": float(peak), "duration_s": float(duration), "profile": rep.run.profile,
@@ -297,7 +300,8 @@ def run_optimization(
     if passage:
         tol = opt.verification.along_rtol
         for v in passage.values():
-            v["passed"] = bool(v["run_down"]["peak"] <= v["limit"] * (1 + tol))
+            # the limit is on the steady envelope (the fine sweep), which the run-down approaches from below
+            v["passed"] = bool(max(v["run_down"]["peak"], v["value"]) <= v["limit"] * (1 + tol))
         verification["passage"] = passage
         verification["passed"] = bool(verification["passed"] and all(v["passed"] for v in passage.values()))
     if final.spring_stress is not None:
