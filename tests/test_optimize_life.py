@@ -183,8 +183,9 @@ def test_default_problem_converges_and_meets_every_limit(tmp_path):
         # single-mode peaks are exact for the amplitude, 8 zeta^6 low for the force (zeta_1 0.138: 5.5e-5)
         assert v["nlp"]["method"] == METHOD_NLP["resonance"]
         assert v["value"] == v["fine_sweep"]["value"] and v["method"] == v["fine_sweep"]["method"]  # reported: verified
-        assert v["passed"] and v["value"] <= v["limit"] * (1 + loaded.config.optimize.verification.along_rtol)
-        assert 1 - v["nlp"]["value"] / v["fine_sweep"]["value"] <= loaded.config.optimize.verification.along_rtol, (q, v)
+        rtol = loaded.config.optimize.verification.along_rtol
+        assert 1 - v["nlp"]["value"] / v["fine_sweep"]["value"] <= rtol, (q, v)
+        assert v["passed"] and v["value"] <= v["limit"] * (1 + rtol)
 
 
 def test_periodic_refinement_keeps_the_foundation_force_limit(tmp_path):

@@ -430,7 +430,8 @@ class Limits(Strict):
     passage_method: Literal["resonance", "grid"] = Field(
         "resonance", description="how the NLP evaluates the passage limits: the harmonic solution at each mode's "
         "single-mode peak and at the drive (resonance), or on a grid of 12 speeds around each mode and 8 up to the "
-        "drive (grid; 8x the unknowns); the fine sweep verifies either (vsopt/optimize/passage.py)"
+        "drive (grid; 7.5x the NLP unknowns in configs/optimize.yaml); the fine sweep verifies either "
+        "(vsopt/optimize/passage.py)"
     )
     spring_stress: Optional[_quantity("Pa", positive=True)] = Field(
         None, description="max bending stress amplitude of the leaf springs at the operating point, at every corner "

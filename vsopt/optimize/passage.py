@@ -12,10 +12,12 @@ ratio zeta_i = (Phi^T C Phi)_ii / (2 omega_i) both expressions of the frequency 
 (:mod:`vsopt.optimize.margin`), and the drive itself. For one mode (a single mass) Omega_i is the
 displacement's exact peak; the natural frequency itself would be low by 1 / sqrt(1 - zeta^2) - 1 ~ zeta^2 / 2
 (0.9 % at the paper machine's first mode, zeta 0.134: measured 0.93 % for the amplitude, 1.06 % for the
-force, above the verification's 2e-3). At Omega_i the paper design's envelopes are low by 1.7e-6 (amplitude)
-and 6.7e-5 (force: its single-mode peak lies at 1 + 2 zeta^2 + O(zeta^4) too, the same to first order), the
-machine-life optimum's by 4.9e-6 and 9.4e-5 (NOTES-passage.md); the other modes' coupling and the
-neglected off-diagonal modal damping enter the same way, through zeta^4-small shifts of the peak.
+force, above the verification's 2e-3). The single mass's transmitted force peaks at r^2 = 1 + 2 zeta^2 + O(zeta^4)
+too, a little above: Omega_i is low on it by 8 zeta^6 to leading order (bounded search, zeta 0.02-0.3: 7.9-9.1
+zeta^6; 5.5e-5 at zeta 0.138, 5.1e-4 at 0.2, 6.6e-3 at 0.3, past the verification's 2e-3 from zeta ~0.25 on:
+there the grid is the safer method). Measured on the six-mode machine (NOTES-passage.md), where the modes'
+coupling and the neglected off-diagonal modal damping add to that: the paper design's envelopes are low at
+Omega_i by 1.7e-6 (amplitude) and 6.7e-5 (force), the machine-life optimum's by 4.9e-6 and 9.4e-5.
 Between the resonances the envelope falls and rises again towards the next mode, so below the drive
 its largest value is a resonance peak or the drive's own response.
 
@@ -28,7 +30,7 @@ its largest value is a resonance peak or the drive's own response.
   1/2: the operating response enters with 0.71 of its amplitude; the points at 7/8 omega and below in full).
 
   Between points the response may rise by up to about (h / 2 zeta)^2 / 2 relative, h the local spacing of
-  r. Eight times the resonance method's unknowns (1010 against 134 in configs/optimize.yaml) and, by the
+  r. 7.5 times the resonance method's unknowns (1010 against 134 in configs/optimize.yaml) and, by the
   benchmark, the slower; kept for designs whose modes the single-mode peak would not describe (strongly
   coupled, heavily damped modes), where its denser sampling is the safer lower bound.
 
@@ -73,8 +75,8 @@ ZETA2_MAX = 0.25
 
 #: ``optimize.limits.passage_method`` -> the NLP's method, as the report names it
 METHOD_NLP = {
-    "resonance": "harmonic solution (unknowns of the NLP) at each mode's single-mode peak omega_i / sqrt(1 - 2 zeta_i^2) "
-                 "(natural frequency and modal damping ratio from the mode unknowns) and at the drive",
+    "resonance": "harmonic solution (unknowns of the NLP) at each mode's single-mode peak "
+                 "omega_i / sqrt(1 - 2 zeta_i^2) (natural frequency and modal damping ratio from the mode unknowns) and at the drive",
     "grid": (f"harmonic solution (unknowns of the NLP) on {len(MODE_OFFSETS)} speeds around each natural frequency "
              f"(r = Omega / omega_i in {MODE_OFFSETS[0]}-{MODE_OFFSETS[-1]}, spacing 0.01 in 0.97-1.05) and "
              f"{BACKGROUND_POINTS} evenly up to the drive"),
