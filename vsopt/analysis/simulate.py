@@ -51,9 +51,6 @@ class TimeSeries:
     dq: np.ndarray
     ddq: np.ndarray
 
-    def coordinate(self, name: str) -> np.ndarray:
-        return self.q[:, COORDINATES.index(name)]
-
     def last(self, duration: float) -> "TimeSeries":
         """The samples of the final ``duration`` seconds."""
         keep = self.t >= self.t[-1] - duration - 1e-12

@@ -163,9 +163,6 @@ class Drive(Strict):
     omega: _parameter("omega") = Field(description="shaft angular velocity, rad/s")
 
 
-Coordinate = Literal["x", "y", "z", "psi", "theta", "phi"]
-
-
 def _state_map(unit_for: dict[str, str]):
     def convert(v):
         if v is None:

@@ -88,9 +88,6 @@ class Transcription:
             self._solver = (solver, nodes)
         return self._solver
 
-    def solver(self) -> ca.Function:
-        return self._functions()[0]
-
     def solve(self, params: Parameters, harmonic: HarmonicResponse) -> PeriodicOrbit:
         solver, nodes = self._functions()
         try:
