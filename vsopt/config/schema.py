@@ -11,9 +11,10 @@ import difflib
 import re
 from typing import Annotated, Literal, Optional
 
-from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, model_validator
+from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, create_model,
+                      model_validator)
 
-from ..model.parameters import COORDINATES, PARAMETER_INFO, PARAMETER_UNITS
+from ..model.parameters import COORDINATES, PARAMETER_INFO, PARAMETER_UNITS, PARAMETERS
 from .text import excerpt
 from .units import to_si
 
@@ -118,33 +119,18 @@ class ModelSettings(Strict):
     )
 
 
-class MachineParameters(Strict):
-    """Section 5 of the paper. SI units; strings with units accepted."""
+def _parameter_field(info) -> tuple:
+    """(annotation, Field) of one parameter in its config section, from the parameter table."""
+    if info.optional:
+        return Optional[_parameter(info.name)], Field(None, description=f"{info.desc}, {info.unit} (give r_c, or x5 and y5)")
+    return _parameter(info.name), Field(description=f"{info.desc}, {info.unit}")
 
-    M: _parameter("M") = Field(description="mass of the frame, kg")
-    Jx1: _parameter("Jx1") = Field(description="moment of inertia about x1, kg m^2")
-    Jy1: _parameter("Jy1") = Field(description="moment of inertia about y1, kg m^2")
-    Jz1: _parameter("Jz1") = Field(description="moment of inertia about z1, kg m^2")
-    kx: _parameter("kx") = Field(description="leaf-spring stiffness along x_sp, N/m")
-    ky: _parameter("ky") = Field(description="leaf-spring stiffness along y_sp, N/m")
-    kz: _parameter("kz") = Field(description="leaf-spring stiffness along z_sp, N/m")
-    bx: _parameter("bx") = Field(description="leaf-spring damping along x_sp, N s/m")
-    by: _parameter("by") = Field(description="leaf-spring damping along y_sp, N s/m")
-    bz: _parameter("bz") = Field(description="leaf-spring damping along z_sp, N s/m")
-    kx5: _parameter("kx5") = Field(description="coupling stiffness along x, N/m")
-    ky5: _parameter("ky5") = Field(description="coupling stiffness along y, N/m")
-    kz5: _parameter("kz5") = Field(description="coupling stiffness along z, N/m")
-    bx5: _parameter("bx5") = Field(description="coupling damping along x, N s/m")
-    by5: _parameter("by5") = Field(description="coupling damping along y, N s/m")
-    bz5: _parameter("bz5") = Field(description="coupling damping along z, N s/m")
-    y1: _parameter("y1") = Field(description="leaf-spring attachment half-spacing along y1, m")
-    z1: _parameter("z1") = Field(description="leaf-spring attachment half-spacing along z1, m")
-    r_c: Optional[_parameter("r_c")] = Field(None, description="coupling distance from O1 on the shaft line, m")
-    x5: Optional[_parameter("x5")] = Field(None, description="coupling point x, m (instead of r_c)")
-    y5: Optional[_parameter("y5")] = Field(None, description="coupling point y, m (instead of r_c)")
-    z5: _parameter("z5") = Field(description="coupling point z, m")
-    beta: _parameter("beta") = Field(description="inclination of the force from O1y1 towards O1x1, rad (0 to 90 deg)")
 
+def _section_fields(section: str) -> dict:
+    return {p.name: _parameter_field(p) for p in PARAMETERS if p.section == section}
+
+
+class _MachineRules(Strict):
     @model_validator(mode="after")
     def _coupling_point(self):
         direct = (self.x5 is not None, self.y5 is not None)
@@ -155,12 +141,12 @@ class MachineParameters(Strict):
         return self
 
 
-class Drive(Strict):
-    """The unbalanced shafts (eq. 14): F = m_d e omega^2."""
-
-    m_d: _parameter("m_d") = Field(description="unbalanced mass, kg")
-    e: _parameter("e") = Field(description="eccentricity, m")
-    omega: _parameter("omega") = Field(description="shaft angular velocity, rad/s")
+# The two sections' fields are the parameter table's (vsopt.model.parameters.PARAMETERS), in its order.
+MachineParameters = create_model(
+    "MachineParameters", __base__=_MachineRules, __module__=__name__, __doc__="Section 5 of the paper. SI units; "
+    "strings with units accepted.", **_section_fields("parameters"))
+Drive = create_model("Drive", __base__=Strict, __module__=__name__,
+                     __doc__="The unbalanced shafts (eq. 14): F = m_d e omega^2.", **_section_fields("drive"))
 
 
 def _state_map(unit_for: dict[str, str]):

@@ -3,13 +3,18 @@
 Every model Function takes the parameters as one symbolic column ``p`` in the
 order of :data:`PARAMETERS`, so that any of them can be a design variable or a
 sensitivity input without rebuilding the model. Inside vsopt everything is SI.
+
+:data:`PARAMETERS` is the one table of the parameters: the fields of
+:class:`Parameters` (and so :meth:`Parameters.vector`) and the config's
+``parameters:`` and ``drive:`` sections (:mod:`vsopt.config.schema`) are derived
+from it, so their names, order and units cannot disagree with the symbolic index.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
-from typing import Mapping
+from dataclasses import dataclass, make_dataclass
+from typing import Literal, Mapping
 
 import numpy as np
 
@@ -21,7 +26,9 @@ class ParameterInfo:
     ``low``/``high`` bound what vsopt accepts (closed; ``positive`` makes 0 itself
     refused): far beyond any vibration separator, but inside the range where the
     model's products of masses, stiffnesses and squared frequencies stay finite
-    (``kx: 1e308`` or ``M: 1e-308`` would overflow it).
+    (``kx: 1e308`` or ``M: 1e-308`` would overflow it). ``section`` is the config
+    section that holds the parameter; ``optional`` ones (the coupling position: r_c,
+    or x5 and y5) may be left out of it.
     """
 
     name: str
@@ -31,6 +38,8 @@ class ParameterInfo:
     positive: bool = False
     low: float = 0.0
     high: float = math.inf
+    section: Literal["parameters", "drive"] = "parameters"
+    optional: bool = False
 
     def problem(self, value: float) -> str | None:
         """Why ``value`` (SI) cannot be this parameter, or None.
@@ -86,16 +95,17 @@ PARAMETERS: tuple[ParameterInfo, ...] = (
     ParameterInfo("bz5", "N*s/m", "flexible-coupling damping along z", **_DAMPING),
     ParameterInfo("y1", "m", "leaf-spring attachment half-spacing along y1 (points at +-y1)", **_SPACING),
     ParameterInfo("z1", "m", "leaf-spring attachment half-spacing along z1 (points at +-z1)", **_SPACING),
-    ParameterInfo("r_c", "m", "distance of the coupling point from O1 along the shaft line", high=100.0),
-    ParameterInfo("x5", "m", "coupling point x offset (added to -r_c cos beta)", **_OFFSET),
-    ParameterInfo("y5", "m", "coupling point y offset (added to r_c sin beta)", **_OFFSET),
+    ParameterInfo("r_c", "m", "distance of the coupling point from O1 along the shaft line", high=100.0,
+                  optional=True),
+    ParameterInfo("x5", "m", "coupling point x offset (added to -r_c cos beta)", optional=True, **_OFFSET),
+    ParameterInfo("y5", "m", "coupling point y offset (added to r_c sin beta)", optional=True, **_OFFSET),
     ParameterInfo("z5", "m", "coupling point z coordinate", **_OFFSET),
     # The paper's range of the separator's position (section 2); the spring frame conventions are tested there.
     ParameterInfo("beta", "rad", "inclination of the excitation force from O1y1 towards O1x1", high=math.pi / 2),
-    ParameterInfo("m_d", "kg", "unbalanced mass of the shafts", high=1e4),
-    ParameterInfo("e", "m", "eccentricity of the unbalanced mass", high=10.0),
+    ParameterInfo("m_d", "kg", "unbalanced mass of the shafts", high=1e4, section="drive"),
+    ParameterInfo("e", "m", "eccentricity of the unbalanced mass", high=10.0, section="drive"),
     ParameterInfo("omega", "rad/s", "angular velocity of the shafts (excitation frequency)",
-                  positive=True, low=1e-2, high=1e4),
+                  positive=True, low=1e-2, high=1e4, section="drive"),
 )
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
@@ -111,43 +121,8 @@ COORDINATES: tuple[str, ...] = ("x", "y", "z", "psi", "theta", "phi")
 COORDINATE_UNITS: tuple[str, ...] = ("m", "m", "m", "rad", "rad", "rad")
 
 
-@dataclass(frozen=True)
-class Parameters:
-    """Numeric values of every model parameter, SI units (see :data:`PARAMETERS`).
-
-    Examples
-    --------
-    >>> p = Parameters.from_mapping({n: 1.0 for n in PARAMETER_NAMES})
-    >>> p.replace(beta=0.5).beta
-    0.5
-    """
-
-    M: float
-    Jx1: float
-    Jy1: float
-    Jz1: float
-    kx: float
-    ky: float
-    kz: float
-    bx: float
-    by: float
-    bz: float
-    kx5: float
-    ky5: float
-    kz5: float
-    bx5: float
-    by5: float
-    bz5: float
-    y1: float
-    z1: float
-    r_c: float
-    x5: float
-    y5: float
-    z5: float
-    beta: float
-    m_d: float
-    e: float
-    omega: float
+class ParameterValues:
+    """Methods of :class:`Parameters`, whose fields are the names of :data:`PARAMETERS`, in its order."""
 
     @classmethod
     def from_mapping(cls, values: Mapping[str, float]) -> "Parameters":
@@ -164,11 +139,11 @@ class Parameters:
         return cls(*map(float, v))
 
     def vector(self) -> np.ndarray:
-        """The parameters as the column the CasADi Functions take."""
-        return np.array([getattr(self, f.name) for f in fields(self)], dtype=float)
+        """The parameters as the column the CasADi Functions take (the order of :data:`PARAMETERS`)."""
+        return np.array([getattr(self, n) for n in PARAMETER_NAMES], dtype=float)
 
     def as_dict(self) -> dict[str, float]:
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return {n: getattr(self, n) for n in PARAMETER_NAMES}
 
     def replace(self, **changes: float) -> "Parameters":
         d = self.as_dict()
@@ -176,7 +151,7 @@ class Parameters:
             if k not in d:
                 raise KeyError(f"unknown parameter {k!r}")
             d[k] = float(v)
-        return Parameters(**d)
+        return type(self)(**d)
 
     @property
     def force_amplitude(self) -> float:
@@ -191,3 +166,17 @@ class Parameters:
             self.y5 + self.r_c * np.sin(self.beta),
             self.z5,
         )
+
+
+#: Numeric values of every model parameter, SI units: one float field per entry of :data:`PARAMETERS`,
+#: in its order, so that ``Parameters(*vector)`` and :meth:`~ParameterValues.vector` are inverses.
+Parameters = make_dataclass("Parameters", [(p.name, float) for p in PARAMETERS], bases=(ParameterValues,), frozen=True)
+Parameters.__module__ = __name__  # pickled by reference (the study's worker processes)
+Parameters.__doc__ = """Numeric values of every model parameter, SI units (fields: :data:`PARAMETER_NAMES`).
+
+Examples
+--------
+>>> p = Parameters.from_mapping({n: 1.0 for n in PARAMETER_NAMES})
+>>> p.replace(beta=0.5).beta
+0.5
+"""

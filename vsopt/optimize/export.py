@@ -5,8 +5,7 @@ from __future__ import annotations
 import yaml
 
 from ..config.loader import LoadedConfig, read_yaml, validate
-from ..config.schema import Drive
-from ..model.parameters import PARAMETER_UNITS, Parameters
+from ..model.parameters import PARAMETER_INFO, PARAMETER_UNITS, Parameters
 
 
 def optimized_data(loaded: LoadedConfig, design: dict[str, float], params: Parameters) -> dict:
@@ -22,7 +21,7 @@ def optimized_data(loaded: LoadedConfig, design: dict[str, float], params: Param
         machine["x5"], machine["y5"] = f"{x5!r} m", f"{y5!r} m"
         design = {k: v for k, v in design.items() if k not in ("x5", "y5", "r_c")}
     for name, value in design.items():
-        section = data["drive"] if name in Drive.model_fields else machine
+        section = data[PARAMETER_INFO[name].section] if PARAMETER_INFO[name].section == "drive" else machine
         section[name] = f"{float(value)!r} {PARAMETER_UNITS[name]}"
     return data
 
