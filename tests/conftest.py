@@ -86,3 +86,20 @@ def single_mass(params, zeta: float = 0.0):
     k = 4 * base.ky + base.ky5
     c = 2 * zeta * np.sqrt(k * base.M)
     return base.replace(by=c / 5, by5=c / 5), k, np.sqrt(k / base.M)
+
+
+def unit_problems(summary: dict) -> list[str]:
+    """Why ``summary`` (a summary.json's content) breaks the unit rule: a number without a unit in its ``units``
+    block, or a ``units`` entry for no number. Empty when every number has its unit."""
+    from vsopt.report.units import numeric_paths
+
+    skip = ("meta", "methods", "method_descriptions", "units")
+    own = {k: v for k, v in summary.items() if k not in skip and not (isinstance(v, dict) and "units" in v)}
+    keys = {".".join(p) for p, _, _ in numeric_paths(own)}
+    units = summary.get("units", {})
+    problems = [f"{k}: no unit" for k in sorted(keys) if units.get(k) is None]
+    problems += [f"{k}: a unit for no number" for k in sorted(set(units) - keys)]
+    for k, v in summary.items():  # the sub-summaries (an optimization's baseline and optimized) by the same rule
+        if isinstance(v, dict) and "units" in v:
+            problems += [f"{k}.{p}" for p in unit_problems(v)]
+    return problems

@@ -16,7 +16,7 @@ SUMMARY_KEYS = {
     "spectrum_peaks_hz", "steady_amplitude", "sieve", "meta", "methods", "warnings", "spectrum_drive_amplitude",
     "free_decay_modes", "dominant_coordinates",
 }
-SIEVE_KEYS = {"along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg"}
+SIEVE_KEYS = {"along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max"}
 FIGURES = ["free_time.png", "free_spectrum.png", "forced_time.png", "forced_spectrum.png", "sieve_trajectories.png",
            "mode_shapes.png", "frequency_response.png"]
 

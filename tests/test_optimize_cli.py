@@ -4,7 +4,7 @@ import json
 
 import numpy as np
 import pytest
-from conftest import OPTIMIZE, write_config
+from conftest import OPTIMIZE, unit_problems, write_config
 
 from vsopt.cli import main
 
@@ -28,6 +28,7 @@ def test_outputs(run_dir, summary):
         assert (run_dir / f).stat().st_size > 0, f
     assert ANALYSIS_KEYS <= set(summary["baseline"]) and set(summary["baseline"]) == set(summary["optimized"])
     assert {"design", "solver", "verification", "meta", "paths_difference"} <= set(summary)
+    assert unit_problems(summary) == []  # every number, the analyses' and the optimizer's, has its SI unit
     assert set(summary["solver"]) == {"harmonic", "periodic"}
     for name, d in summary["design"].items():
         assert d["lower"] <= d["value"] <= d["upper"], name

@@ -13,6 +13,7 @@ import casadi as ca
 import numpy as np
 import pytest
 
+from conftest import unit_problems
 from vsopt.analysis.material.bed import describing_function, loaded_machine, relative_velocity_harmonic
 from vsopt.analysis.material.deck import KV_ONE_PERIOD, Deck, PointMotion, classify, stick_margin, throw_index
 from vsopt.analysis.material.particle import simulate_particle
@@ -263,7 +264,9 @@ def test_run_writes_the_process_section(tmp_path):
     path = tmp_path / "small.yaml"
     path.write_text(yaml.safe_dump(data))
     out = write_analysis(run_analysis(load_config(path)), tmp_path / "out")
-    s = json.loads((out / "summary.json").read_text())["process"]
+    whole = json.loads((out / "summary.json").read_text())
+    assert unit_problems(whole) == []
+    s = whole["process"]
     for key in ("machine_factor", "throw_index", "regime", "transport_velocity", "per_point", "method"):
         assert key in s
     assert 1.1 < s["throw_index"]["min"] < s["throw_index"]["max"] < 1.4, "configs/throw.yaml: a light, uneven throw"

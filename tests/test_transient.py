@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 import pytest
 import yaml
-from conftest import BASELINE, ROOT, single_mass
+from conftest import BASELINE, ROOT, single_mass, unit_problems
 
 from vsopt.analysis.harmonic import build_harmonic_function, frequency_response, harmonic_response
 from vsopt.analysis.pipeline import steady_amplitudes
@@ -199,6 +199,7 @@ def test_rundown_config_summary(tmp_path):
 
     result = run_analysis(load_config(ROOT / "configs" / "rundown.yaml"))
     s = analysis_summary(result)
+    assert unit_problems(s) == []  # the transient, foundation and springs blocks too
     out = write_analysis(result, tmp_path / "rundown")
     report = (out / "report.md").read_text()
     for heading in ("## Forces on the foundation", "## Transient: the passage", "## Leaf springs"):

@@ -7,30 +7,19 @@ from __future__ import annotations
 
 import html
 
-from ..model.parameters import COORDINATE_UNITS, COORDINATES
+from .metrics import AGGREGATES, COORDINATE_DISPLAY, display_text
 
 __all__ = ["amplitude_text", "analysis_rows", "rows_html", "rows_text", "sieve_text"]
-
-#: SI -> display (mm, mrad), as the reports show coordinates.
-_DISPLAY = {c: (1e3, "m" + u) for c, u in zip(COORDINATES, COORDINATE_UNITS)}
 
 
 def amplitude_text(amplitude: dict, coordinates) -> str:
     """``y 1.3025 mm, psi 0.5287 mrad`` for the named coordinates."""
-    return ", ".join(f"{c} {amplitude[c] * _DISPLAY[c][0]:.5g} {_DISPLAY[c][1]}" for c in coordinates)
+    return ", ".join(f"{c} {COORDINATE_DISPLAY[c].text(amplitude[c], '.5g')}" for c in coordinates)
 
 
 def sieve_text(metrics: dict) -> str:
-    """The sieve aggregates (as :meth:`SieveMetrics.as_dict` or an optimizer's prediction) in one line."""
-    parts = []
-    if "along_mean" in metrics:
-        parts.append(f"along {metrics['along_mean'] * 1e3:.4f} mm")
-    names = (("along_spread", "spread"), ("transverse_ratio_max", "transverse ratio max"),
-             ("ellipticity_max", "ellipticity max"))
-    parts += [f"{label} {metrics[k]:.3g}" for k, label in names if k in metrics]
-    if "direction_error_max_deg" in metrics:
-        parts.append(f"direction error max {metrics['direction_error_max_deg']:.3g} deg")
-    return ", ".join(parts)
+    """The sieve aggregates (as :meth:`SieveMetrics.as_dict` or an optimizer's prediction, SI) in one line."""
+    return display_text(metrics, AGGREGATES)
 
 
 def analysis_rows(result) -> list[tuple[str, str]]:

@@ -24,9 +24,11 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..config.schema import SieveGrid, default
 from ..model.parameters import Parameters
 from ..model.separator import NQ, SeparatorModel
 from .harmonic import HarmonicResponse
+from .metrics import AGGREGATES, METRICS, PER_POINT, column
 from .simulate import TimeSeries
 from .spectrum import harmonic_fit
 from .tables import sieve_frame
@@ -39,7 +41,7 @@ _EPS = 1e-12
 #: from underflowing to zero (a NaN in IPOPT's Hessian) when a motion is exactly zero.
 _TINY = 1e-100
 
-def surface_points(params: Parameters, grid: tuple[int, int] | None = (5, 5), points=None) -> np.ndarray:
+def surface_points(params: Parameters, grid: tuple[int, int] | None = default(SieveGrid, "grid"), points=None) -> np.ndarray:
     """Body-frame points (n, 3) of the sifting surface.
 
     Default: an ny x nz grid over the rectangle spanned by the leaf-spring
@@ -128,10 +130,6 @@ def surface_metrics(per_point: dict) -> dict:
     }
 
 
-PER_POINT = ("along", "transverse_ratio", "ellipticity", "direction_error")
-AGGREGATES = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max")
-
-
 @functools.lru_cache(maxsize=16)
 def build_metrics_function(n_points: int) -> ca.Function:
     """``sieve_metrics(a, b, e)`` -> per-point rows and surface aggregates."""
@@ -185,14 +183,16 @@ class SieveMetrics:
     aggregates: dict
 
     def as_dict(self) -> dict:
-        g = self.aggregates
-        return {
-            "along_mean": g["along_mean"],
-            "along_spread": g["along_spread"],
-            "transverse_ratio_max": g["transverse_ratio_max"],
-            "ellipticity_max": g["ellipticity_max"],
-            "direction_error_max_deg": float(np.degrees(g["direction_error_max"])),
-        }
+        """The surface aggregates (:data:`~vsopt.analysis.metrics.AGGREGATES`), SI: the direction error in rad."""
+        return {k: float(self.aggregates[k]) for k in AGGREGATES}
+
+    def point_table(self) -> tuple[list[str], list[list[float]]]:
+        """Per-point rows for a CSV: position, first-harmonic coefficients a, b and the metrics, SI, with the
+        unit in every header (``along [m]``)."""
+        header = [column(f"{q}_{k}", "m") for q in ("point", "a", "b") for k in "xyz"]
+        header += [column(k, METRICS[k].unit) for k in PER_POINT]
+        data = np.column_stack([self.points, self.a, self.b, *(getattr(self, k) for k in PER_POINT)])
+        return header, data.tolist()
 
     def to_dataframe(self):
         """Per-point metrics as a pandas DataFrame (one row per point; needs pandas: vsopt[dataframe])."""

@@ -70,3 +70,33 @@ def resolved_text(loaded: LoadedConfig) -> str:
     header = (f"# {loaded.source}: valid (config hash {loaded.hash}).\n"
               "# The resolved config: SI values with their units, defaults filled in; vsopt reads it back unchanged.\n")
     return header + dump_yaml(resolved_data(loaded))
+
+
+def config_unit(path: tuple[str, ...]) -> str | None:
+    """The SI unit of the config field at ``path`` (``("optimize", "limits", "foundation_force")`` -> ``"N"``),
+    from the schema's ``x-unit``; None for a field without one or a path the schema does not have."""
+    schema = _schema()
+    defs = schema.get("$defs", {})
+    nodes = [schema]
+    for key in path:
+        found = []
+        for node in nodes:
+            node = _resolve(node, defs)
+            for alt in [node, *node.get("anyOf", ())]:
+                alt = _resolve(alt, defs)
+                props = alt.get("properties", {})
+                extra = alt.get("additionalProperties")
+                if key in props:
+                    found.append(props[key])
+                elif isinstance(extra, dict):
+                    found.append(extra)
+        if not found:
+            return None
+        nodes = found
+    for node in nodes:
+        node = _resolve(node, defs)
+        for alt in [node, *node.get("anyOf", ())]:
+            unit = _resolve(alt, defs).get("x-unit")
+            if unit is not None:
+                return unit
+    return None

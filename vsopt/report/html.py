@@ -13,6 +13,7 @@ from pathlib import Path
 import jinja2
 import numpy as np
 
+from ..analysis.metrics import METRICS
 from ..analysis.pipeline import METHODS, AnalysisResult
 from ..model.parameters import COORDINATES
 from ..model.separator import SeparatorModel
@@ -108,7 +109,7 @@ def scene_data(scene: Scene, result: AnalysisResult) -> dict:
             entry["facts"] = (
                 f"along amplitude {g['along_mean'] * SCALE:.4f} mm (mean), spread {g['along_spread']:.4f}, "
                 f"transverse ratio <= {g['transverse_ratio_max']:.4f}, ellipticity <= "
-                f"{g['ellipticity_max']:.4f}, direction error <= {g['direction_error_max_deg']:.2f} deg"
+                f"{g['ellipticity_max']:.4f}, direction error <= {METRICS['direction_error_max'].text(g['direction_error_max'], '.2f')}"
             )
         motions.append(entry)
     return {

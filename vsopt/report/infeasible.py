@@ -16,13 +16,14 @@ from ..optimize.limits import METHOD, missed
 from ..optimize.run import OptimizationResult
 from .output import Owner, atomic_directory, write_json
 from .summary import analysis_summary, meta
+from .units import units_block
 
 
 def infeasible_summary(r: OptimizationResult) -> dict:
     opt = r.loaded.config.optimize
     sol = r.final
     statuses = Counter(a.status for a in sol.attempts)
-    return {
+    out = {
         "name": r.loaded.name,
         "status": "infeasible",
         "message": (f"no design within the bounds meets every limit: all {len(sol.attempts)} starts "
@@ -41,8 +42,10 @@ def infeasible_summary(r: OptimizationResult) -> dict:
         "solver": {name: s.solver_summary() for name, s in r.solutions.items()},
         "baseline": analysis_summary(r.baseline) if r.baseline is not None else None,
         "time_s": r.seconds,
-        "meta": meta(r.loaded.hash, r.loaded.source),
     }
+    out["units"] = units_block(out)
+    out["meta"] = meta(r.loaded.hash, r.loaded.source)
+    return out
 
 
 def _value(m: dict) -> str:

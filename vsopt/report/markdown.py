@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..analysis.metrics import AGGREGATES, METRICS
 from ..analysis.pipeline import DOMINANT_MOTION, METHODS, motion_at_springs
 from ..model.parameters import COORDINATES, Parameters
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
@@ -162,11 +163,8 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "",
         "| metric | value |",
         "|---|---|",
-        f"| mean amplitude along the excitation | {g['along_mean'] * 1e3:.4f} mm |",
-        f"| spread of the along amplitude (max-min)/mean | {g['along_spread']:.4f} |",
-        f"| largest transverse / along ratio | {g['transverse_ratio_max']:.4f} |",
-        f"| largest ellipticity (minor/major) | {g['ellipticity_max']:.4f} |",
-        f"| largest direction error | {g['direction_error_max_deg']:.3f} deg |",
+        *(f"| {METRICS[k].label} | {METRICS[k].text(g[k], '.3f' if k == 'direction_error_max' else '.4f')} |"
+          for k in AGGREGATES),
         "",
         "Paper: *the trajectory of the sifting surface is steady and rectilinear*. Here the largest ellipticity is "
         f"{g['ellipticity_max']:.3g}: "
@@ -174,7 +172,7 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
            else "above 0.1, so the paths are visibly elliptic, not rectilinear. ")
         + "The frame's rotations (a translation moves every point alike) make the along amplitude vary by "
         f"{100 * g['along_spread']:.3g} % across the surface and turn the paths by up to "
-        f"{g['direction_error_max_deg']:.3g} deg from the excitation direction.",
+        f"{METRICS['direction_error_max'].text(g['direction_error_max'], '.3g')} from the excitation direction.",
         "",
         "## Frequency response",
         "",

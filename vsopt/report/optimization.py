@@ -10,12 +10,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..analysis.metrics import AGGREGATES, METRICS
 from ..model.parameters import PARAMETER_UNITS
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
 from .figures import save_figure, sieve_trajectories
 from .markdown import image
 from .output import Owner, atomic_directory, write_json
 from .summary import analysis_summary, meta
+from .units import units_block
 
 
 def design_block(r: OptimizationResult) -> dict:
@@ -50,6 +52,7 @@ def optimization_summary(r: OptimizationResult) -> dict:
     if len(r.solutions) == 2:
         a, b = r.solutions.values()
         out["paths_difference"] = paths_difference(a, b)
+    out["units"] = units_block(out)
     out["meta"] = meta(r.loaded.hash, r.loaded.source)
     return out
 
@@ -114,14 +117,10 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         "| quantity | baseline | optimized |",
         "|---|---|---|",
     ]
-    for key, label, scale, fmt in (
-        ("along_mean", "mean along amplitude [mm]", 1e3, ".4f"),
-        ("along_spread", "along spread (max-min)/mean", 1, ".4f"),
-        ("transverse_ratio_max", "largest transverse ratio", 1, ".4f"),
-        ("ellipticity_max", "largest ellipticity", 1, ".4f"),
-        ("direction_error_max_deg", "largest direction error [deg]", 1, ".3f"),
-    ):
-        lines.append(f"| {label} | {b['sieve'][key] * scale:{fmt}} | {o['sieve'][key] * scale:{fmt}} |")
+    for key in AGGREGATES:
+        m = METRICS[key]
+        fmt = ".3f" if key == "direction_error_max" else ".4f"
+        lines.append(f"| {m.heading} | {m.display(b['sieve'][key]):{fmt}} | {m.display(o['sieve'][key]):{fmt}} |")
     lines.append(
         f"| nearest natural frequency to the drive | {b['resonance_margin']['nearest_mode_hz']:.3f} Hz "
         f"({100 * b['resonance_margin']['relative']:.1f} %) | {o['resonance_margin']['nearest_mode_hz']:.3f} Hz "

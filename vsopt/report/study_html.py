@@ -11,18 +11,14 @@ import time
 
 import numpy as np
 
+from ..analysis.metrics import METRICS
 from .html import compact, environment, plotly_js
 from .plots import COLORS, grid
 
-#: Metrics plotted against a swept parameter: (column, title with unit, display factor).
-SWEPT = (
-    ("along_mean", "mean along amplitude [mm]", 1e3),
-    ("along_spread", "along spread (max - min) / mean", 1.0),
-    ("transverse_ratio_max", "largest transverse ratio", 1.0),
-    ("ellipticity_max", "largest ellipticity", 1.0),
-    ("direction_error_max_deg", "largest direction error [deg]", 1.0),
-    ("nearest_mode_relative", "nearest mode from the drive [%]", 100.0),
-)
+#: Metrics plotted against a swept parameter: (column, title with unit, display factor), from the metric table.
+SWEPT = tuple((k, METRICS[k].heading, METRICS[k].scale) for k in (
+    "along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max",
+    "nearest_mode_relative"))
 
 
 def cell(v) -> str:

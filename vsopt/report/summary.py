@@ -21,6 +21,7 @@ from ..analysis.foundation import foundation_summary
 from ..analysis.pipeline import METHODS, AnalysisResult
 from ..model.parameters import PARAMETER_UNITS
 from ..reference import reference_applies
+from .units import units_block
 
 #: A method label: one key of METHODS, or {field: key} for a block whose fields come from several.
 Method = Optional[str | dict[str, str]]
@@ -154,7 +155,8 @@ SECTIONS: tuple[Section, ...] = (_inputs, _modal, _steady, _spectra, _machine_li
 
 
 def analysis_summary(r: AnalysisResult) -> dict:
-    """Every number the report shows, SI units (m, rad, Hz, s), each labelled with its method in ``methods``."""
+    """Every number the report shows, SI units (m, rad, Hz, s), each labelled with its method in ``methods``
+    and its unit in ``units`` (dotted path -> SI unit)."""
     out: dict = {}
     methods: dict[str, str | dict[str, str]] = {}
     for section in SECTIONS:
@@ -162,6 +164,7 @@ def analysis_summary(r: AnalysisResult) -> dict:
             out[key] = value
             if method is not None:
                 methods[key] = method
+    out["units"] = units_block(out)
     out["methods"] = methods
     used = {m for v in methods.values() for m in (v.values() if isinstance(v, dict) else [v])}
     out["method_descriptions"] = {m: METHODS[m] for m in sorted(used)}

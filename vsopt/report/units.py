@@ -1,11 +1,136 @@
-"""Display units of the reports: coordinates in mm and mrad (SI inside)."""
+"""Units of the reports: coordinates displayed in mm and mrad (SI inside), from the metric table; and the
+SI unit of every number a summary.json holds (its ``units`` block)."""
 
-from ..model.parameters import COORDINATE_UNITS, COORDINATES
+import numpy as np
+
+from ..analysis.metrics import COORDINATE_DISPLAY, METRICS
+from ..config.schema import FrequencyResponse, default
+from ..model.parameters import COORDINATE_UNITS, COORDINATES, PARAMETER_UNITS
 
 #: SI (m, rad) -> display (mm, mrad).
-SCALE = 1e3
+SCALE = COORDINATE_DISPLAY["y"].scale
 
 #: Display unit of each coordinate.
-DISPLAY_UNIT = {c: "m" + u for c, u in zip(COORDINATES, COORDINATE_UNITS)}
+DISPLAY_UNIT = {c: m.display_unit for c, m in COORDINATE_DISPLAY.items()}
 
 SYMBOL = {"x": "x", "y": "y", "z": "z", "psi": "ψ", "theta": "θ", "phi": "φ"}
+
+#: The highest frequency a spectrum figure shows unless told: the config's default frequency_response.f_max, Hz.
+SPECTRUM_F_MAX = default(FrequencyResponse, "f_max")
+
+
+# -- the unit of every number in a summary.json -------------------------------------------------
+
+#: Units written in a key's name: ``force_amplitude_N``, ``frequency_hz``, ``speed_rad_s`` (longest first).
+SUFFIX_UNITS = (
+    ("_rad_s", "rad/s"), ("_rad_s2", "rad/s^2"), ("_m_s2", "m/s^2"), ("_m_s", "m/s"), ("_N_m", "N/m"), ("_Nm", "N*m"),
+    ("_hz", "Hz"), ("_Hz", "Hz"), ("_N", "N"), ("_Pa", "Pa"), ("_m", "m"), ("_s", "s"), ("_deg", "deg"),
+    ("_rad", "rad"), ("_kg", "kg"), ("_J", "J"), ("_W", "W"),
+)
+
+#: Words in a key that make it a ratio (unit 1): relative differences, shares, ratios, counts of nothing.
+RATIO_WORDS = ("rel_diff", "_rel", "relative", "ratio", "share", "transmissibility", "safety", "fraction",
+               "spread", "ellipticity", "coefficient")
+
+#: Keys whose unit their name does not say (SI); counts and mode numbers are "1".
+NAMED_UNITS = {
+    "direction": "1",  # a unit vector
+    "isolation_target": "1",
+    "force_amplitude": "N",
+    # what the material does (vsopt.analysis.material)
+    "stroke": "m", "point": "m", "transport_velocity": "m/s", "transport_speed": "m/s", "lift_off_phase": "rad",
+    "machine_factor": "1", "throw_index": "1", "bed_mass": "kg", "gravity": "m/s^2", "friction": "1",
+    "restitution": "1", "regime_counts": "1", "bed_force_method": "1", "points": "1",
+    # the transient's time near each natural frequency
+    "mode": "1", "band": "1",
+}
+
+#: Mass-normalized mode shapes (v^T M v = 1): translations in kg^-1/2, rotations in kg^-1/2 m^-1.
+SHAPE_UNITS = {c: ("kg^-1/2" if u == "m" else "kg^-1/2*m^-1") for c, u in zip(COORDINATES, COORDINATE_UNITS)}
+
+
+def _from_name(key: str) -> str | None:
+    if key in NAMED_UNITS:
+        return NAMED_UNITS[key]
+    if key in METRICS:
+        return METRICS[key].unit
+    for suffix, unit in SUFFIX_UNITS:
+        if key.endswith(suffix) and len(key) > len(suffix):
+            return unit
+    if any(w in key for w in RATIO_WORDS):
+        return "1"
+    return None
+
+
+def unit_of(path: tuple[str, ...]) -> str | None:
+    """The SI unit of the number at ``path`` (keys from the summary's top; list positions left out), or None.
+
+    The key's own name decides (a metric, a parameter, a unit suffix, a ratio word); a coordinate key
+    (``y``, ``psi``) takes its parent's unit (``force_amplitude_N.y`` is N) or else the coordinate's own;
+    otherwise the nearest parent whose name has a unit (``spectrum_peaks_hz.free`` is Hz).
+    """
+    *parents, key = path
+    parent = parents[-1] if parents else ""
+    if parent in ("parameters", "coupling_point") or "parameters" in parents[-1:] and key in PARAMETER_UNITS:
+        return PARAMETER_UNITS.get(key, "m" if parent == "coupling_point" else None)
+    if key in COORDINATES:
+        if parent == "shape":
+            return SHAPE_UNITS[key]
+        inherited = next((u for u in map(_from_name, reversed(parents)) if u is not None), None)
+        return inherited or dict(zip(COORDINATES, COORDINATE_UNITS))[key]
+    own = _from_name(key)
+    if own is not None:
+        return own
+    return next((u for u in map(_from_name, reversed(parents)) if u is not None), None)
+
+
+def numeric_paths(data, path: tuple[str, ...] = (), unit: str | None = None):
+    """Every (path, value, stated unit) of a number (not a bool) in nested dicts and lists; list positions left
+    out. A dict with a ``unit`` string states the unit of its numbers (``{"value": 61.9, "unit": "N"}``)."""
+    if isinstance(data, dict):
+        stated = data.get("unit") if isinstance(data.get("unit"), str) else None
+        for k, v in data.items():
+            yield from numeric_paths(v, (*path, str(k)), stated)
+    elif isinstance(data, (list, tuple)):
+        for v in data:
+            yield from numeric_paths(v, path, unit)
+    elif isinstance(data, np.ndarray):
+        yield from numeric_paths(data.ravel()[:1].tolist(), path, unit)
+    elif isinstance(data, (int, float, np.integer, np.floating)) and not isinstance(data, (bool, np.bool_)):
+        yield path, data, unit
+
+
+#: Summary blocks that hold config sections (their units are the config schema's): block path -> config path.
+CONFIG_BLOCKS = {("formulation",): ("optimize",), ("process", "settings"): ("process",),
+                 ("springs", "geometry"): ("springs",)}
+
+
+def _config_block(path: tuple[str, ...]) -> tuple[str, ...] | None:
+    return next((b for b in CONFIG_BLOCKS if path[: len(b)] == b), None)
+
+
+def _config_unit(path: tuple[str, ...]) -> str | None:
+    from ..config.describe import config_unit  # the schema is built on first use
+
+    block = _config_block(path)
+    rest = path[len(block):]
+    unit = config_unit((*CONFIG_BLOCKS[block], *rest))
+    if unit is None and rest and rest[-1] in COORDINATES:
+        return dict(zip(COORDINATES, COORDINATE_UNITS))[rest[-1]]
+    return unit or "1"  # a config number without a unit is a count or a ratio
+
+
+def units_block(summary: dict, skip: tuple[str, ...] = ("meta", "methods", "method_descriptions", "units")) -> dict:
+    """``{dotted path: unit}`` for every number of ``summary`` (SI units; list positions left out).
+
+    A number whose unit no rule gives is listed with unit ``None`` (a test keeps that list empty). A block that
+    is a summary itself (it has its own ``units``: an optimization's baseline and optimized analyses) is left out.
+    """
+    out = {}
+    own = {k: v for k, v in summary.items() if k not in skip and not (isinstance(v, dict) and "units" in v)}
+    for path, _, stated in numeric_paths(own):
+        key = ".".join(path)
+        if key not in out:
+            out[key] = stated if stated is not None else (
+                _config_unit(path) if _config_block(path) else unit_of(path))
+    return out

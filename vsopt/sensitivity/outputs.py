@@ -13,6 +13,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..analysis.metrics import METRICS
 from ..analysis.sieve import excitation_direction, harmonic_sieve, point_metrics, surface_metrics
 from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX
 from ..model.separator import NQ, SeparatorModel
@@ -20,8 +21,8 @@ from ..optimize.problem import objective as objective_expression
 
 STEADY = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max")
 FREQUENCIES = tuple(f"f{i + 1}" for i in range(NQ))
-UNITS = {"along_mean": "m", "along_spread": "1", "transverse_ratio_max": "1", "ellipticity_max": "1", "objective": "1",
-         **{f: "Hz" for f in FREQUENCIES}}
+#: SI unit of each output, from the metric table (the frequencies in Hz).
+UNITS = {**{k: METRICS[k].unit for k in (*STEADY, "objective")}, **{f: "Hz" for f in FREQUENCIES}}
 
 
 class OutputModel:

@@ -11,15 +11,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..analysis.metrics import METRICS
 from ..report.figures import save_figure
 from ..report.output import Owner, atomic_directory, to_jsonable, write_atomic, write_json
 from ..report.summary import meta
 from .run import SensitivityResult
 
 KEY = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread")
-LABEL = {"along_mean": "mean along amplitude", "transverse_ratio_max": "largest transverse ratio",
-         "ellipticity_max": "largest ellipticity", "along_spread": "along spread", "objective": "objective",
-         **{f"f{i}": f"natural frequency {i}" for i in range(1, 7)}}
+#: Words for each output: the metric table's labels, and the natural frequencies by number.
+LABEL = {**{k: METRICS[k].label for k in (*KEY, "objective")}, **{f"f{i}": f"natural frequency {i}" for i in range(1, 7)}}
 
 
 def key_outputs(r: SensitivityResult) -> list[str]:

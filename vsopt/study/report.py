@@ -13,13 +13,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ..analysis.metrics import METRICS, column
 from ..model.parameters import PARAMETER_UNITS
 from ..report.figures import save_figure
 from ..report.output import to_jsonable, write_atomic
 from .runner import StudyRun
 
-METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
-           "nearest_mode_relative", "objective", "verified")
+#: The metric columns of cases.csv (named, unit and label from :data:`vsopt.analysis.metrics.METRICS`).
+CASE_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max",
+                "nearest_mode_relative", "objective", "verified")
 
 
 def _display(key: str, value):
@@ -34,7 +36,7 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
     cases = {c.id: c for c in run.study.cases}
     keys = sorted({k for c in run.study.cases for k in c.overrides})
     design = sorted({n for r in run.rows if r["result"] for n in r["result"].get("design", {})})
-    header = ["id", "status", "overrides", *keys, *METRICS, *[f"f{i + 1}_hz" for i in range(6)],
+    header = ["id", "status", "overrides", *keys, *CASE_METRICS, *[f"f{i + 1}_hz" for i in range(6)],
               *[f"design.{n}" for n in design], "seconds", "session", "missed", "error"]
     rows = []
     for r in run.rows:
@@ -43,13 +45,32 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
         row = {"id": r["id"], "status": r["status"], "overrides": json.dumps(r["overrides"], sort_keys=True),
                "seconds": r["seconds"], "session": r["session"], "error": (r["error"] or "").splitlines()[0] if r["error"] else ""}
         row.update({k: cases[r["id"]].values.get(k) for k in keys})
-        row.update({k: m.get(k) for k in METRICS})
+        row.update({k: m.get(k) for k in CASE_METRICS})
         row.update({f"f{i + 1}_hz": f for i, f in enumerate(m.get("natural_frequencies_hz", []))})
         row.update({f"design.{n}": v for n, v in res.get("design", {}).items()})
         # an infeasible case: the limits its closest design misses, relative excess
         row["missed"] = "; ".join(f"{k} {v:.4g}" for k, v in res.get("missed", {}).items())
         rows.append(row)
     return header, rows
+
+
+def column_unit(key: str) -> str | None:
+    """The SI unit of a case-table column, or None for text and flags (id, status, verified ...)."""
+    name = key.rsplit(".", 1)[-1]
+    if key in METRICS:
+        return METRICS[key].unit
+    if key.startswith(("parameters.", "drive.", "design.")) or name in PARAMETER_UNITS:
+        return PARAMETER_UNITS.get(name)
+    if key.endswith("_hz"):
+        return "Hz"
+    if key == "seconds":
+        return "s"
+    return METRICS[name].unit if name in METRICS else None
+
+
+def csv_header(header: list[str]) -> list[str]:
+    """cases.csv's header: every numeric column with its unit, ``along_mean [m]``; text columns bare."""
+    return [k if column_unit(k) is None else column(k, column_unit(k)) for k in header]
 
 
 def study_summary(run: StudyRun) -> dict:
@@ -73,10 +94,12 @@ def study_summary(run: StudyRun) -> dict:
         "statistics": metric_statistics(run),
         "cases": [{"id": r["id"], "overrides": r["overrides"], "status": r["status"], "error": r["error"],
                    "attempts": r["attempts"], "session": r["session"], **(r["result"] or {})} for r in rows],
+        "units": {k: METRICS[k].unit for k in STAT_METRICS} | {"wall_s": "s", "worker_s": "s", "build_s": "s",
+                                                               "cases_per_s": "1/s", "build_share": "1"},
     }
 
 
-STAT_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
+STAT_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max",
                 "nearest_mode_relative")
 
 
@@ -126,16 +149,16 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
                     label="infeasible case")
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    axes[0, 0].plot(x, series(lambda r: r["metrics"]["along_mean"] * 1e3), "o-")
-    axes[0, 0].set_ylabel("mean along amplitude [mm]")
+    def shown(k):
+        return series(lambda r: METRICS[k].display(r["metrics"][k]))
+
+    for ax, k in ((axes[0, 0], "along_mean"), (axes[1, 0], "nearest_mode_relative"), (axes[1, 1], "direction_error_max")):
+        ax.plot(x, shown(k), "o-")
+        ax.set_ylabel(METRICS[k].heading)
     for k, mk, label in (("transverse_ratio_max", "o-", "transverse ratio"), ("ellipticity_max", "s-", "ellipticity"),
                          ("along_spread", "^-", "along spread")):
-        axes[0, 1].plot(x, series(lambda r, k=k: r["metrics"][k]), mk, label=label)
+        axes[0, 1].plot(x, shown(k), mk, label=label)
     axes[0, 1].set_ylabel("largest over the surface")
-    axes[1, 0].plot(x, series(lambda r: r["metrics"]["nearest_mode_relative"] * 100), "o-")
-    axes[1, 0].set_ylabel("nearest mode from the drive [%]")
-    axes[1, 1].plot(x, series(lambda r: r["metrics"]["direction_error_max_deg"]), "o-")
-    axes[1, 1].set_ylabel("largest direction error [deg]")
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
         mark_failed(ax)
@@ -169,11 +192,11 @@ def plot_histograms(run: StudyRun, folder: Path) -> list[str]:
     if not ok:
         return []
     nominal = next((r for c, r in ok if not c.overrides), None)
-    keys = [("along_mean", 1e3, "mean along amplitude [mm]"), ("transverse_ratio_max", 1, "largest transverse ratio"),
-            ("ellipticity_max", 1, "largest ellipticity"), ("along_spread", 1, "along spread"),
-            ("nearest_mode_relative", 100, "nearest mode from the drive [%]"), ("direction_error_max_deg", 1, "direction error [deg]")]
+    keys = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread", "nearest_mode_relative",
+            "direction_error_max")
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
-    for ax, (k, s, label) in zip(axes.ravel(), keys):
+    for ax, k in zip(axes.ravel(), keys):
+        s, label = METRICS[k].scale, METRICS[k].heading
         vals = [r["metrics"][k] * s for c, r in ok if c.overrides]
         ax.hist(vals, bins=min(30, max(5, len(vals) // 4)), color="C0", alpha=0.8)
         if nominal is not None:
@@ -207,7 +230,8 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
     if st:
         lines += ["| metric (ok cases) | mean | std | min | 5 % | 95 % | max |", "|---|---|---|---|---|---|---|"]
         for k, v in st.items():
-            lines.append(f"| {k} | " + " | ".join(f"{v[q]:.5g}" for q in ("mean", "std", "min", "p05", "p95", "max")) + " |")
+            lines.append(f"| {METRICS[k].heading} | "
+                         + " | ".join(f"{METRICS[k].display(v[q]):.5g}" for q in ("mean", "std", "min", "p05", "p95", "max")) + " |")
         lines.append("")
     header, rows = case_table(run)
     keys = [k for k in header if k.startswith(("parameters.", "drive.", "optimize."))]
@@ -246,7 +270,7 @@ def write_study(run: StudyRun) -> None:
     header, rows = case_table(run)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=header, extrasaction="ignore")
-    w.writeheader()
+    w.writerow(dict(zip(header, csv_header(header))))
     w.writerows(rows)
     write_atomic(folder / "cases.csv", buf.getvalue().encode())
     write_atomic(folder / "summary.json", (json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n").encode())
