@@ -8,6 +8,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..config.schema import Simulation, default
 from ..errors import SimulationError
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
@@ -18,15 +19,15 @@ PLUGINS = ("cvodes", "idas", "rk", "collocation")
 
 @dataclass(frozen=True)
 class IntegratorSettings:
-    """Numerical settings of a simulation (SI)."""
+    """Numerical settings of a simulation (SI); the defaults are the config's ``simulation:`` section's."""
 
-    plugin: str = "cvodes"
-    abstol: float = 1e-10
-    reltol: float = 1e-8
-    max_num_steps: int = 100000
+    plugin: str = default(Simulation, "integrator")
+    abstol: float = default(Simulation, "abstol")
+    reltol: float = default(Simulation, "reltol")
+    max_num_steps: int = default(Simulation, "max_num_steps")
     steps_per_sample: int = 4  # fixed-step plugins (rk, collocation) only
-    max_angle: float = 0.5  # rad; beyond this the orbit is reported as diverged
-    multistep: str = "adams"  # cvodes: Adams suits this lightly damped, non-stiff oscillator; "bdf" for stiff cases
+    max_angle: float = default(Simulation, "max_angle")  # rad; beyond this the orbit is reported as diverged
+    multistep: str = default(Simulation, "multistep")  # cvodes: Adams suits this lightly damped, non-stiff oscillator
 
     def options(self) -> dict:
         if self.plugin not in PLUGINS:

@@ -97,6 +97,12 @@ AngularVelocity = _quantity("rad/s", positive=True)
 Inertia = _quantity("kg*m^2", positive=True)
 
 
+def default(model: type[BaseModel], field: str):
+    """The schema's default of ``model.field``: the one place a default is typed (code outside the config
+    that needs the same default reads it here)."""
+    return model.model_fields[field].get_default(call_default_factory=True)
+
+
 class Strict(BaseModel):
     """Base: frozen, unknown keys rejected, no NaN/inf."""
 
@@ -407,13 +413,22 @@ class Limits(Strict):
         return self
 
 
+#: Intervals of each periodic transcription when ``optimize.periodic.intervals`` is not given.
+DEFAULT_INTERVALS = {"collocation": 24, "shooting": 20}
+
+
 class Periodic(Strict):
     """Transcription of the periodic orbit used by the periodic path."""
 
     transcription: Literal["collocation", "shooting"] = "collocation"
-    intervals: Optional[Annotated[int, Field(ge=4, le=400)]] = Field(None, description="default 24 (collocation), 20 (shooting)")
+    intervals: Optional[Annotated[int, Field(ge=4, le=400)]] = Field(
+        None, description=", ".join(f"default {n} ({t})" for t, n in DEFAULT_INTERVALS.items()))
     degree: Annotated[int, Field(ge=1, le=9)] = 3
     scheme: Literal["radau", "legendre"] = Field("legendre", description="Legendre (Gauss) points: order 2 degree")
+
+    def interval_count(self) -> int:
+        """The intervals given, or the transcription's default (:data:`DEFAULT_INTERVALS`)."""
+        return self.intervals or DEFAULT_INTERVALS[self.transcription]
 
 
 class Solver(Strict):

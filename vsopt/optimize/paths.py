@@ -68,8 +68,8 @@ class HarmonicPath:
 def make_transcription(model: SeparatorModel, settings) -> Transcription:
     """The transcription named by an ``optimize.periodic`` section."""
     if settings.transcription == "shooting":
-        return MultipleShooting(model, intervals=settings.intervals or 20)
-    return Collocation(model, intervals=settings.intervals or 24, degree=settings.degree, scheme=settings.scheme)
+        return MultipleShooting(model, intervals=settings.interval_count())
+    return Collocation(model, intervals=settings.interval_count(), degree=settings.degree, scheme=settings.scheme)
 
 
 class PeriodicPath:

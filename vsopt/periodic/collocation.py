@@ -5,6 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..config.schema import DEFAULT_INTERVALS, Periodic, default
 from ..model.separator import NX
 from .base import Transcription, scaled_ode
 
@@ -30,7 +31,8 @@ class Collocation(Transcription):
 
     name = "collocation"
 
-    def __init__(self, model, intervals: int = 40, degree: int = 3, scheme: str = "radau"):
+    def __init__(self, model, intervals: int = DEFAULT_INTERVALS["collocation"], degree: int = default(Periodic, "degree"),
+                 scheme: str = default(Periodic, "scheme")):
         super().__init__(model)
         if scheme not in ("radau", "legendre"):
             raise ValueError(f"unknown collocation scheme {scheme!r}; expected 'radau' or 'legendre'")

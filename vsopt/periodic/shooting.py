@@ -5,6 +5,7 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 
+from ..config.schema import DEFAULT_INTERVALS
 from ..model.separator import NX
 from .base import Transcription, scaled_ode
 
@@ -14,7 +15,7 @@ class MultipleShooting(Transcription):
 
     name = "shooting"
 
-    def __init__(self, model, intervals: int = 20, plugin: str = "cvodes", abstol: float = 1e-12, reltol: float = 1e-10):
+    def __init__(self, model, intervals: int = DEFAULT_INTERVALS["shooting"], plugin: str = "cvodes", abstol: float = 1e-12, reltol: float = 1e-10):
         super().__init__(model)
         self.N = intervals
         x = ca.SX.sym("x", NX)

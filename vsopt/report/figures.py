@@ -16,7 +16,7 @@ from ..analysis.simulate import TimeSeries
 from ..model.parameters import COORDINATES
 from .output import write_atomic
 from .plots import moving_coordinates
-from .units import DISPLAY_UNIT, SCALE, SYMBOL
+from .units import DISPLAY_UNIT, SCALE, SPECTRUM_F_MAX, SYMBOL
 
 LABELS = {c: f"{SYMBOL[c]} [{DISPLAY_UNIT[c]}]" for c in COORDINATES}
 
@@ -71,7 +71,7 @@ def spaced(peaks, width: float) -> list:
     return kept
 
 
-def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = 80.0) -> str:
+def spectra(spec: Spectrum, natural_hz, title: str, path: Path, f_max: float = SPECTRUM_F_MAX) -> str:
     """Six spectra; the title says which record, window and resolution they come from."""
     keep = spec.frequency_hz <= f_max
 

@@ -12,7 +12,7 @@ import numpy as np
 from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum
 from ..analysis.simulate import TimeSeries
 from ..model.parameters import COORDINATES
-from .units import DISPLAY_UNIT, SCALE, SYMBOL
+from .units import DISPLAY_UNIT, SCALE, SPECTRUM_F_MAX, SYMBOL
 
 #: Samples kept per curve of a time history on the page (the files keep every sample).
 PAGE_SAMPLES = 2000
@@ -170,7 +170,7 @@ def time_history(ts: TimeSeries, title: str) -> dict:
     return {"data": data, "layout": six_panel_layout(title, "time [s]")}
 
 
-def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float = 80.0, drive: bool = True) -> dict:
+def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float = SPECTRUM_F_MAX, drive: bool = True) -> dict:
     """Six amplitude spectra, the natural frequencies (dashed) and, where it acts, the drive marked (hover names)."""
     keep = spec.frequency_hz <= f_max
     f = spec.frequency_hz[keep]
