@@ -422,7 +422,7 @@ class Periodic(Strict):
 
     transcription: Literal["collocation", "shooting"] = "collocation"
     intervals: Optional[Annotated[int, Field(ge=4, le=400)]] = Field(
-        None, description=", ".join(f"default {n} ({t})" for t, n in DEFAULT_INTERVALS.items()))
+        None, description="default " + ", ".join(f"{n} ({t})" for t, n in DEFAULT_INTERVALS.items()))
     degree: Annotated[int, Field(ge=1, le=9)] = 3
     scheme: Literal["radau", "legendre"] = Field("legendre", description="Legendre (Gauss) points: order 2 degree")
 
