@@ -1,54 +1,11 @@
-"""Reports: summary JSON, figures, Markdown, and the atomic results folder."""
+"""Reports: summary JSON, figures, Markdown, and the atomic results folder.
 
-from __future__ import annotations
+:func:`write_analysis` (:mod:`vsopt.report.analysis`) writes an analysis run's folder; the optimizer's,
+the study's and the sensitivity's writers have their own modules, the shared writing utilities theirs
+(:mod:`vsopt.report.output`: the results folder; :mod:`vsopt.report.writing`: JSON and CSV files).
+"""
 
-from pathlib import Path
-
-import numpy as np
-
-from ..analysis.pipeline import AnalysisResult
-from .figures import analysis_figures
-from .markdown import analysis_report
-from .output import Owner, atomic_directory, write_json
-from .process_figures import process_figures
+from .analysis import FIGURE_KINDS, write_analysis
 from .summary import analysis_summary
-
-#: What a run can draw: static PNG figures and the interactive report.html.
-FIGURE_KINDS = ("png", "html")
-
-
-def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = False,
-                   figures: tuple[str, ...] = FIGURE_KINDS, model=None) -> Path:
-    """Write summary.json, timeseries.npz, report.md and the figures asked for; replaces ``out_dir`` whole.
-
-    Only a folder vsopt wrote for this config is replaced (unless ``force``): see :mod:`vsopt.report.output`.
-
-    ``figures`` holds any of :data:`FIGURE_KINDS`: ``"png"`` the static figures (linked from report.md),
-    ``"html"`` the interactive report.html; ``model`` (the run's SeparatorModel) saves rebuilding it for the 3D view.
-    """
-    unknown = set(figures) - set(FIGURE_KINDS)
-    if unknown:
-        raise ValueError(f"unknown figure kinds {sorted(unknown)}; expected any of {FIGURE_KINDS}")
-    summary = analysis_summary(result)
-    with atomic_directory(out_dir, Owner.of_config("run", result.loaded), force) as tmp:
-        write_json(tmp / "summary.json", summary)
-        arrays = dict(result.frf.arrays())
-        for name in ("free", "forced"):
-            ts = getattr(result, name)
-            if ts is not None:
-                arrays.update(ts.arrays(name))
-        if result.transient is not None:
-            arrays.update(transient_t=result.transient.run.t, transient_x=result.transient.run.x)
-        np.savez_compressed(tmp / "timeseries.npz", **arrays)
-        drawn = analysis_figures(result, tmp, model) if "png" in figures else {}
-        if "png" in figures and result.material is not None:
-            drawn.update(process_figures(result, tmp))
-        if "html" in figures:
-            from .html import write_analysis_html  # plotly and jinja2 only when a page is written
-
-            drawn["html"] = write_analysis_html(result, tmp / "report.html", model)
-        (tmp / "report.md").write_text(analysis_report(summary, drawn), encoding="utf-8")
-    return Path(out_dir)
-
 
 __all__ = ["FIGURE_KINDS", "analysis_summary", "write_analysis"]
