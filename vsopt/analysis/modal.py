@@ -125,3 +125,10 @@ def modal_analysis(model: SeparatorModel, params: Parameters) -> ModalResult:
             )
         )
     return ModalResult(tuple(modes), mass=M, vectors=V)
+
+
+def resonance_margin(natural_hz, excitation_hz: float) -> dict:
+    """Relative distance |f_n - f| / f of the nearest natural frequency to the excitation."""
+    rel = np.abs(np.asarray(natural_hz) - excitation_hz) / excitation_hz
+    k = int(np.argmin(rel))
+    return {"nearest_mode_hz": float(natural_hz[k]), "relative": float(rel[k])}

@@ -18,6 +18,7 @@ import numpy as np
 
 from .. import __version__
 from ..analysis.foundation import foundation_summary
+from ..analysis.modal import resonance_margin
 from ..analysis.pipeline import METHODS, AnalysisResult
 from ..model.parameters import PARAMETER_UNITS
 from ..reference import reference_applies
@@ -37,13 +38,6 @@ def meta(config_hash: str, source: str) -> dict:
         "config_hash": config_hash,
         "config": source,
     }
-
-
-def resonance_margin(natural_hz, excitation_hz: float) -> dict:
-    """Relative distance |f_n - f| / f of the nearest natural frequency to the excitation."""
-    rel = np.abs(np.asarray(natural_hz) - excitation_hz) / excitation_hz
-    k = int(np.argmin(rel))
-    return {"nearest_mode_hz": float(natural_hz[k]), "relative": float(rel[k])}
 
 
 def _inputs(r: AnalysisResult) -> dict:

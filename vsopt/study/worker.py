@@ -13,10 +13,10 @@ import traceback
 
 import numpy as np
 
+from ..analysis.modal import resonance_margin
 from ..config.loader import LoadedConfig, read_yaml, validate
 from ..errors import VsoptError
 from ..report.output import to_jsonable
-from ..report.summary import resonance_margin
 from ..workspace import Workspace
 
 
