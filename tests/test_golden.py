@@ -12,8 +12,8 @@ import pytest
 from conftest import ROOT
 
 from vsopt.golden import GOLDEN, KEYS, compare, golden_summary, printed_figures, tolerance
-from vsopt.report.output import to_jsonable
 from vsopt.report.summary import analysis_summary
+from vsopt.report.writing import to_jsonable
 
 
 @pytest.fixture(scope="module")

@@ -20,8 +20,8 @@ from vsopt.cli import main
 from vsopt.config import load_config
 from vsopt.reference import PAPER_DRIVE, PAPER_MACHINE, machine_values, reference_applies
 from vsopt.report.markdown import analysis_report
-from vsopt.report.output import to_jsonable
 from vsopt.report.summary import analysis_summary
+from vsopt.report.writing import to_jsonable
 
 # -- closed forms ------------------------------------------------------------------
 

@@ -159,8 +159,8 @@ def printed_figures(golden: dict) -> list[str]:
 def _fresh_summary() -> dict:
     from .analysis.pipeline import run_analysis
     from .config import load_config
-    from .report.output import to_jsonable
     from .report.summary import analysis_summary
+    from .report.writing import to_jsonable
 
     return to_jsonable(analysis_summary(run_analysis(load_config(CONFIG))))
 

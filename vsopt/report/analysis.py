@@ -9,9 +9,10 @@ import numpy as np
 from ..analysis.pipeline import AnalysisResult
 from .figures import analysis_figures
 from .markdown import analysis_report
-from .output import Owner, atomic_directory, write_json
+from .output import Owner, atomic_directory
 from .process_figures import process_figures
 from .summary import analysis_summary
+from .writing import write_json
 
 #: What a run can draw: static PNG figures and the interactive report.html.
 FIGURE_KINDS = ("png", "html")

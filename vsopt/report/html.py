@@ -17,10 +17,11 @@ from ..analysis.metrics import METRICS
 from ..analysis.pipeline import METHODS, AnalysisResult
 from ..model.parameters import COORDINATES
 from ..model.separator import SeparatorModel
-from .output import to_jsonable, write_atomic
+from .output import write_atomic
 from .plots import decimation_note, frf_figure, spectrum_figure, time_history, transient_figure
 from .scene import BOX_EDGES, Scene, build_scene
 from .units import SCALE, SYMBOL
+from .writing import to_jsonable
 
 #: Significant digits of the numbers on the page (the files keep full precision).
 DIGITS = 5

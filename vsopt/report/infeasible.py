@@ -14,9 +14,10 @@ from pathlib import Path
 from ..model.parameters import PARAMETER_UNITS
 from ..optimize.limits import METHOD, missed
 from ..optimize.run import OptimizationResult
-from .output import Owner, atomic_directory, write_json
+from .output import Owner, atomic_directory
 from .summary import analysis_summary, meta
 from .units import units_block
+from .writing import write_json
 
 
 def infeasible_summary(r: OptimizationResult) -> dict:

@@ -15,9 +15,10 @@ from ..model.parameters import PARAMETER_UNITS
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
 from .figures import save_figure, sieve_trajectories
 from .markdown import image
-from .output import Owner, atomic_directory, write_json
+from .output import Owner, atomic_directory
 from .summary import analysis_summary, meta
 from .units import units_block
+from .writing import write_json
 
 
 def design_block(r: OptimizationResult) -> dict:

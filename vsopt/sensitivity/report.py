@@ -13,8 +13,9 @@ import numpy as np
 
 from ..analysis.metrics import METRICS
 from ..report.figures import save_figure
-from ..report.output import Owner, atomic_directory, to_jsonable, write_atomic, write_json
+from ..report.output import Owner, atomic_directory, write_atomic
 from ..report.summary import meta
+from ..report.writing import to_jsonable, write_json
 from .run import SensitivityResult
 
 KEY = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread")

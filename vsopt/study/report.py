@@ -16,7 +16,8 @@ import numpy as np
 from ..analysis.metrics import METRICS, column
 from ..model.parameters import PARAMETER_UNITS
 from ..report.figures import save_figure
-from ..report.output import to_jsonable, write_atomic
+from ..report.output import write_atomic
+from ..report.writing import to_jsonable
 from .runner import StudyRun
 
 #: The metric columns of cases.csv (named, unit and label from :data:`vsopt.analysis.metrics.METRICS`).

@@ -16,7 +16,7 @@ import numpy as np
 from ..analysis.modal import resonance_margin
 from ..config.loader import LoadedConfig, read_yaml, validate
 from ..errors import VsoptError
-from ..report.output import to_jsonable
+from ..report.writing import to_jsonable
 from ..workspace import Workspace
 
 
