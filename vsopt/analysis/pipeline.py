@@ -263,6 +263,19 @@ class AnalysisResult:
     def _repr_html_(self) -> str:
         return rows_html(f"AnalysisResult of {self.loaded.name}", analysis_rows(self))
 
+    def harmonic_vs_simulation(self) -> dict | None:
+        """Relative differences of the simulated steady state from the harmonic one (amplitudes of the
+        coordinates that move, the sieve's mean along amplitude); None without a forced simulation."""
+        if self.steady_amplitude is None:
+            return None
+        harm = self.harmonic.amplitude_dict()
+        return {
+            "steady_amplitude_rel_diff": {k: abs(self.steady_amplitude[k] - v) / v if v > 0 else None
+                                          for k, v in harm.items()},
+            "sieve_along_mean_rel_diff": abs(self.sieve.aggregates["along_mean"]
+                                             / self.sieve_harmonic.aggregates["along_mean"] - 1),
+        }
+
     def drive_line(self) -> dict[str, float] | None:
         """The forced spectrum's line at the drive frequency (m, rad), None without a forced simulation."""
         if self.forced_spectrum is None:

@@ -78,13 +78,9 @@ def _steady(r: AnalysisResult) -> dict:
         "sieve": (sieve.as_dict(), r.steady_method),
         "dominant_coordinates": (r.dominant_coordinates(), r.steady_method),
     }
-    if r.steady_amplitude is not None:
-        out["harmonic_vs_simulation"] = ({
-            "steady_amplitude_rel_diff": {
-                k: abs(r.steady_amplitude[k] - v) / v if v > 0 else None for k, v in harm_amp.items()
-            },
-            "sieve_along_mean_rel_diff": abs(r.sieve.aggregates["along_mean"] / r.sieve_harmonic.aggregates["along_mean"] - 1),
-        }, "simulated")
+    diff = r.harmonic_vs_simulation()
+    if diff is not None:
+        out["harmonic_vs_simulation"] = (diff, "simulated")
     return out
 
 
