@@ -26,6 +26,7 @@ from ..analysis.sieve import AGGREGATES, excitation_direction, point_metrics, su
 from ..model.parameters import COORDINATES, PARAMETER_INDEX
 from ..model.separator import SeparatorModel
 from .design import DesignSpace
+from .ipopt import design_options
 from .limits import limit_misses, worst_excess
 from .margin import add_frequency_margin
 from .nlp import NLPBuilder
@@ -204,26 +205,13 @@ class DesignProblem:
 
         self.nlp = nlp
         x = nlp.x
-        s = optimize.solver
-        opts = {
-            "print_time": False,
-            "ipopt.print_level": s.print_level,
-            "ipopt.sb": "yes",
-            "ipopt.max_iter": s.max_iter,
-            "ipopt.tol": s.tol,
-            "ipopt.hessian_approximation": path.hessian,
-            "ipopt.linear_solver": path.linear_solver,
-            # bound multipliers start from mu / slack: fewer iterations and fewer spurious local
-            # infeasibilities than the constant default, over the starts of tests/benchmarks
-            "ipopt.bound_mult_init_method": "mu-based",
-        }
-        if warm:  # started from a converged neighbour (the harmonic optimum): begin near the central path's end
-            opts["ipopt.mu_init"] = 1e-5
+        opts = design_options(optimize.solver, path.hessian, path.linear_solver, warm)
         self.nlp_dict = {"x": x, "f": J, "g": nlp.g, "p": P}
         self.options = opts
         self.solver = ca.nlpsol(f"design_{path.name}", "ipopt", self.nlp_dict, opts)
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
-        self._design_slice = nlp.slices(nlp.variables)["design"]
+        #: where the scaled design variables sit in the NLP's x (the rest: periodic states, mode unknowns)
+        self.design_slice = nlp.slices(nlp.variables)["design"]
         self._passage = {q: ca.Function(q, [x, P], [e]) for q, e in passage.items()}
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
 
@@ -302,7 +290,7 @@ class DesignProblem:
     def misses(self, attempt: Attempt) -> dict:
         """The limits the attempt's design misses, evaluated on the design alone (harmonic steady state, eigen-analysis)."""
         case = attempt.design
-        values = case.from_scaled(attempt.x[self._design_slice])  # as Solution.values reports them
+        values = case.from_scaled(attempt.x[self.design_slice])  # as Solution.values reports them
         if self._harmonic is None:
             self._harmonic = build_harmonic_function(self.model)
         return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic)
@@ -315,7 +303,7 @@ class DesignProblem:
     def solution(self, best: Attempt, attempts: tuple[Attempt, ...], misses: dict | None = None) -> Solution:
         case = best.design
         agg, amp, g = (np.array(v).ravel() for v in self._report(best.x, case.nlp_parameters()))
-        values = case.from_scaled(best.x[self._design_slice])
+        values = case.from_scaled(best.x[self.design_slice])
         return Solution(
             path=self.path.name, design=case, best=best, attempts=attempts, values=values,
             metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
@@ -332,7 +320,7 @@ class DesignProblem:
 
     def active_bounds(self, attempt: Attempt) -> tuple:
         """A bound is active where its multiplier is not negligible (CasADi: < 0 lower, > 0 upper)."""
-        lam = attempt.lam_x[self._design_slice]
+        lam = attempt.lam_x[self.design_slice]
         thr = ACTIVE_MULTIPLIER * max(1.0, abs(attempt.objective))
         return tuple("lower" if m < -thr else "upper" if m > thr else None for m in lam)
 

@@ -24,6 +24,7 @@ from ..analysis.sieve import surface_points
 from ..config.loader import LoadedConfig
 from ..model.parameters import PARAMETER_INDEX, PARAMETER_NAMES
 from ..optimize.design import DesignSpace
+from ..optimize.ipopt import warm_restart_options
 from ..optimize.paths import HarmonicPath
 from ..optimize.problem import SUCCESS, DesignProblem, Solution
 from ..optimize.run import require_converged
@@ -98,11 +99,7 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
     Lp, gf, hd = (np.array(v).ravel() for v in kkt(a.x, Pv, a.lam_g))
     cols = [PARAMETER_INDEX[n] for n in fixed]
 
-    warm = ca.nlpsol("optimum_warm", "ipopt", nlp, {
-        **problem.options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-9,
-        "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
-        "ipopt.bound_mult_init_method": "constant", "ipopt.tol": 1e-12, "ipopt.max_iter": 3000,
-    })
+    warm = ca.nlpsol("optimum_warm", "ipopt", nlp, warm_restart_options(problem.options))
     dv = np.full((design.size, len(fixed)), np.nan)
     for k, (n, c) in enumerate(zip(fixed, cols)):
         h = STEP * abs(normalization(n, Pv[c])[1])
@@ -113,12 +110,13 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
             r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=Pk, **a.bounds)  # the solve's own (start-dependent) bounds
             if warm.stats()["return_status"] not in SUCCESS:
                 break
-            ends.append(np.array(r["x"]).ravel()[: design.size])
+            ends.append(np.array(r["x"]).ravel()[problem.design_slice])
         if len(ends) == 2:
             dv[:, k] = (design.upper - design.lower) * (ends[0] - ends[1]) / (2 * h)
-    z = a.x[: design.size]
+    ds = problem.design_slice
+    z = a.x[ds]
     interior = (z > 1e-6) & (z < 1 - 1e-6)
-    flat = interior & (np.abs(gf[: design.size]) < 1e-10) & (np.abs(hd[: design.size]) < 1e-10)
+    flat = interior & (np.abs(gf[ds]) < 1e-10) & (np.abs(hd[ds]) < 1e-10)
     dv[flat] = np.nan
     # a bound held with a non-negligible multiplier stays held under a small change (strict
     # complementarity): exactly zero, where re-solves would show the interior point's offset

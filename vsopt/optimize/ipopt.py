@@ -1,0 +1,36 @@
+"""Every IPOPT option vsopt sets, in one place: the design solves and the sensitivity's warm re-solves."""
+
+from __future__ import annotations
+
+__all__ = ["design_options", "warm_restart_options"]
+
+
+def design_options(solver, hessian: str, linear_solver: str, warm: bool = False) -> dict:
+    """``nlpsol`` options of a design solve: ``solver`` is an ``optimize.solver`` section; ``hessian`` and
+    ``linear_solver`` the path's; ``warm`` for a solve started from a converged neighbour."""
+    opts = {
+        "print_time": False,
+        "ipopt.print_level": solver.print_level,
+        "ipopt.sb": "yes",
+        "ipopt.max_iter": solver.max_iter,
+        "ipopt.tol": solver.tol,
+        "ipopt.hessian_approximation": hessian,
+        "ipopt.linear_solver": linear_solver,
+        # bound multipliers start from mu / slack: fewer iterations and fewer spurious local
+        # infeasibilities than the constant default, over the starts of tests/benchmarks
+        "ipopt.bound_mult_init_method": "mu-based",
+    }
+    if warm:  # started from a converged neighbour (the harmonic optimum): begin near the central path's end
+        opts["ipopt.mu_init"] = 1e-5
+    return opts
+
+
+def warm_restart_options(options: dict) -> dict:
+    """``options`` for re-solving from a converged optimum with its multipliers after a small change of
+    the parameters (finite differences of the optimum): a tiny barrier, no push off the bounds, and a
+    tolerance far below the step so that the difference is the optimum's move, not the solver's noise."""
+    return {
+        **options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-9,
+        "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
+        "ipopt.bound_mult_init_method": "constant", "ipopt.tol": 1e-12, "ipopt.max_iter": 3000,
+    }
