@@ -5,15 +5,12 @@ from __future__ import annotations
 import io
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum
 from ..analysis.simulate import TimeSeries
 from ..model.parameters import COORDINATES
+from .backend import plt
 from .output import write_atomic
 from .plots import moving_coordinates
 from .units import DISPLAY_UNIT, SCALE, SPECTRUM_F_MAX, SYMBOL

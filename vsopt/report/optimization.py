@@ -4,15 +4,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..analysis.metrics import AGGREGATES, METRICS
 from ..model.parameters import PARAMETER_UNITS
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
+from .backend import plt
 from .figures import save_figure, sieve_trajectories
 from .markdown import image
 from .output import Owner, atomic_directory

@@ -5,13 +5,10 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..analysis.metrics import METRICS
+from ..report.backend import plt
 from ..report.figures import save_figure
 from ..report.output import Owner, atomic_directory, write_atomic
 from ..report.summary import meta

@@ -7,14 +7,11 @@ import io
 import json
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..analysis.metrics import METRICS, column
 from ..model.parameters import PARAMETER_UNITS
+from ..report.backend import plt
 from ..report.figures import save_figure
 from ..report.output import write_atomic
 from ..report.writing import to_jsonable
