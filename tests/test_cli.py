@@ -1,5 +1,6 @@
 """The CLI, in-process: outputs, replacement of a previous run, clean errors and exit codes."""
 
+import csv
 import json
 import re
 import subprocess
@@ -60,6 +61,30 @@ def test_run_writes_figures_timeseries_and_report(run_dir):
     for name in FIGURES:
         assert f"]({name})" in report
     assert "only by GC y" in report and "the largest motion is y" in report
+
+
+def test_run_writes_csv_tables_with_units(run_dir):
+    """The time series beside the npz with named columns and units; the per-point sieve metrics of each method."""
+    with np.load(run_dir / "timeseries.npz", allow_pickle=False) as z:
+        for name in ("free", "forced"):
+            rows = list(csv.reader((run_dir / f"timeseries_{name}.csv").open()))
+            assert rows[0][:3] == ["t [s]", "x [m]", "y [m]"] and "dpsi [rad/s]" in rows[0]
+            assert rows[0][-1] == "ddphi [rad/s^2]"
+            data = np.array(rows[1:], dtype=float)
+            assert data.shape == (10001, 19)
+            np.testing.assert_array_equal(data[:, 0], z[f"{name}_t"])  # the same numbers, read back exactly
+            np.testing.assert_array_equal(data[:, 1:7], z[f"{name}_q"])
+            np.testing.assert_array_equal(data[:, 13:], z[f"{name}_ddq"])
+    rows = list(csv.reader((run_dir / "sieve_points.csv").open()))
+    header, body = rows[0], rows[1:]
+    assert header[0] == "method" and all(h.endswith("]") for h in header[1:]), header
+    assert {"along [m]", "transverse_ratio [1]", "ellipticity [1]", "direction_error [rad]"} <= set(header)
+    assert [r[0] for r in body] == ["harmonic"] * 25 + ["simulated"] * 25  # the 5 x 5 grid, both methods
+    s = json.loads((run_dir / "summary.json").read_text())
+    along = np.array([float(r[header.index("along [m]")]) for r in body if r[0] == "simulated"])
+    assert along.mean() == pytest.approx(s["sieve"]["along_mean"], rel=1e-12)
+    error = max(float(r[header.index("direction_error [rad]")]) for r in body if r[0] == "simulated")
+    assert error == pytest.approx(s["sieve"]["direction_error_max"], rel=1e-12)
 
 
 def test_second_run_replaces_the_folder(run_dir):

@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
-from conftest import OPTIMIZE, ROOT
+from conftest import OPTIMIZE, ROOT, unit_problems
 
 from vsopt.cli import main
 from vsopt.errors import ConfigError
@@ -172,6 +172,12 @@ def test_a_study_of_ok_and_infeasible_cases_succeeds(tmp_path, capsys):
     assert "2 cases: 1 ok, 1 infeasible, 0 failed" in printed.out and "error" not in printed.err
     s = json.loads((out / "summary.json").read_text())
     assert s["counts"]["ok"] == 1 and s["counts"]["infeasible"] == 1 and s["counts"]["failed"] == 0
+    assert unit_problems(s) == []  # the cases' metrics, designs, limits missed, timing: each number has its unit
+    header = next(csv.reader(io.StringIO((out / "cases.csv").read_text())))
+    assert {"along_mean [m]", "direction_error_max [rad]", "nearest_mode_relative [1]", "f1_hz [Hz]", "seconds [s]",
+            "optimize.variables.kz.upper [N/m]", "design.kz [N/m]"} <= set(header), header
+    bare = [h for h in header if not h.endswith("]")]
+    assert bare == ["id", "status", "overrides", "verified", "session", "missed", "error"]  # text and flags only
     rows = {r["status"]: r for r in csv.DictReader(io.StringIO((out / "cases.csv").read_text()))}
     assert set(rows) == {"ok", "infeasible"} and "frequency_margin" in rows["infeasible"]["missed"]
     assert rows["ok"]["missed"] == "" and rows["infeasible"]["error"] == ""

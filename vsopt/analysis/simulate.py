@@ -12,7 +12,7 @@ from ..config.schema import Simulation, default
 from ..errors import SimulationError
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
-from .tables import timeseries_frame
+from .tables import timeseries_columns, timeseries_frame
 
 PLUGINS = ("cvodes", "idas", "rk", "collocation")
 
@@ -61,6 +61,10 @@ class TimeSeries:
         """The samples as a pandas DataFrame indexed by ``t [s]``, columns ``y [m]``, ``dy [m/s]``,
         ``ddy [m/s^2]`` ... (needs pandas: vsopt[dataframe])."""
         return timeseries_frame(self)
+
+    def table(self) -> tuple[list[str], np.ndarray]:
+        """(header with units, one row per sample): ``t [s]``, then q, dq, ddq (SI), as in the CSV."""
+        return ["t [s]", *timeseries_columns()], np.column_stack([self.t, self.q, self.dq, self.ddq])
 
     def arrays(self, prefix: str) -> dict[str, np.ndarray]:
         return {f"{prefix}_t": self.t, f"{prefix}_q": self.q, f"{prefix}_dq": self.dq, f"{prefix}_ddq": self.ddq}

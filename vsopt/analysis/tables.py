@@ -8,7 +8,7 @@ import numpy as np
 from ..extras import require_extra
 from ..model.parameters import COORDINATE_UNITS, COORDINATES
 
-__all__ = ["modes_frame", "sieve_frame", "timeseries_frame"]
+__all__ = ["modes_frame", "sieve_frame", "timeseries_columns", "timeseries_frame"]
 
 
 def _frame(columns: dict, index_name: str | None = None, index=None):
@@ -21,12 +21,17 @@ def _frame(columns: dict, index_name: str | None = None, index=None):
     return frame
 
 
+def timeseries_columns() -> list[str]:
+    """Names with units of a time series' columns after ``t [s]``: q, dq, ddq of the six coordinates
+    (``y [m]``, ``dpsi [rad/s]``, ``ddz [m/s^2]``)."""
+    return [f"{prefix}{c} [{u}{per}]" for prefix, per in (("", ""), ("d", "/s"), ("dd", "/s^2"))
+            for c, u in zip(COORDINATES, COORDINATE_UNITS)]
+
+
 def timeseries_frame(ts) -> "pd.DataFrame":  # noqa: F821
     """One row per sample, indexed by ``t [s]``: q, dq, ddq of the six coordinates."""
-    cols = {}
-    for prefix, data, per in (("", ts.q, ""), ("d", ts.dq, "/s"), ("dd", ts.ddq, "/s^2")):
-        for i, (c, u) in enumerate(zip(COORDINATES, COORDINATE_UNITS)):
-            cols[f"{prefix}{c} [{u}{per}]"] = data[:, i]
+    data = np.hstack([ts.q, ts.dq, ts.ddq])
+    cols = {name: data[:, k] for k, name in enumerate(timeseries_columns())}
     return _frame(cols, "t [s]", np.asarray(ts.t))
 
 

@@ -128,7 +128,8 @@ class ModelSettings(Strict):
 def _parameter_field(info) -> tuple:
     """(annotation, Field) of one parameter in its config section, from the parameter table."""
     if info.optional:
-        return Optional[_parameter(info.name)], Field(None, description=f"{info.desc}, {info.unit} (give r_c, or x5 and y5)")
+        return Optional[_parameter(info.name)], Field(
+            None, description=f"{info.desc}, {info.unit} (give r_c, or x5 and y5)")
     return _parameter(info.name), Field(description=f"{info.desc}, {info.unit}")
 
 

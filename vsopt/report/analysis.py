@@ -12,15 +12,24 @@ from .markdown import analysis_report
 from .output import Owner, atomic_directory
 from .process_figures import process_figures
 from .summary import analysis_summary
-from .writing import write_json
+from .writing import write_csv, write_json
 
 #: What a run can draw: static PNG figures and the interactive report.html.
 FIGURE_KINDS = ("png", "html")
 
 
+def sieve_points_table(result: AnalysisResult) -> tuple[list[str], list[list]]:
+    """The per-point sieve metrics of every method the run has (harmonic; simulated with a forced run):
+    (header with units, rows); the first column names the method."""
+    blocks = [("harmonic", result.sieve_harmonic)] + ([("simulated", result.sieve)] if result.sieve is not None else [])
+    header = ["method", *blocks[0][1].point_table()[0]]
+    return header, [[method, *row] for method, metrics in blocks for row in metrics.point_table()[1]]
+
+
 def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = False,
                    figures: tuple[str, ...] = FIGURE_KINDS, model=None) -> Path:
-    """Write summary.json, timeseries.npz, report.md and the figures asked for; replaces ``out_dir`` whole.
+    """Write summary.json, timeseries.npz (and each simulation as timeseries_<name>.csv), sieve_points.csv,
+    report.md and the figures asked for; replaces ``out_dir`` whole.
 
     Only a folder vsopt wrote for this config is replaced (unless ``force``): see :mod:`vsopt.report.output`.
 
@@ -41,6 +50,11 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = Fa
         if result.transient is not None:
             arrays.update(transient_t=result.transient.run.t, transient_x=result.transient.run.x)
         np.savez_compressed(tmp / "timeseries.npz", **arrays)
+        for name in ("free", "forced"):  # the same samples as named columns with units, beside the npz
+            ts = getattr(result, name)
+            if ts is not None:
+                write_csv(tmp / f"timeseries_{name}.csv", *ts.table())
+        write_csv(tmp / "sieve_points.csv", *sieve_points_table(result))
         drawn = analysis_figures(result, tmp, model) if "png" in figures else {}
         if "png" in figures and result.material is not None:
             drawn.update(process_figures(result, tmp))

@@ -110,7 +110,8 @@ def scene_data(scene: Scene, result: AnalysisResult) -> dict:
             entry["facts"] = (
                 f"along amplitude {g['along_mean'] * SCALE:.4f} mm (mean), spread {g['along_spread']:.4f}, "
                 f"transverse ratio <= {g['transverse_ratio_max']:.4f}, ellipticity <= "
-                f"{g['ellipticity_max']:.4f}, direction error <= {METRICS['direction_error_max'].text(g['direction_error_max'], '.2f')}"
+                f"{g['ellipticity_max']:.4f}, direction error <= "
+                f"{METRICS['direction_error_max'].text(g['direction_error_max'], '.2f')}"
             )
         motions.append(entry)
     return {

@@ -30,7 +30,8 @@ SUFFIX_UNITS = (
 
 #: Words in a key that make it a ratio (unit 1): relative differences, shares, ratios, counts of nothing.
 RATIO_WORDS = ("rel_diff", "_rel", "relative", "ratio", "share", "transmissibility", "safety", "fraction",
-               "spread", "ellipticity", "coefficient")
+               "spread", "ellipticity", "coefficient", "rtol", "atol", "excess",
+               "violation")  # an NLP's constraint violations are in its scaled (dimensionless) units
 
 #: Keys whose unit their name does not say (SI); counts and mode numbers are "1".
 NAMED_UNITS = {
@@ -43,6 +44,10 @@ NAMED_UNITS = {
     "restitution": "1", "regime_counts": "1", "bed_force_method": "1", "points": "1",
     # the transient's time near each natural frequency
     "mode": "1", "band": "1",
+    # the optimizer and the study: counts, scaled quantities, rates
+    "iterations": "1", "starts": "1", "starts_tried": "1", "side_choices": "1", "attempts": "1", "counts": "1",
+    "margin": "1", "design_scaled_max": "1", "time_s_all_starts": "s", "cases_per_s": "1/s",
+    "missed": "1",  # an infeasible case's relative excess over each limit
 }
 
 #: Mass-normalized mode shapes (v^T M v = 1): translations in kg^-1/2, rotations in kg^-1/2 m^-1.
@@ -71,8 +76,13 @@ def unit_of(path: tuple[str, ...]) -> str | None:
     """
     *parents, key = path
     parent = parents[-1] if parents else ""
-    if parent in ("parameters", "coupling_point") or "parameters" in parents[-1:] and key in PARAMETER_UNITS:
-        return PARAMETER_UNITS.get(key, "m" if parent == "coupling_point" else None)
+    if parent in ("parameters", "design", "closest_design") and key in PARAMETER_UNITS:
+        return PARAMETER_UNITS[key]
+    if parent == "coupling_point":
+        return "m"
+    dotted = next((i for i, k in enumerate(path) if "." in k), None)
+    if dotted is not None:  # under a dotted config key (a study case's overrides): the config's unit
+        return config_key_unit((*path[dotted].split("."), *path[dotted + 1:]))
     if key in COORDINATES:
         if parent == "shape":
             return SHAPE_UNITS[key]
@@ -109,15 +119,23 @@ def _config_block(path: tuple[str, ...]) -> tuple[str, ...] | None:
     return next((b for b in CONFIG_BLOCKS if path[: len(b)] == b), None)
 
 
-def _config_unit(path: tuple[str, ...]) -> str | None:
+def config_key_unit(parts: tuple[str, ...]) -> str:
+    """The SI unit of the config field at ``parts`` (``("optimize", "limits", "foundation_force")``): a design
+    variable's bounds take their parameter's unit, a coordinate's limit the coordinate's, other fields the
+    schema's; a config number without a unit is a count or a ratio ("1")."""
     from ..config.describe import config_unit  # the schema is built on first use
 
+    if "variables" in parts[:-1]:
+        return PARAMETER_UNITS.get(parts[parts.index("variables") + 1], "1")
+    unit = config_unit(tuple(parts))
+    if unit is None and parts[-1] in COORDINATES:
+        return dict(zip(COORDINATES, COORDINATE_UNITS))[parts[-1]]
+    return unit or "1"
+
+
+def _config_unit(path: tuple[str, ...]) -> str:
     block = _config_block(path)
-    rest = path[len(block):]
-    unit = config_unit((*CONFIG_BLOCKS[block], *rest))
-    if unit is None and rest and rest[-1] in COORDINATES:
-        return dict(zip(COORDINATES, COORDINATE_UNITS))[rest[-1]]
-    return unit or "1"  # a config number without a unit is a count or a ratio
+    return config_key_unit((*CONFIG_BLOCKS[block], *path[len(block):]))
 
 
 def units_block(summary: dict, skip: tuple[str, ...] = ("meta", "methods", "method_descriptions", "units")) -> dict:

@@ -1,14 +1,16 @@
-"""Shared writing utilities of every writer: plain JSON from numpy results."""
+"""Shared writing utilities of every writer: plain JSON from numpy results, CSV tables with units in the header."""
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 from pathlib import Path
 
 import numpy as np
 
-__all__ = ["to_jsonable", "write_json"]
+__all__ = ["to_jsonable", "write_csv", "write_json"]
 
 
 def to_jsonable(obj):
@@ -31,3 +33,14 @@ def to_jsonable(obj):
 
 def write_json(path: Path, data) -> None:
     path.write_text(json.dumps(to_jsonable(data), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+
+
+def write_csv(path: Path, header: list[str], rows) -> None:
+    """A CSV table: ``header`` (each numeric column named with its unit, ``along [m]``) and ``rows``;
+    floats written with 17 significant digits, so they read back to the same numbers."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in rows:
+        w.writerow([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row])
+    Path(path).write_text(buf.getvalue(), encoding="utf-8")

@@ -17,7 +17,8 @@ from .run import SensitivityResult
 
 KEY = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread")
 #: Words for each output: the metric table's labels, and the natural frequencies by number.
-LABEL = {**{k: METRICS[k].label for k in (*KEY, "objective")}, **{f"f{i}": f"natural frequency {i}" for i in range(1, 7)}}
+LABEL = {**{k: METRICS[k].label for k in (*KEY, "objective")},
+         **{f"f{i}": f"natural frequency {i}" for i in range(1, 7)}}
 
 
 def key_outputs(r: SensitivityResult) -> list[str]:

@@ -14,6 +14,7 @@ from ..model.parameters import PARAMETER_UNITS
 from ..report.backend import plt
 from ..report.figures import save_figure
 from ..report.output import write_atomic
+from ..report.units import config_key_unit, units_block
 from ..report.writing import to_jsonable
 from .runner import StudyRun
 
@@ -53,17 +54,19 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
 
 
 def column_unit(key: str) -> str | None:
-    """The SI unit of a case-table column, or None for text and flags (id, status, verified ...)."""
-    name = key.rsplit(".", 1)[-1]
+    """The SI unit of a case-table column, or None for text and flags (id, status, verified ...): a metric's
+    from the metric table, a design variable's (``design.kz``, ``optimize.variables.kz.upper``) its
+    parameter's, an override's the config schema's."""
+    parts = key.split(".")
     if key in METRICS:
         return METRICS[key].unit
-    if key.startswith(("parameters.", "drive.", "design.")) or name in PARAMETER_UNITS:
-        return PARAMETER_UNITS.get(name)
+    if parts[0] == "design":
+        return PARAMETER_UNITS.get(parts[-1])
+    if len(parts) > 1:
+        return config_key_unit(tuple(parts))
     if key.endswith("_hz"):
         return "Hz"
-    if key == "seconds":
-        return "s"
-    return METRICS[name].unit if name in METRICS else None
+    return "s" if key == "seconds" else None
 
 
 def csv_header(header: list[str]) -> list[str]:
@@ -72,6 +75,13 @@ def csv_header(header: list[str]) -> list[str]:
 
 
 def study_summary(run: StudyRun) -> dict:
+    """The study's summary.json: counts, timing, statistics and every case, with a ``units`` block."""
+    out = _study_summary(run)
+    out["units"] = units_block(out)
+    return out
+
+
+def _study_summary(run: StudyRun) -> dict:
     rows = run.rows
     worker_s = sum(r["seconds"] or 0 for r in rows if r["session"] == run.session)
     build_s = sum(r["build_seconds"] or 0 for r in rows if r["session"] == run.session)
@@ -92,8 +102,6 @@ def study_summary(run: StudyRun) -> dict:
         "statistics": metric_statistics(run),
         "cases": [{"id": r["id"], "overrides": r["overrides"], "status": r["status"], "error": r["error"],
                    "attempts": r["attempts"], "session": r["session"], **(r["result"] or {})} for r in rows],
-        "units": {k: METRICS[k].unit for k in STAT_METRICS} | {"wall_s": "s", "worker_s": "s", "build_s": "s",
-                                                               "cases_per_s": "1/s", "build_share": "1"},
     }
 
 
@@ -150,7 +158,8 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
     def shown(k):
         return series(lambda r: METRICS[k].display(r["metrics"][k]))
 
-    for ax, k in ((axes[0, 0], "along_mean"), (axes[1, 0], "nearest_mode_relative"), (axes[1, 1], "direction_error_max")):
+    for ax, k in ((axes[0, 0], "along_mean"), (axes[1, 0], "nearest_mode_relative"),
+                  (axes[1, 1], "direction_error_max")):
         ax.plot(x, shown(k), "o-")
         ax.set_ylabel(METRICS[k].heading)
     for k, mk, label in (("transverse_ratio_max", "o-", "transverse ratio"), ("ellipticity_max", "s-", "ellipticity"),
@@ -228,8 +237,8 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
     if st:
         lines += ["| metric (ok cases) | mean | std | min | 5 % | 95 % | max |", "|---|---|---|---|---|---|---|"]
         for k, v in st.items():
-            lines.append(f"| {METRICS[k].heading} | "
-                         + " | ".join(f"{METRICS[k].display(v[q]):.5g}" for q in ("mean", "std", "min", "p05", "p95", "max")) + " |")
+            cells = (f"{METRICS[k].display(v[q]):.5g}" for q in ("mean", "std", "min", "p05", "p95", "max"))
+            lines.append(f"| {METRICS[k].heading} | " + " | ".join(cells) + " |")
         lines.append("")
     header, rows = case_table(run)
     keys = [k for k in header if k.startswith(("parameters.", "drive.", "optimize."))]
