@@ -47,7 +47,7 @@ NAMED_UNITS = {
     # the optimizer and the study: counts, scaled quantities, rates
     "iterations": "1", "starts": "1", "starts_tried": "1", "side_choices": "1", "attempts": "1", "counts": "1",
     "margin": "1", "design_scaled_max": "1", "time_s_all_starts": "s", "cases_per_s": "1/s",
-    "missed": "1",  # an infeasible case's relative excess over each limit
+    "workers": "1", "missed": "1",  # an infeasible case's relative excess over each limit
 }
 
 #: Mass-normalized mode shapes (v^T M v = 1): translations in kg^-1/2, rotations in kg^-1/2 m^-1.

@@ -155,8 +155,8 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
                     label="infeasible case")
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    def shown(k):
-        return series(lambda r: METRICS[k].display(r["metrics"][k]))
+    def shown(k):  # a case stored before a metric existed (or was renamed) leaves a gap, not a KeyError
+        return series(lambda r: METRICS[k].display(r["metrics"].get(k, np.nan)))
 
     for ax, k in ((axes[0, 0], "along_mean"), (axes[1, 0], "nearest_mode_relative"),
                   (axes[1, 1], "direction_error_max")):
@@ -204,9 +204,9 @@ def plot_histograms(run: StudyRun, folder: Path) -> list[str]:
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     for ax, k in zip(axes.ravel(), keys):
         s, label = METRICS[k].scale, METRICS[k].heading
-        vals = [r["metrics"][k] * s for c, r in ok if c.overrides]
+        vals = [r["metrics"][k] * s for c, r in ok if c.overrides and r["metrics"].get(k) is not None]
         ax.hist(vals, bins=min(30, max(5, len(vals) // 4)), color="C0", alpha=0.8)
-        if nominal is not None:
+        if nominal is not None and nominal["metrics"].get(k) is not None:
             ax.axvline(nominal["metrics"][k] * s, color="C3", lw=1.5, label="nominal")
             ax.legend(fontsize=8)
         ax.set_xlabel(label)
