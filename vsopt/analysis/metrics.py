@@ -35,6 +35,7 @@ class Metric:
     scale: float = 1.0
     fmt: str = ".4g"
     short: str = ""  # the label in a one-line summary (a notebook's repr)
+    table_fmt: str = ".4f"  # the format in a report's table (report.md)
 
     def __post_init__(self):
         if not self.display_unit:
@@ -70,7 +71,7 @@ METRICS: dict[str, Metric] = {m.name: m for m in (
     Metric("along_spread", "1", "along spread (max - min) / mean", fmt=".3g", short="spread"),
     Metric("transverse_ratio_max", "1", "largest transverse ratio", fmt=".3g", short="transverse ratio max"),
     Metric("ellipticity_max", "1", "largest ellipticity", fmt=".3g", short="ellipticity max"),
-    Metric("direction_error_max", "rad", "largest direction error", "deg", _DEG, ".3g", "direction error max"),
+    Metric("direction_error_max", "rad", "largest direction error", "deg", _DEG, ".3g", "direction error max", ".3f"),
     # the design's distance from resonance and its objective
     Metric("nearest_mode_relative", "1", "nearest mode from the drive", "%", 100.0, ".1f"),
     Metric("objective", "1", "objective", fmt=".6g"),

@@ -163,8 +163,7 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "",
         "| metric | value |",
         "|---|---|",
-        *(f"| {METRICS[k].label} | {METRICS[k].text(g[k], '.3f' if k == 'direction_error_max' else '.4f')} |"
-          for k in AGGREGATES),
+        *(f"| {METRICS[k].label} | {METRICS[k].text(g[k], METRICS[k].table_fmt)} |" for k in AGGREGATES),
         "",
         "Paper: *the trajectory of the sifting surface is steady and rectilinear*. Here the largest ellipticity is "
         f"{g['ellipticity_max']:.3g}: "

@@ -116,8 +116,7 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         "|---|---|---|",
     ]
     for key in AGGREGATES:
-        m = METRICS[key]
-        fmt = ".3f" if key == "direction_error_max" else ".4f"
+        m, fmt = METRICS[key], METRICS[key].table_fmt
         lines.append(f"| {m.heading} | {m.display(b['sieve'][key]):{fmt}} | {m.display(o['sieve'][key]):{fmt}} |")
     lines.append(
         f"| nearest natural frequency to the drive | {b['resonance_margin']['nearest_mode_hz']:.3f} Hz "
