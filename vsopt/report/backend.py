@@ -7,6 +7,6 @@ pyplot is first imported by vsopt.
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
+import matplotlib.pyplot as plt  # after the backend is chosen
 
 __all__ = ["plt"]
