@@ -169,6 +169,10 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m vsopt.golden", description=__doc__.split("\n\n")[0])
     parser.add_argument("--write", action="store_true", help=f"write {GOLDEN.relative_to(ROOT)} from a fresh run")
     args = parser.parse_args(argv)
+    if not CONFIG.is_file() or not (args.write or GOLDEN.is_file()):
+        print(f"python -m vsopt.golden: error: needs a checkout of vsopt ({CONFIG.relative_to(ROOT)} and "
+              f"{GOLDEN.relative_to(ROOT)} under {ROOT}); an installed package has neither", file=sys.stderr)
+        return 2
     summary = _fresh_summary()
     if args.write:
         GOLDEN.parent.mkdir(parents=True, exist_ok=True)
