@@ -8,25 +8,26 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..config.schema import Simulation, default
 from ..errors import SimulationError
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
-from .tables import timeseries_frame
+from .tables import timeseries_columns, timeseries_frame
 
 PLUGINS = ("cvodes", "idas", "rk", "collocation")
 
 
 @dataclass(frozen=True)
 class IntegratorSettings:
-    """Numerical settings of a simulation (SI)."""
+    """Numerical settings of a simulation (SI); the defaults are the config's ``simulation:`` section's."""
 
-    plugin: str = "cvodes"
-    abstol: float = 1e-10
-    reltol: float = 1e-8
-    max_num_steps: int = 100000
+    plugin: str = default(Simulation, "integrator")
+    abstol: float = default(Simulation, "abstol")
+    reltol: float = default(Simulation, "reltol")
+    max_num_steps: int = default(Simulation, "max_num_steps")
     steps_per_sample: int = 4  # fixed-step plugins (rk, collocation) only
-    max_angle: float = 0.5  # rad; beyond this the orbit is reported as diverged
-    multistep: str = "adams"  # cvodes: Adams suits this lightly damped, non-stiff oscillator; "bdf" for stiff cases
+    max_angle: float = default(Simulation, "max_angle")  # rad; beyond this the orbit is reported as diverged
+    multistep: str = default(Simulation, "multistep")  # cvodes: Adams suits this lightly damped, non-stiff oscillator
 
     def options(self) -> dict:
         if self.plugin not in PLUGINS:
@@ -51,9 +52,6 @@ class TimeSeries:
     dq: np.ndarray
     ddq: np.ndarray
 
-    def coordinate(self, name: str) -> np.ndarray:
-        return self.q[:, COORDINATES.index(name)]
-
     def last(self, duration: float) -> "TimeSeries":
         """The samples of the final ``duration`` seconds."""
         keep = self.t >= self.t[-1] - duration - 1e-12
@@ -63,6 +61,10 @@ class TimeSeries:
         """The samples as a pandas DataFrame indexed by ``t [s]``, columns ``y [m]``, ``dy [m/s]``,
         ``ddy [m/s^2]`` ... (needs pandas: vsopt[dataframe])."""
         return timeseries_frame(self)
+
+    def table(self) -> tuple[list[str], np.ndarray]:
+        """(header with units, one row per sample): ``t [s]``, then q, dq, ddq (SI), as in the CSV."""
+        return ["t [s]", *timeseries_columns()], np.column_stack([self.t, self.q, self.dq, self.ddq])
 
     def arrays(self, prefix: str) -> dict[str, np.ndarray]:
         return {f"{prefix}_t": self.t, f"{prefix}_q": self.q, f"{prefix}_dq": self.dq, f"{prefix}_ddq": self.ddq}

@@ -10,10 +10,9 @@ written design, so what is verified is what the file holds.
 from __future__ import annotations
 
 from ..config.loader import LoadedConfig, read_yaml, validate
-from ..config.schema import Drive
 from ..config.units import WRITTEN_DIGITS, written
 from ..config.yaml_io import NotEditable, dump_yaml, edit_yaml
-from ..model.parameters import PARAMETER_UNITS, Parameters
+from ..model.parameters import PARAMETER_INFO, PARAMETER_UNITS, Parameters
 
 
 def optimized_values(loaded: LoadedConfig, design: dict[str, float], params: Parameters) -> dict[tuple[str, ...], str]:
@@ -29,7 +28,7 @@ def optimized_values(loaded: LoadedConfig, design: dict[str, float], params: Par
         design = dict(design)
         values[("process", "inclination")] = written(design.pop("inclination"), "rad")
     for name, value in design.items():
-        section = "drive" if name in Drive.model_fields else "parameters"
+        section = PARAMETER_INFO[name].section
         values[(section, name)] = written(value, PARAMETER_UNITS[name])
     return values
 

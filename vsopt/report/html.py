@@ -13,13 +13,15 @@ from pathlib import Path
 import jinja2
 import numpy as np
 
+from ..analysis.metrics import METRICS
 from ..analysis.pipeline import METHODS, AnalysisResult
 from ..model.parameters import COORDINATES
 from ..model.separator import SeparatorModel
-from .output import to_jsonable, write_atomic
+from .output import write_atomic
 from .plots import decimation_note, frf_figure, spectrum_figure, time_history, transient_figure
 from .scene import BOX_EDGES, Scene, build_scene
 from .units import SCALE, SYMBOL
+from .writing import to_jsonable
 
 #: Significant digits of the numbers on the page (the files keep full precision).
 DIGITS = 5
@@ -108,7 +110,8 @@ def scene_data(scene: Scene, result: AnalysisResult) -> dict:
             entry["facts"] = (
                 f"along amplitude {g['along_mean'] * SCALE:.4f} mm (mean), spread {g['along_spread']:.4f}, "
                 f"transverse ratio <= {g['transverse_ratio_max']:.4f}, ellipticity <= "
-                f"{g['ellipticity_max']:.4f}, direction error <= {g['direction_error_max_deg']:.2f} deg"
+                f"{g['ellipticity_max']:.4f}, direction error <= "
+                f"{METRICS['direction_error_max'].text(g['direction_error_max'], '.2f')}"
             )
         motions.append(entry)
     return {

@@ -14,15 +14,17 @@ from pathlib import Path
 from ..optimize.design import variable_unit
 from ..optimize.limits import METHOD, missed
 from ..optimize.run import OptimizationResult
-from .output import Owner, atomic_directory, write_json
+from .output import Owner, atomic_directory
 from .summary import analysis_summary, meta
+from .units import units_block
+from .writing import write_json
 
 
 def infeasible_summary(r: OptimizationResult) -> dict:
     opt = r.loaded.config.optimize
     sol = r.final
     statuses = Counter(a.status for a in sol.attempts)
-    return {
+    out = {
         "name": r.loaded.name,
         "status": "infeasible",
         "message": (f"no design within the bounds meets every limit: all {len(sol.attempts)} starts "
@@ -41,8 +43,10 @@ def infeasible_summary(r: OptimizationResult) -> dict:
         "solver": {name: s.solver_summary() for name, s in r.solutions.items()},
         "baseline": analysis_summary(r.baseline) if r.baseline is not None else None,
         "time_s": r.seconds,
-        "meta": meta(r.loaded.hash, r.loaded.source),
     }
+    out["units"] = units_block(out)
+    out["meta"] = meta(r.loaded.hash, r.loaded.source)
+    return out
 
 
 def _value(m: dict) -> str:

@@ -18,9 +18,11 @@ import numpy as np
 
 from .. import __version__
 from ..analysis.foundation import foundation_summary
+from ..analysis.modal import resonance_margin
 from ..analysis.pipeline import METHODS, AnalysisResult
 from ..model.parameters import PARAMETER_UNITS
 from ..reference import reference_applies
+from .units import units_block
 
 #: A method label: one key of METHODS, or {field: key} for a block whose fields come from several.
 Method = Optional[str | dict[str, str]]
@@ -36,13 +38,6 @@ def meta(config_hash: str, source: str) -> dict:
         "config_hash": config_hash,
         "config": source,
     }
-
-
-def resonance_margin(natural_hz, excitation_hz: float) -> dict:
-    """Relative distance |f_n - f| / f of the nearest natural frequency to the excitation."""
-    rel = np.abs(np.asarray(natural_hz) - excitation_hz) / excitation_hz
-    k = int(np.argmin(rel))
-    return {"nearest_mode_hz": float(natural_hz[k]), "relative": float(rel[k])}
 
 
 def _inputs(r: AnalysisResult) -> dict:
@@ -83,13 +78,9 @@ def _steady(r: AnalysisResult) -> dict:
         "sieve": (sieve.as_dict(), r.steady_method),
         "dominant_coordinates": (r.dominant_coordinates(), r.steady_method),
     }
-    if r.steady_amplitude is not None:
-        out["harmonic_vs_simulation"] = ({
-            "steady_amplitude_rel_diff": {
-                k: abs(r.steady_amplitude[k] - v) / v if v > 0 else None for k, v in harm_amp.items()
-            },
-            "sieve_along_mean_rel_diff": abs(r.sieve.aggregates["along_mean"] / r.sieve_harmonic.aggregates["along_mean"] - 1),
-        }, "simulated")
+    diff = r.harmonic_vs_simulation()
+    if diff is not None:
+        out["harmonic_vs_simulation"] = (diff, "simulated")
     return out
 
 
@@ -154,7 +145,8 @@ SECTIONS: tuple[Section, ...] = (_inputs, _modal, _steady, _spectra, _machine_li
 
 
 def analysis_summary(r: AnalysisResult) -> dict:
-    """Every number the report shows, SI units (m, rad, Hz, s), each labelled with its method in ``methods``."""
+    """Every number the report shows, SI units (m, rad, Hz, s), each labelled with its method in ``methods``
+    and its unit in ``units`` (dotted path -> SI unit)."""
     out: dict = {}
     methods: dict[str, str | dict[str, str]] = {}
     for section in SECTIONS:
@@ -162,6 +154,7 @@ def analysis_summary(r: AnalysisResult) -> dict:
             out[key] = value
             if method is not None:
                 methods[key] = method
+    out["units"] = units_block(out)
     out["methods"] = methods
     used = {m for v in methods.values() for m in (v.values() if isinstance(v, dict) else [v])}
     out["method_descriptions"] = {m: METHODS[m] for m in sorted(used)}

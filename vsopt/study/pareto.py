@@ -9,18 +9,14 @@ from __future__ import annotations
 
 import numpy as np
 
-#: The criteria a study may trade: result column -> (label with unit, display factor). The columns are the
-#: metrics every optimized or analysed case records (vsopt.study.worker, vsopt.study.report.METRICS).
+from ..analysis.metrics import METRICS
+
+#: The criteria a study may trade: result column -> (label with unit, display factor), from the metric table.
+#: The columns are metrics every optimized or analysed case records (vsopt.study.worker, report.CASE_METRICS).
 CRITERIA = {
-    "along_mean": ("mean along amplitude [mm]", 1e3),
-    "along_spread": ("along spread (max - min) / mean", 1.0),
-    "transverse_ratio_max": ("largest transverse ratio", 1.0),
-    "ellipticity_max": ("largest ellipticity", 1.0),
-    "foundation_force_N": ("force on the foundation at the drive [N]", 1.0),
-    "transmissibility": ("transmissibility", 1.0),
-    "passage_force_N": ("passage peak: force on the foundation below the drive [N]", 1.0),
-    "passage_amplitude_m": ("passage peak: O1 along the excitation below the drive [mm]", 1e3),
-    "isolation_ratio_min": ("isolation ratio f_drive / f_1", 1.0),
+    name: (METRICS[name].heading, METRICS[name].scale)
+    for name in ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "foundation_force_N",
+                 "transmissibility", "passage_force_N", "passage_amplitude_m", "isolation_ratio_min")
 }
 SENSES = ("min", "max")
 

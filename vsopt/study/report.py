@@ -7,23 +7,24 @@ import io
 import json
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..config.schema import PROCESS_VARIABLES
+from ..analysis.metrics import METRICS, column
 from ..model.parameters import PARAMETER_UNITS
+from ..report.backend import plt
 from ..report.figures import save_figure
-from ..report.output import to_jsonable, write_atomic
+from ..report.output import write_atomic
+from ..report.units import config_key_unit, units_block
+from ..report.writing import to_jsonable
 from .pareto import CRITERIA, pareto_mask
 from .runner import StudyRun
 from .transport_plot import has_transport, plot_transport, transport_table
 
-METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
-           "nearest_mode_relative", "foundation_force_N", "transmissibility", "isolation_ratio_min", "passage_force_N",
-           "passage_amplitude_m", "objective", "verified")
+#: The metric columns of cases.csv (named, unit and label from :data:`vsopt.analysis.metrics.METRICS`).
+CASE_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max",
+                "nearest_mode_relative", "foundation_force_N", "transmissibility", "isolation_ratio_min",
+                "passage_force_N", "passage_amplitude_m", "objective", "verified")
 
 
 def _display(key: str, value):
@@ -39,7 +40,7 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
     cases = {c.id: c for c in run.study.cases}
     keys = sorted({k for c in run.study.cases for k in c.overrides})
     design = sorted({n for r in run.rows if r["result"] for n in r["result"].get("design", {})})
-    header = ["id", "status", "overrides", *keys, *METRICS, *[f"f{i + 1}_hz" for i in range(6)],
+    header = ["id", "status", "overrides", *keys, *CASE_METRICS, *[f"f{i + 1}_hz" for i in range(6)],
               *[f"design.{n}" for n in design], "seconds", "session", "missed", "error"]
     if run.study.study.pareto:
         header.insert(header.index("status") + 1, "pareto")
@@ -50,7 +51,7 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
         row = {"id": r["id"], "status": r["status"], "overrides": json.dumps(r["overrides"], sort_keys=True),
                "seconds": r["seconds"], "session": r["session"], "error": (r["error"] or "").splitlines()[0] if r["error"] else ""}
         row.update({k: cases[r["id"]].values.get(k) for k in keys})
-        row.update({k: m.get(k) for k in METRICS})
+        row.update({k: m.get(k) for k in CASE_METRICS})
         row.update({f"f{i + 1}_hz": f for i, f in enumerate(m.get("natural_frequencies_hz", []))})
         row.update({f"design.{n}": v for n, v in res.get("design", {}).items()})
         # an infeasible case: the limits its closest design misses, relative excess
@@ -62,7 +63,35 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
     return header, rows
 
 
+def column_unit(key: str) -> str | None:
+    """The SI unit of a case-table column, or None for text and flags (id, status, verified ...): a metric's
+    from the metric table, a design variable's (``design.kz``, ``optimize.variables.kz.upper``) its
+    parameter's, an override's the config schema's."""
+    parts = key.split(".")
+    if key in METRICS:
+        return METRICS[key].unit
+    if parts[0] == "design":
+        return PARAMETER_UNITS.get(parts[-1])
+    if len(parts) > 1:
+        return config_key_unit(tuple(parts))
+    if key.endswith("_hz"):
+        return "Hz"
+    return "s" if key == "seconds" else None
+
+
+def csv_header(header: list[str]) -> list[str]:
+    """cases.csv's header: every numeric column with its unit, ``along_mean [m]``; text columns bare."""
+    return [k if column_unit(k) is None else column(k, column_unit(k)) for k in header]
+
+
 def study_summary(run: StudyRun) -> dict:
+    """The study's summary.json: counts, timing, statistics and every case, with a ``units`` block."""
+    out = _study_summary(run)
+    out["units"] = units_block(out)
+    return out
+
+
+def _study_summary(run: StudyRun) -> dict:
     rows = run.rows
     worker_s = sum(r["seconds"] or 0 for r in rows if r["session"] == run.session)
     build_s = sum(r["build_seconds"] or 0 for r in rows if r["session"] == run.session)
@@ -87,7 +116,7 @@ def study_summary(run: StudyRun) -> dict:
     }
 
 
-STAT_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max_deg",
+STAT_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max",
                 "nearest_mode_relative")
 
 
@@ -137,16 +166,17 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
                     label="infeasible case")
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
-    axes[0, 0].plot(x, series(lambda r: r["metrics"]["along_mean"] * 1e3), "o-")
-    axes[0, 0].set_ylabel("mean along amplitude [mm]")
+    def shown(k):  # a case stored before a metric existed (or was renamed) leaves a gap, not a KeyError
+        return series(lambda r: METRICS[k].display(r["metrics"].get(k, np.nan)))
+
+    for ax, k in ((axes[0, 0], "along_mean"), (axes[1, 0], "nearest_mode_relative"),
+                  (axes[1, 1], "direction_error_max")):
+        ax.plot(x, shown(k), "o-")
+        ax.set_ylabel(METRICS[k].heading)
     for k, mk, label in (("transverse_ratio_max", "o-", "transverse ratio"), ("ellipticity_max", "s-", "ellipticity"),
                          ("along_spread", "^-", "along spread")):
-        axes[0, 1].plot(x, series(lambda r, k=k: r["metrics"][k]), mk, label=label)
+        axes[0, 1].plot(x, shown(k), mk, label=label)
     axes[0, 1].set_ylabel("largest over the surface")
-    axes[1, 0].plot(x, series(lambda r: r["metrics"]["nearest_mode_relative"] * 100), "o-")
-    axes[1, 0].set_ylabel("nearest mode from the drive [%]")
-    axes[1, 1].plot(x, series(lambda r: r["metrics"]["direction_error_max_deg"]), "o-")
-    axes[1, 1].set_ylabel("largest direction error [deg]")
     for ax in axes.ravel():
         ax.grid(alpha=0.3)
         mark_failed(ax)
@@ -222,14 +252,14 @@ def plot_histograms(run: StudyRun, folder: Path) -> list[str]:
     if not ok:
         return []
     nominal = next((r for c, r in ok if not c.overrides), None)
-    keys = [("along_mean", 1e3, "mean along amplitude [mm]"), ("transverse_ratio_max", 1, "largest transverse ratio"),
-            ("ellipticity_max", 1, "largest ellipticity"), ("along_spread", 1, "along spread"),
-            ("nearest_mode_relative", 100, "nearest mode from the drive [%]"), ("direction_error_max_deg", 1, "direction error [deg]")]
+    keys = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread", "nearest_mode_relative",
+            "direction_error_max")
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
-    for ax, (k, s, label) in zip(axes.ravel(), keys):
-        vals = [r["metrics"][k] * s for c, r in ok if c.overrides]
+    for ax, k in zip(axes.ravel(), keys):
+        s, label = METRICS[k].scale, METRICS[k].heading
+        vals = [r["metrics"][k] * s for c, r in ok if c.overrides and r["metrics"].get(k) is not None]
         ax.hist(vals, bins=min(30, max(5, len(vals) // 4)), color="C0", alpha=0.8)
-        if nominal is not None:
+        if nominal is not None and nominal["metrics"].get(k) is not None:
             ax.axvline(nominal["metrics"][k] * s, color="C3", lw=1.5, label="nominal")
             ax.legend(fontsize=8)
         ax.set_xlabel(label)
@@ -260,7 +290,8 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
     if st:
         lines += ["| metric (ok cases) | mean | std | min | 5 % | 95 % | max |", "|---|---|---|---|---|---|---|"]
         for k, v in st.items():
-            lines.append(f"| {k} | " + " | ".join(f"{v[q]:.5g}" for q in ("mean", "std", "min", "p05", "p95", "max")) + " |")
+            cells = (f"{METRICS[k].display(v[q]):.5g}" for q in ("mean", "std", "min", "p05", "p95", "max"))
+            lines.append(f"| {METRICS[k].heading} | " + " | ".join(cells) + " |")
         lines.append("")
     header, rows = case_table(run)
     keys = [k for k in header if k.startswith(("parameters.", "drive.", "optimize."))]
@@ -312,7 +343,7 @@ def write_study(run: StudyRun) -> None:
     header, rows = case_table(run)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=header, extrasaction="ignore")
-    w.writeheader()
+    w.writerow(dict(zip(header, csv_header(header))))
     w.writerows(rows)
     write_atomic(folder / "cases.csv", buf.getvalue().encode())
     write_atomic(folder / "summary.json", (json.dumps(to_jsonable(summary), indent=2, allow_nan=False) + "\n").encode())

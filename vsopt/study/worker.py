@@ -14,11 +14,11 @@ import traceback
 import numpy as np
 
 from ..analysis.foundation import isolation_ratios
+from ..analysis.modal import resonance_margin
 from ..config.loader import LoadedConfig, read_yaml, validate
 from ..errors import VsoptError
 from ..optimize.passage import QUANTITIES
-from ..report.output import to_jsonable
-from ..report.summary import resonance_margin
+from ..report.writing import to_jsonable
 from ..workspace import Workspace
 
 
