@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.harmonic import build_harmonic_function
+from ..cache import cached_nlpsol
 from ..analysis.sieve import AGGREGATES, excitation_direction, point_metrics, surface_metrics
 from ..model.parameters import COORDINATES, PARAMETER_INDEX
 from ..model.separator import SeparatorModel
@@ -95,6 +96,7 @@ class Solution:
     active: tuple  # per variable: "lower", "upper" or None, from the bound multipliers
     misses: dict | None = None  # infeasible: the limits the closest design misses (limits.limit_misses)
     passage: dict = field(default_factory=dict)  # passage limit -> the NLP grid's largest value (passage.py)
+    derivatives: str = ""  # what evaluated the NLP's functions and derivatives (vsopt.cache.Lookup.method)
 
     @property
     def success(self) -> bool:
@@ -130,6 +132,7 @@ class Solution:
             "starts": [{"status": a.status, "objective": a.objective, "iterations": a.iterations, "side_choices": a.side_choices}
                        for a in self.attempts],
             "max_constraint_violation": b.violation,
+            "derivatives": self.derivatives,
         }
 
 
@@ -221,7 +224,9 @@ class DesignProblem:
             opts["ipopt.mu_init"] = 1e-5
         self.nlp_dict = {"x": x, "f": J, "g": nlp.g, "p": P}
         self.options = opts
-        self.solver = ca.nlpsol(f"design_{path.name}", "ipopt", self.nlp_dict, opts)
+        oracle = ca.Function("nlp", [x, P], [J, nlp.g], ["x", "p"], ["f", "g"])
+        #: the solver and what the cache did (vsopt.cache): IPOPT on compiled derivatives, or interpreted
+        self.solver, self.build = cached_nlpsol(f"design_{path.name}", oracle, opts)
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
         self._passage = {q: ca.Function(q, [x, P], [e]) for q, e in passage.items()}
@@ -320,7 +325,7 @@ class DesignProblem:
             path=self.path.name, design=case, best=best, attempts=attempts, values=values,
             metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
             constraints=self.violations(g), active=self.active_bounds(best), misses=misses,
-            passage={q: self.passage_value(best, q) for q in self._passage},
+            passage={q: self.passage_value(best, q) for q in self._passage}, derivatives=self.build.method(),
         )
 
     def passage_value(self, attempt: Attempt, quantity: str) -> dict:

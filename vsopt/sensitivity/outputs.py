@@ -16,7 +16,11 @@ import numpy as np
 from ..analysis.sieve import excitation_direction, harmonic_sieve, point_metrics, surface_metrics
 from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX
 from ..model.separator import NQ, SeparatorModel
+from ..cache import CompiledBatch, cached_function
 from ..optimize.problem import objective as objective_expression
+
+#: Designs per call of the compiled batch (its C loop); a last partial chunk is padded.
+CHUNK = 1024
 
 STEADY = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max")
 FREQUENCIES = tuple(f"f{i + 1}" for i in range(NQ))
@@ -45,28 +49,32 @@ class OutputModel:
         self.mass_stiffness = ca.Function("mk", [p], [ca.vec(M), ca.vec(K)])
         self.mass_stiffness_jacobian = ca.Function("mk_jac", [p], [ca.jacobian(ca.vec(M), p), ca.jacobian(ca.vec(K), p)])
         #: everything a sample needs, as one Function: steady outputs, then vec(M), vec(K)
-        self.raw = ca.Function("sample_outputs", [p], [ca.cse(ca.vertcat(y, ca.vec(M), ca.vec(K)))])
+        self.raw = ca.Function("sample_outputs", [p], [ca.densify(ca.cse(ca.vertcat(y, ca.vec(M), ca.vec(K))))])
         self._compiled = None
+        self._batch = None
         self.compiled_with = None
 
     def batch_function(self) -> ca.Function:
-        """:attr:`raw`, compiled to C by CasADi's JIT (gcc) when a compiler works, else interpreted."""
+        """:attr:`raw`, compiled to C (once, then from the cache, :mod:`vsopt.cache`) where a compiler works,
+        else interpreted; :attr:`compiled_with` says which."""
         if self._compiled is None:
-            try:
-                p = ca.SX.sym("p", N_PARAMETERS)
-                f = ca.Function("sample_outputs_jit", [p], [self.raw(p)], {"jit": True, "compiler": "shell",
-                                                                           "jit_options": {"flags": ["-O1"], "verbose": False}})
-                f(np.ones(N_PARAMETERS))  # compile now, so that a failure falls back here
-                self._compiled, self.compiled_with = f, "jit (gcc -O1)"
-            except RuntimeError:
-                self._compiled, self.compiled_with = self.raw, "CasADi virtual machine (no working C compiler)"
+            self._compiled, lookup = cached_function(self.raw)
+            self.compiled_with = lookup.method()
+            self._batch = None
+            if lookup.compiled:  # the mapped copy, evaluated from numpy in one C loop per chunk
+                mapped, mlookup = cached_function(self.raw.map(CHUNK))
+                if mlookup.compiled:
+                    self._batch = CompiledBatch(mlookup.library, mapped.name(), N_PARAMETERS, self.raw.nnz_out(0), CHUNK)
+                    self.compiled_with += "; batches: one C loop per chunk, from numpy"
         return self._compiled
 
     # -- many samples ------------------------------------------------------
     def evaluate(self, P: np.ndarray, chunk: int = 8192) -> np.ndarray:
-        """Outputs (n, n_out) for parameter rows P (n, 26): mapped CasADi calls and batched eigen-solves."""
+        """Outputs (n, n_out) for parameter rows P (n, 26): compiled (or mapped CasADi) calls and batched eigen-solves."""
         P = np.atleast_2d(np.asarray(P, dtype=float))
         f = self.batch_function()
+        if self._batch is not None:
+            return self._finish(self._batch(P))
         parts = []
         for s in range(0, P.shape[0], chunk):
             Q = P[s : s + chunk]
