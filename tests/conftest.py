@@ -10,6 +10,20 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINE = ROOT / "configs" / "baseline.yaml"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def isolated_cache(tmp_path_factory):
+    """Tests never read or write the user's cache folder (vsopt.cache): one folder for the session.
+    NLPs stay interpreted (compiling one takes minutes of the suite's two cores); small Functions are
+    compiled, once per session. Subprocesses (CLI tests, study workers) inherit the settings."""
+    mp = pytest.MonkeyPatch()
+    folder = tmp_path_factory.mktemp("vsopt-cache")
+    mp.setenv("VSOPT_CACHE_DIR", str(folder))
+    mp.setenv("VSOPT_COMPILE", "functions")
+    mp.delenv("VSOPT_CACHE", raising=False)
+    yield folder
+    mp.undo()
+
+
 @pytest.fixture(scope="session")
 def baseline():
     return load_config(BASELINE)

@@ -41,6 +41,8 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from .errors import VsoptError
+
 #: Bumped when the layout of an entry changes (old entries are then simply not found).
 FORMAT = 1
 #: IEEE arithmetic as the virtual machine does it (no fused multiply-add): the compiled and the
@@ -53,8 +55,10 @@ LOCK_SECONDS = 3600.0
 INTERPRETED = "CasADi virtual machine"
 
 
-class CacheSettingError(ValueError):
+class CacheSettingError(VsoptError):
     """An environment setting of the cache with a value it does not know."""
+
+    exit_code = 2
 
 
 def cache_folder() -> Path | None:
@@ -424,6 +428,7 @@ def run_job(jobdir: Path) -> int:
         if job["kind"] == "nlpsol":
             solver = ca.nlpsol(job.get("name", "nlp"), job.get("solver", "ipopt"), function, job.get("options", {}))
         cache.compile(key, generate_c(function, jobdir, solver))
+        (cache.folder / f"{key}.log").unlink(missing_ok=True)  # kept only when something went wrong
         return 0
     except Exception as exc:  # recorded, so that the next run does not queue it again
         cache.record_failure(key, f"{type(exc).__name__}: {exc}")

@@ -1,0 +1,145 @@
+"""The cache of compiled CasADi code (vsopt/cache.py): hits build nothing, bad entries are rebuilt,
+and what is compiled computes exactly what the interpreter computes."""
+
+import json
+import time
+
+import casadi as ca
+import numpy as np
+import pytest
+
+from vsopt.cache import CacheSettingError, CompiledCache, cached_function, cached_nlpsol, compile_mode, find_compiler
+
+needs_compiler = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
+QUIET = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": 1e-10}
+
+
+def parametric_nlp(shift: float = 0.0):
+    """A small parametric NLP with an exact Hessian: min (1 - x0)^2 + p0 (x1 - x0^2)^2, x0^2 + x1^2 <= p1."""
+    x, p = ca.SX.sym("x", 2), ca.SX.sym("p", 2)
+    f = (1 - x[0]) ** 2 + p[0] * (x[1] - x[0] ** 2) ** 2 + shift * x[1]
+    g = x[0] ** 2 + x[1] ** 2 - p[1]
+    return ca.Function("nlp", [x, p], [f, g], ["x", "p"], ["f", "g"])
+
+
+def solve(solver):
+    sol = solver(x0=[-1.2, 1.0], p=[100.0, 1.5], lbg=-np.inf, ubg=0.0)
+    stats = solver.stats()
+    assert stats["success"], stats["return_status"]
+    return np.array(sol["x"]).ravel(), float(sol["f"]), stats["iter_count"]
+
+
+def cache_in(folder, mode="wait"):
+    return CompiledCache(folder, find_compiler(), mode)
+
+
+@needs_compiler
+def test_second_build_is_a_hit_and_equals_the_interpreter(tmp_path):
+    reference = solve(ca.nlpsol("ref", "ipopt", parametric_nlp(), QUIET))
+    cache = cache_in(tmp_path)
+    first, built = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    second, hit = cached_nlpsol("s", parametric_nlp(), QUIET, cache)  # a rebuilt graph: the same key
+    assert (built.state, hit.state) == ("compiled", "hit")
+    assert built.key == hit.key and hit.library is not None
+    assert "cached" in hit.method() and "compiled in this run" in built.method()
+    for solver in (first, second):
+        x, f, iterations = solve(solver)
+        # the same IEEE operations in the same order: identical iterates, not merely close ones
+        assert np.array_equal(x, reference[0]) and f == reference[1] and iterations == reference[2]
+
+
+@needs_compiler
+def test_the_key_follows_the_graph(tmp_path):
+    cache = cache_in(tmp_path)
+    _, a = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    _, b = cached_nlpsol("s", parametric_nlp(shift=1e-3), QUIET, cache)
+    _, c = cached_nlpsol("s", parametric_nlp(), {**QUIET, "ipopt.hessian_approximation": "limited-memory"}, cache)
+    assert len({a.key, b.key, c.key}) == 3
+    assert a.state == b.state == c.state == "compiled"
+
+
+@needs_compiler
+@pytest.mark.parametrize("damage", ["library", "manifest", "checksum", "missing"])
+def test_a_corrupt_entry_is_rebuilt_never_trusted(tmp_path, damage):
+    cache = cache_in(tmp_path)
+    _, built = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    so, manifest = tmp_path / f"{built.key}.so", tmp_path / f"{built.key}.json"
+    if damage == "library":
+        # a new file, as another process would leave it: this process still maps the old one
+        so.unlink()
+        so.write_bytes(b"\x7fELF not a library")
+    elif damage == "manifest":
+        manifest.write_text("{ truncated")
+    elif damage == "checksum":
+        meta = json.loads(manifest.read_text())
+        manifest.write_text(json.dumps({**meta, "sha256": "0" * 64}))
+    else:
+        so.unlink()
+    assert cache.library(built.key) is None
+    solver, again = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    assert again.state == "compiled"  # rebuilt, not loaded
+    assert cache.library(built.key) == so
+    assert np.array_equal(solve(solver)[0], solve(ca.nlpsol("ref", "ipopt", parametric_nlp(), QUIET))[0])
+    assert cached_nlpsol("s", parametric_nlp(), QUIET, cache)[1].state == "hit"
+
+
+@needs_compiler
+def test_background_compile_serves_the_next_run(tmp_path):
+    cache = cache_in(tmp_path, "background")
+    solver, queued = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    assert queued.state == "interpreted" and queued.note == "queued for later runs"
+    # a second process meanwhile does not start a second compiler
+    _, meanwhile = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    assert meanwhile.state == "hit" or meanwhile.note == "compiling elsewhere for later runs"
+    deadline = time.monotonic() + 120
+    while cache.library(queued.key) is None and time.monotonic() < deadline:
+        assert cache.failed(queued.key) is None, cache.failed(queued.key)
+        time.sleep(0.2)
+    later, hit = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    assert hit.state == "hit"
+    assert not (tmp_path / f"{queued.key}.lock").exists()
+    assert not list(tmp_path.glob(".job-*"))  # the job's scratch folder is gone
+    assert np.array_equal(solve(later)[0], solve(solver)[0])
+
+
+def test_without_compiler_or_cache_everything_is_interpreted(tmp_path, monkeypatch):
+    solver, lookup = cached_nlpsol("s", parametric_nlp(), QUIET, CompiledCache(tmp_path, None, "wait"))
+    assert lookup.state == "interpreted" and "no C compiler" in lookup.method()
+    assert list(tmp_path.iterdir()) == []
+    x = ca.SX.sym("x")
+    f = ca.Function("sq", [x], [x**2])
+    assert cached_function(f, CompiledCache(tmp_path, None, "wait"))[1].state == "interpreted"
+    monkeypatch.setenv("VSOPT_CACHE", "off")
+    monkeypatch.setenv("VSOPT_CACHE_DIR", str(tmp_path / "never"))
+    _, lookup = cached_nlpsol("s", parametric_nlp(), QUIET)
+    assert lookup.state == "interpreted" and "cache off" in lookup.note
+    assert not (tmp_path / "never").exists()
+    assert solve(solver)[1] == pytest.approx(solve(ca.nlpsol("ref", "ipopt", parametric_nlp(), QUIET))[1], rel=0, abs=0)
+
+
+def test_a_bad_compile_mode_is_named(monkeypatch):
+    monkeypatch.setenv("VSOPT_COMPILE", "sometimes")
+    with pytest.raises(CacheSettingError, match="VSOPT_COMPILE='sometimes'.*expected one of background, wait, functions, never"):
+        compile_mode()
+
+
+def test_the_suite_uses_its_own_cache_folder(isolated_cache):
+    cache = CompiledCache.from_environment()
+    assert cache.folder == isolated_cache and cache.mode == "functions"
+
+
+@needs_compiler
+def test_a_compiled_function_and_its_bulk_evaluation_equal_the_interpreter(tmp_path):
+    from vsopt.cache import CompiledBatch
+
+    p = ca.SX.sym("p", 3)
+    f = ca.Function("outputs", [p], [ca.densify(ca.vertcat(ca.sin(p[0]) * p[1], p[2] / (1 + p[0] ** 2), 0))])
+    cache = cache_in(tmp_path)
+    compiled, lookup = cached_function(f, cache)
+    assert lookup.state == "compiled" and cached_function(f, cache)[1].state == "hit"
+    P = np.random.default_rng(1).normal(size=(10, 3))
+    expected = np.array(f.map(10)(P.T)).T
+    assert np.array_equal(np.array(compiled.map(10)(P.T)).T, expected)
+    mapped, mlookup = cached_function(f.map(4), cache)
+    batch = CompiledBatch(mlookup.library, mapped.name(), 3, 3, 4)  # 10 rows: two full chunks and a padded one
+    assert np.array_equal(batch(P), expected)
