@@ -51,6 +51,8 @@ FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
 MODES = ("background", "wait", "functions", "never")
 #: A lock older than this is taken to belong to a compiler that died.
 LOCK_SECONDS = 3600.0
+#: Columns per call of a compiled batch (its C loop); a last partial chunk is padded.
+BATCH = 1024
 #: What evaluates derivatives when nothing compiled is used.
 INTERPRETED = "CasADi virtual machine"
 
@@ -258,25 +260,28 @@ class CompiledCache:
         return "queued"
 
 
-def generate_c(function, folder: Path, solver=None) -> Path:
-    """Write the C code of ``function`` into ``folder``; with ``solver`` (an nlpsol built on the oracle
-    ``function``), the oracle and every function the solver derived from it. Returns the file."""
+def generate_c(function, folder: Path, solver=None, jacobian: bool = False) -> Path:
+    """Write the C code of ``function`` into ``folder``; with ``jacobian`` its Jacobian too (``jac_<name>``,
+    where ``ca.external`` finds it); with ``solver`` (an nlpsol built on the oracle ``function``), the
+    oracle and every function the solver derived from it. Returns the file."""
     import casadi as ca
 
     gen = ca.CodeGenerator("generated.c", {"with_header": False})
     gen.add(function)
+    if jacobian:
+        gen.add(function.jacobian())
     if solver is not None:
         for name in solver.get_function():
             gen.add(solver.get_function(name))
     return Path(gen.generate(f"{folder}{os.sep}"))
 
 
-def _generated_here(cache: CompiledCache, key: str, function, solver=None) -> tuple[Path, float]:
+def _generated_here(cache: CompiledCache, key: str, function, solver=None, jacobian: bool = False) -> tuple[Path, float]:
     """Generate and compile the entry now, in a scratch folder inside the cache; (library, seconds)."""
     cache.folder.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(dir=cache.folder, prefix=f".build-{key[:16]}-"))
     try:
-        seconds = cache.compile(key, generate_c(function, scratch, solver))
+        seconds = cache.compile(key, generate_c(function, scratch, solver, jacobian))
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     library = cache.library(key)
@@ -339,16 +344,17 @@ def cached_nlpsol(name: str, oracle, options: dict, cache: CompiledCache | None 
         return solver, Lookup("interpreted", key, note=f"compiling failed: {str(exc).splitlines()[0][:200]}")
 
 
-def cached_function(function, cache: CompiledCache | None = None, environment: bool = True):
-    """``function`` compiled (now, unless the compile mode is "never") and cached; the interpreted
-    ``function`` where there is no compiler. Returns (Function, :class:`Lookup`)."""
+def cached_function(function, cache: CompiledCache | None = None, environment: bool = True, jacobian: bool = False):
+    """``function`` compiled (now, unless the compile mode is "never") and cached, with its Jacobian if
+    ``jacobian`` (for an integrator's Newton iterations); the interpreted ``function`` where there is no
+    compiler. Returns (Function, :class:`Lookup`)."""
     import casadi as ca
 
     if cache is None and environment:
         cache = CompiledCache.from_environment()
     if cache is None:
         return function, Lookup("interpreted", "", note="cache off (VSOPT_CACHE=off)")
-    key = cache.key("function", function.serialize())
+    key = cache.key("function", "jacobian" if jacobian else "", function.serialize())
     library = cache.library(key)
     state, seconds = "hit", 0.0
     if library is None:
@@ -356,7 +362,7 @@ def cached_function(function, cache: CompiledCache | None = None, environment: b
         if why is not None:
             return function, Lookup("interpreted", key, note=why)
         try:
-            library, seconds = _generated_here(cache, key, function)
+            library, seconds = _generated_here(cache, key, function, jacobian=jacobian)
         except (OSError, RuntimeError) as exc:
             cache.record_failure(key, f"{type(exc).__name__}: {exc}")
             return function, Lookup("interpreted", key, note=f"compiling failed: {str(exc).splitlines()[0][:200]}")
@@ -409,6 +415,15 @@ class CompiledBatch:
                 raise RuntimeError("the compiled batch evaluation failed")
             out[s : s + m] = buf_out[:m]
         return out
+
+
+def compiled_batch(function, chunk: int = BATCH, cache: CompiledCache | None = None, environment: bool = True):
+    """A :class:`CompiledBatch` of ``function`` (one dense column in, one dense column out) mapped over
+    ``chunk`` columns, or None where it cannot be compiled (then map the Function itself)."""
+    mapped, lookup = cached_function(function.map(chunk), cache, environment)
+    if not lookup.compiled:
+        return None
+    return CompiledBatch(lookup.library, mapped.name(), function.nnz_in(0), function.nnz_out(0), chunk)
 
 
 def run_job(jobdir: Path) -> int:

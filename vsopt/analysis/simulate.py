@@ -8,6 +8,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from ..cache import cached_function, compiled_batch
 from ..errors import SimulationError
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
@@ -87,14 +88,38 @@ class Simulator:
         self.settings = settings or IntegratorSettings()
         self._build = lru_cache(maxsize=8)(self._make_integrator)
         self._rhs = lru_cache(maxsize=8)(self.model.ode.map)
+        self._compiled = None  # (DAE Function, accelerations batch or None, method), on first use
+
+    def _compiled_parts(self):
+        """The right-hand side as a DAE Function for cvodes (compiled with its Jacobian where a compiler
+        works, :mod:`vsopt.cache`), the accelerations' compiled batch (or None) and how the RHS is evaluated."""
+        if self._compiled is None:
+            x, t = ca.SX.sym("x", NX), ca.SX.sym("t")
+            p = ca.SX.sym("p", self.model.ode.size1_in(2))
+            none = ca.SX(0, 1)
+            dae = ca.Function("separator_dae", [t, x, none, p, none], [ca.cse(self.model.ode(x, t, p)), none, none, none],
+                              ca.dyn_in(), ca.dyn_out())
+            dae, lookup = cached_function(dae, jacobian=True)
+            # one row [x, t, p] per sample: the samples' accelerations in one C loop from numpy
+            row = ca.SX.sym("row", NX + 1 + p.numel())
+            rows = ca.Function("separator_rhs_rows", [row], [ca.densify(self.model.ode(row[:NX], row[NX], row[NX + 1 :]))])
+            self._compiled = (dae, compiled_batch(rows) if lookup.compiled else None, lookup.method())
+        return self._compiled
+
+    @property
+    def rhs_method(self) -> str:
+        """What evaluates the right-hand side inside cvodes."""
+        return self._compiled_parts()[2] if self.settings.plugin == "cvodes" else "CasADi virtual machine"
 
     def _make_integrator(self, duration: float, step: float) -> ca.Function:
+        grid = _time_grid(duration, step)
+        name = f"sim_{self.settings.plugin}"
+        if self.settings.plugin == "cvodes":  # the other plugins keep the symbolic DAE (they build on it)
+            return ca.integrator(name, "cvodes", self._compiled_parts()[0], 0.0, list(grid[1:]), self.settings.options())
         x = ca.SX.sym("x", NX)
         t = ca.SX.sym("t")
         p = ca.SX.sym("p", self.model.ode.size1_in(2))
         dae = {"x": x, "t": t, "p": p, "ode": ca.cse(self.model.ode(x, t, p))}
-        grid = _time_grid(duration, step)
-        name = f"sim_{self.settings.plugin}"
         return ca.integrator(name, self.settings.plugin, dae, 0.0, list(grid[1:]), self.settings.options())
 
     def integrator(self, duration: float, step: float) -> ca.Function:
@@ -122,10 +147,17 @@ class Simulator:
         t = _time_grid(duration, step)
         self._check(t, X)
         if accelerations:
-            ddq = np.array(self._rhs(X.shape[0])(X.T, t[None, :], params.vector())).T[:, NQ:]
+            ddq = self._accelerations(X, t, params.vector())
         else:
             ddq = np.full((len(t), NQ), np.nan)
         return TimeSeries(t=t, q=X[:, :NQ], dq=X[:, NQ:], ddq=ddq)
+
+    def _accelerations(self, X: np.ndarray, t: np.ndarray, p: np.ndarray) -> np.ndarray:
+        """ddq (n, 6) at the samples: the model's right-hand side, compiled in bulk where it can be."""
+        batch = self._compiled_parts()[1]
+        if batch is not None:
+            return batch(np.hstack([X, t[:, None], np.broadcast_to(p, (len(t), p.size))]))[:, NQ:]
+        return np.array(self._rhs(X.shape[0])(X.T, t[None, :], p)).T[:, NQ:]
 
     def _check_start(self, x0: np.ndarray) -> None:
         """An initial angle beyond max_angle is bad input, not a divergence."""

@@ -16,11 +16,8 @@ import numpy as np
 from ..analysis.sieve import excitation_direction, harmonic_sieve, point_metrics, surface_metrics
 from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX
 from ..model.separator import NQ, SeparatorModel
-from ..cache import CompiledBatch, cached_function
+from ..cache import cached_function, compiled_batch
 from ..optimize.problem import objective as objective_expression
-
-#: Designs per call of the compiled batch (its C loop); a last partial chunk is padded.
-CHUNK = 1024
 
 STEADY = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max")
 FREQUENCIES = tuple(f"f{i + 1}" for i in range(NQ))
@@ -62,9 +59,8 @@ class OutputModel:
             self.compiled_with = lookup.method()
             self._batch = None
             if lookup.compiled:  # the mapped copy, evaluated from numpy in one C loop per chunk
-                mapped, mlookup = cached_function(self.raw.map(CHUNK))
-                if mlookup.compiled:
-                    self._batch = CompiledBatch(mlookup.library, mapped.name(), N_PARAMETERS, self.raw.nnz_out(0), CHUNK)
+                self._batch = compiled_batch(self.raw)
+                if self._batch is not None:
                     self.compiled_with += "; batches: one C loop per chunk, from numpy"
         return self._compiled
 
