@@ -130,7 +130,7 @@ def test_the_suite_uses_its_own_cache_folder(isolated_cache):
 
 @needs_compiler
 def test_a_compiled_function_and_its_bulk_evaluation_equal_the_interpreter(tmp_path):
-    from vsopt.cache import CompiledBatch
+    from vsopt.cache import batched, compiled_batch
 
     p = ca.SX.sym("p", 3)
     f = ca.Function("outputs", [p], [ca.densify(ca.vertcat(ca.sin(p[0]) * p[1], p[2] / (1 + p[0] ** 2), 0))])
@@ -140,6 +140,8 @@ def test_a_compiled_function_and_its_bulk_evaluation_equal_the_interpreter(tmp_p
     P = np.random.default_rng(1).normal(size=(10, 3))
     expected = np.array(f.map(10)(P.T)).T
     assert np.array_equal(np.array(compiled.map(10)(P.T)).T, expected)
-    mapped, mlookup = cached_function(f.map(4), cache)
-    batch = CompiledBatch(mlookup.library, mapped.name(), 3, 3, 4)  # 10 rows: two full chunks and a padded one
-    assert np.array_equal(batch(P), expected)
+    mapped = batched(f, 4)
+    _, lookup = cached_function(f, cache, extra=(mapped,))
+    batch = compiled_batch(lookup, mapped)
+    assert (batch.n_in, batch.n_out, batch.chunk) == (3, 3, 4)
+    assert np.array_equal(batch(P), expected)  # 10 rows: two full chunks and a padded one

@@ -260,28 +260,32 @@ class CompiledCache:
         return "queued"
 
 
-def generate_c(function, folder: Path, solver=None, jacobian: bool = False) -> Path:
+def generate_c(function, folder: Path, solver=None, jacobian: bool = False, extra=()) -> Path:
     """Write the C code of ``function`` into ``folder``; with ``jacobian`` its Jacobian too (``jac_<name>``,
-    where ``ca.external`` finds it); with ``solver`` (an nlpsol built on the oracle ``function``), the
-    oracle and every function the solver derived from it. Returns the file."""
+    where ``ca.external`` finds it); the ``extra`` Functions (one library, one compile); with ``solver``
+    (an nlpsol built on the oracle ``function``), the oracle and every function the solver derived from
+    it. Returns the file."""
     import casadi as ca
 
     gen = ca.CodeGenerator("generated.c", {"with_header": False})
     gen.add(function)
     if jacobian:
         gen.add(function.jacobian())
+    for f in extra:
+        gen.add(f)
     if solver is not None:
         for name in solver.get_function():
             gen.add(solver.get_function(name))
     return Path(gen.generate(f"{folder}{os.sep}"))
 
 
-def _generated_here(cache: CompiledCache, key: str, function, solver=None, jacobian: bool = False) -> tuple[Path, float]:
+def _generated_here(cache: CompiledCache, key: str, function, solver=None, jacobian: bool = False,
+                    extra=()) -> tuple[Path, float]:
     """Generate and compile the entry now, in a scratch folder inside the cache; (library, seconds)."""
     cache.folder.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(dir=cache.folder, prefix=f".build-{key[:16]}-"))
     try:
-        seconds = cache.compile(key, generate_c(function, scratch, solver, jacobian))
+        seconds = cache.compile(key, generate_c(function, scratch, solver, jacobian, extra))
     finally:
         shutil.rmtree(scratch, ignore_errors=True)
     library = cache.library(key)
@@ -344,9 +348,11 @@ def cached_nlpsol(name: str, oracle, options: dict, cache: CompiledCache | None 
         return solver, Lookup("interpreted", key, note=f"compiling failed: {str(exc).splitlines()[0][:200]}")
 
 
-def cached_function(function, cache: CompiledCache | None = None, environment: bool = True, jacobian: bool = False):
+def cached_function(function, cache: CompiledCache | None = None, environment: bool = True, jacobian: bool = False,
+                    extra=()):
     """``function`` compiled (now, unless the compile mode is "never") and cached, with its Jacobian if
-    ``jacobian`` (for an integrator's Newton iterations); the interpreted ``function`` where there is no
+    ``jacobian`` (for an integrator's Newton iterations) and the ``extra`` Functions in the same library
+    (e.g. a mapped copy for :class:`CompiledBatch`); the interpreted ``function`` where there is no
     compiler. Returns (Function, :class:`Lookup`)."""
     import casadi as ca
 
@@ -354,7 +360,7 @@ def cached_function(function, cache: CompiledCache | None = None, environment: b
         cache = CompiledCache.from_environment()
     if cache is None:
         return function, Lookup("interpreted", "", note="cache off (VSOPT_CACHE=off)")
-    key = cache.key("function", "jacobian" if jacobian else "", function.serialize())
+    key = cache.key("function", "jacobian" if jacobian else "", function.serialize(), *(f.serialize() for f in extra))
     library = cache.library(key)
     state, seconds = "hit", 0.0
     if library is None:
@@ -362,7 +368,7 @@ def cached_function(function, cache: CompiledCache | None = None, environment: b
         if why is not None:
             return function, Lookup("interpreted", key, note=why)
         try:
-            library, seconds = _generated_here(cache, key, function, jacobian=jacobian)
+            library, seconds = _generated_here(cache, key, function, jacobian=jacobian, extra=extra)
         except (OSError, RuntimeError) as exc:
             cache.record_failure(key, f"{type(exc).__name__}: {exc}")
             return function, Lookup("interpreted", key, note=f"compiling failed: {str(exc).splitlines()[0][:200]}")
@@ -417,13 +423,18 @@ class CompiledBatch:
         return out
 
 
-def compiled_batch(function, chunk: int = BATCH, cache: CompiledCache | None = None, environment: bool = True):
-    """A :class:`CompiledBatch` of ``function`` (one dense column in, one dense column out) mapped over
-    ``chunk`` columns, or None where it cannot be compiled (then map the Function itself)."""
-    mapped, lookup = cached_function(function.map(chunk), cache, environment)
+def batched(function, chunk: int = BATCH):
+    """The mapped copy of ``function`` that :class:`CompiledBatch` calls (pass it as ``extra``)."""
+    return function.map(chunk)
+
+
+def compiled_batch(lookup: Lookup, mapped) -> CompiledBatch | None:
+    """The :class:`CompiledBatch` of ``mapped`` (see :func:`batched`) from the library ``lookup`` loaded,
+    or None where nothing was compiled (then map the Function itself)."""
     if not lookup.compiled:
         return None
-    return CompiledBatch(lookup.library, mapped.name(), function.nnz_in(0), function.nnz_out(0), chunk)
+    return CompiledBatch(lookup.library, mapped.name(), mapped.nnz_in(0) // mapped.size2_in(0),
+                         mapped.nnz_out(0) // mapped.size2_out(0), mapped.size2_in(0))
 
 
 def run_job(jobdir: Path) -> int:

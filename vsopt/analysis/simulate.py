@@ -8,7 +8,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
-from ..cache import cached_function, compiled_batch
+from ..cache import batched, cached_function, compiled_batch
 from ..errors import SimulationError
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
@@ -99,11 +99,11 @@ class Simulator:
             none = ca.SX(0, 1)
             dae = ca.Function("separator_dae", [t, x, none, p, none], [ca.cse(self.model.ode(x, t, p)), none, none, none],
                               ca.dyn_in(), ca.dyn_out())
-            dae, lookup = cached_function(dae, jacobian=True)
             # one row [x, t, p] per sample: the samples' accelerations in one C loop from numpy
             row = ca.SX.sym("row", NX + 1 + p.numel())
-            rows = ca.Function("separator_rhs_rows", [row], [ca.densify(self.model.ode(row[:NX], row[NX], row[NX + 1 :]))])
-            self._compiled = (dae, compiled_batch(rows) if lookup.compiled else None, lookup.method())
+            rows = batched(ca.Function("separator_rhs_rows", [row], [ca.densify(self.model.ode(row[:NX], row[NX], row[NX + 1 :]))]))
+            dae, lookup = cached_function(dae, jacobian=True, extra=(rows,))
+            self._compiled = (dae, compiled_batch(lookup, rows), lookup.method())
         return self._compiled
 
     @property

@@ -16,7 +16,7 @@ import numpy as np
 from ..analysis.sieve import excitation_direction, harmonic_sieve, point_metrics, surface_metrics
 from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX
 from ..model.separator import NQ, SeparatorModel
-from ..cache import cached_function, compiled_batch
+from ..cache import batched, cached_function, compiled_batch
 from ..optimize.problem import objective as objective_expression
 
 STEADY = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max")
@@ -55,13 +55,12 @@ class OutputModel:
         """:attr:`raw`, compiled to C (once, then from the cache, :mod:`vsopt.cache`) where a compiler works,
         else interpreted; :attr:`compiled_with` says which."""
         if self._compiled is None:
-            self._compiled, lookup = cached_function(self.raw)
+            mapped = batched(self.raw)  # in the same library: evaluated from numpy in one C loop per chunk
+            self._compiled, lookup = cached_function(self.raw, extra=(mapped,))
             self.compiled_with = lookup.method()
-            self._batch = None
-            if lookup.compiled:  # the mapped copy, evaluated from numpy in one C loop per chunk
-                self._batch = compiled_batch(self.raw)
-                if self._batch is not None:
-                    self.compiled_with += "; batches: one C loop per chunk, from numpy"
+            self._batch = compiled_batch(lookup, mapped)
+            if self._batch is not None:
+                self.compiled_with += "; batches: one C loop per chunk, from numpy"
         return self._compiled
 
     # -- many samples ------------------------------------------------------
