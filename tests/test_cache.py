@@ -145,3 +145,17 @@ def test_a_compiled_function_and_its_bulk_evaluation_equal_the_interpreter(tmp_p
     batch = compiled_batch(lookup, mapped)
     assert (batch.n_in, batch.n_out, batch.chunk) == (3, 3, 4)
     assert np.array_equal(batch(P), expected)  # 10 rows: two full chunks and a padded one
+
+
+@needs_compiler
+def test_generated_c_too_large_is_not_compiled_and_not_retried(tmp_path, monkeypatch):
+    import vsopt.cache as cache_module
+
+    monkeypatch.setattr(cache_module, "MAX_C_BYTES", 100)
+    cache = cache_in(tmp_path)
+    solver, lookup = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    assert lookup.state == "interpreted" and "exceeds the" in lookup.note
+    assert cache.failed(lookup.key) is not None and not list(tmp_path.glob("*.so"))
+    again = cached_nlpsol("s", parametric_nlp(), QUIET, cache)[1]
+    assert again.state == "interpreted" and again.note.startswith("compiling failed before")
+    assert solve(solver)[1] == solve(ca.nlpsol("ref", "ipopt", parametric_nlp(), QUIET))[1]

@@ -49,6 +49,10 @@ FORMAT = 1
 #: interpreted evaluations agree to the last bit on this stack (tests/test_cache.py).
 FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
 MODES = ("background", "wait", "functions", "never")
+#: Generated C beyond this is not compiled: gcc took 3 min and 0.5 GB for the 9.6 MB of the harmonic
+#: NLP of configs/optimize_amplitude.yaml, and over 4 min and 3 GB for the 31 MB of its periodic NLP
+#: (-O1, this machine, loaded): such an entry is recorded as failed and stays interpreted.
+MAX_C_BYTES = 16 * 2**20
 #: A lock older than this is taken to belong to a compiler that died.
 LOCK_SECONDS = 3600.0
 #: Columns per call of a compiled batch (its C loop); a last partial chunk is padded.
@@ -191,6 +195,10 @@ class CompiledCache:
         Returns the seconds spent; raises RuntimeError (with the compiler's message) on failure."""
         if self.compiler is None:
             raise RuntimeError("no C compiler found")
+        size = Path(c_file).stat().st_size
+        if size > MAX_C_BYTES:
+            raise RuntimeError(f"the generated C ({size / 2**20:.0f} MB) exceeds the {MAX_C_BYTES / 2**20:.0f} MB "
+                               "the cache compiles (compile time and memory)")
         self.folder.mkdir(parents=True, exist_ok=True)
         so, manifest = self._paths(key)
         fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=f".{key}.", suffix=".so.tmp")
