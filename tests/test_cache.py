@@ -159,3 +159,38 @@ def test_generated_c_too_large_is_not_compiled_and_not_retried(tmp_path, monkeyp
     again = cached_nlpsol("s", parametric_nlp(), QUIET, cache)[1]
     assert again.state == "interpreted" and again.note.startswith("compiling failed before")
     assert solve(solver)[1] == solve(ca.nlpsol("ref", "ipopt", parametric_nlp(), QUIET))[1]
+
+
+def small_problem(limits):
+    import yaml
+
+    from tests.conftest import OPTIMIZE
+    from vsopt.analysis.pipeline import build_model
+    from vsopt.analysis.sieve import surface_points
+    from vsopt.config.loader import LoadedConfig, read_yaml, validate
+    from vsopt.optimize.design import DesignSpace
+    from vsopt.optimize.paths import HarmonicPath
+    from vsopt.optimize.problem import DesignProblem
+
+    data = read_yaml(OPTIMIZE.read_text(), "optimize_amplitude.yaml")
+    data["sieve"] = {"grid": [2, 2]}
+    data["optimize"]["variables"] = {k: data["optimize"]["variables"][k] for k in ("ky", "beta")}
+    data["optimize"]["limits"] = limits
+    loaded = LoadedConfig(validate(data, "small.yaml"), "small", "small.yaml", yaml.safe_dump(data))
+    model = build_model(loaded)
+    design = DesignSpace.from_config(loaded.config.optimize, loaded.parameters())
+    points = surface_points(loaded.parameters(), loaded.config.sieve.grid)
+    return DesignProblem(model, design, loaded.config.optimize, HarmonicPath(model, points))
+
+
+def test_a_design_problem_is_keyed_by_its_structure():
+    """Rebuilt in the same process (a second run), the NLP has the same key, so a compiled entry would
+    serve it; another limit is another key. NLPs stay interpreted in the suite (VSOPT_COMPILE=functions)."""
+    a = small_problem({"transverse_ratio": 0.05, "max_angle": "5 deg"})
+    b = small_problem({"transverse_ratio": 0.05, "max_angle": "5 deg"})
+    c = small_problem({"transverse_ratio": 0.06, "max_angle": "5 deg"})
+    assert a.build.key == b.build.key != c.build.key
+    assert a.build.state == "interpreted" and a.build.note == "VSOPT_COMPILE=functions"
+    assert a.solve(a.start()).objective == b.solve(b.start()).objective
+    summary = a.solution(a.solve(a.start()), ()).solver_summary()
+    assert summary["derivatives"] == "CasADi virtual machine (VSOPT_COMPILE=functions)"

@@ -224,13 +224,18 @@ class DesignProblem:
             opts["ipopt.mu_init"] = 1e-5
         self.nlp_dict = {"x": x, "f": J, "g": nlp.g, "p": P}
         self.options = opts
-        oracle = ca.Function("nlp", [x, P], [J, nlp.g], ["x", "p"], ["f", "g"])
+        self.oracle = ca.Function("nlp", [x, P], [J, nlp.g], ["x", "p"], ["f", "g"])
         #: the solver and what the cache did (vsopt.cache): IPOPT on compiled derivatives, or interpreted
-        self.solver, self.build = cached_nlpsol(f"design_{path.name}", oracle, opts)
+        self.solver, self.build = cached_nlpsol(f"design_{path.name}", self.oracle, opts)
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
         self._passage = {q: ca.Function(q, [x, P], [e]) for q, e in passage.items()}
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
+
+    def solver_with(self, name: str, **options):
+        """Another IPOPT solver of the same NLP with ``options`` over the problem's own (the cache's library
+        serves both: the derivatives do not depend on IPOPT's options, only on the Hessian's kind)."""
+        return cached_nlpsol(name, self.oracle, {**self.options, **options})[0]
 
     def start(self, case: DesignSpace | None = None) -> np.ndarray:
         case = case or self.design

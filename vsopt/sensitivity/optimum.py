@@ -98,8 +98,8 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
     Lp, gf, hd = (np.array(v).ravel() for v in kkt(a.x, Pv, a.lam_g))
     cols = [PARAMETER_INDEX[n] for n in fixed]
 
-    warm = ca.nlpsol("optimum_warm", "ipopt", nlp, {
-        **problem.options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-9,
+    warm = problem.solver_with("optimum_warm", **{
+        "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-9,
         "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
         "ipopt.bound_mult_init_method": "constant", "ipopt.tol": 1e-12, "ipopt.max_iter": 3000,
     })
