@@ -43,7 +43,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def load() -> str:
-    return "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores)"
+    """The load average, and the BLAS threads numpy may use: on a busy machine OpenBLAS's threads thrash
+    (the exact discretization took 36 ms instead of 0.7 ms at load 9 on 2 cores); OPENBLAS_NUM_THREADS=1 avoids it."""
+    return ("load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
+            f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})")
 
 
 def timed(fn, repeat):
