@@ -117,10 +117,15 @@ def test_without_compiler_or_cache_everything_is_interpreted(tmp_path, monkeypat
     assert solve(solver)[1] == pytest.approx(solve(ca.nlpsol("ref", "ipopt", parametric_nlp(), QUIET))[1], rel=0, abs=0)
 
 
-def test_a_bad_compile_mode_is_named(monkeypatch):
+def test_bad_settings_are_named(monkeypatch):
+    from vsopt.cache import max_c_bytes
+
     monkeypatch.setenv("VSOPT_COMPILE", "sometimes")
     with pytest.raises(CacheSettingError, match="VSOPT_COMPILE='sometimes'.*expected one of background, wait, functions, never"):
         compile_mode()
+    monkeypatch.setenv("VSOPT_CACHE_MAX_MB", "lots")
+    with pytest.raises(CacheSettingError, match="VSOPT_CACHE_MAX_MB='lots' is not a size; expected a number of megabytes"):
+        max_c_bytes()
 
 
 def test_the_suite_uses_its_own_cache_folder(isolated_cache):
@@ -149,9 +154,7 @@ def test_a_compiled_function_and_its_bulk_evaluation_equal_the_interpreter(tmp_p
 
 @needs_compiler
 def test_generated_c_too_large_is_not_compiled_and_not_retried(tmp_path, monkeypatch):
-    import vsopt.cache as cache_module
-
-    monkeypatch.setattr(cache_module, "MAX_C_BYTES", 100)
+    monkeypatch.setenv("VSOPT_CACHE_MAX_MB", "0.0001")
     cache = cache_in(tmp_path)
     solver, lookup = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
     assert lookup.state == "interpreted" and "exceeds the" in lookup.note

@@ -19,6 +19,8 @@ Settings (environment, read on every use):
     the folder (default ``$XDG_CACHE_HOME/vsopt`` or ``~/.cache/vsopt``).
 ``VSOPT_CACHE``
     ``off`` to neither read nor write the cache (everything is built and interpreted, as without it).
+``VSOPT_CACHE_MAX_MB``
+    the largest generated C compiled (default 16 MB; the periodic NLP's 31 MB took gcc 15 min and 3 GB).
 ``VSOPT_COMPILE``
     ``background`` (default): NLPs are compiled by a detached, low-priority process while the run goes
     on interpreted, small Functions before use; ``wait``: everything compiled before use;
@@ -49,10 +51,10 @@ FORMAT = 1
 #: interpreted evaluations agree to the last bit on this stack (tests/test_cache.py).
 FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
 MODES = ("background", "wait", "functions", "never")
-#: Generated C beyond this is not compiled: gcc took 3 min and 0.5 GB for the 9.6 MB of the harmonic
-#: NLP of configs/optimize_amplitude.yaml, and over 4 min and 3 GB for the 31 MB of its periodic NLP
-#: (-O1, this machine, loaded): such an entry is recorded as failed and stays interpreted.
-MAX_C_BYTES = 16 * 2**20
+#: Generated C beyond this many MB (``VSOPT_CACHE_MAX_MB``) is not compiled: gcc -O1 took 3 min and 0.5 GB
+#: for the 9.6 MB of the harmonic NLP of configs/optimize_amplitude.yaml, 15 min and 3 GB for the 31 MB of
+#: its periodic NLP (niced, on 2 loaded cores): such an entry is recorded as failed and stays interpreted.
+MAX_C_MB = 16.0
 #: A lock older than this is taken to belong to a compiler that died.
 LOCK_SECONDS = 3600.0
 #: Columns per call of a compiled batch (its C loop); a last partial chunk is padded.
@@ -83,6 +85,17 @@ def compile_mode() -> str:
     if mode not in MODES:
         raise CacheSettingError(f"VSOPT_COMPILE={mode!r} is not a compile mode; expected one of {', '.join(MODES)}")
     return mode
+
+
+def max_c_bytes() -> float:
+    text = os.environ.get("VSOPT_CACHE_MAX_MB", "").strip()
+    try:
+        mb = float(text) if text else MAX_C_MB
+    except ValueError:
+        mb = -1.0
+    if not mb >= 0:
+        raise CacheSettingError(f"VSOPT_CACHE_MAX_MB={text!r} is not a size; expected a number of megabytes >= 0")
+    return mb * 2**20
 
 
 def find_compiler() -> str | None:
@@ -195,10 +208,10 @@ class CompiledCache:
         Returns the seconds spent; raises RuntimeError (with the compiler's message) on failure."""
         if self.compiler is None:
             raise RuntimeError("no C compiler found")
-        size = Path(c_file).stat().st_size
-        if size > MAX_C_BYTES:
-            raise RuntimeError(f"the generated C ({size / 2**20:.0f} MB) exceeds the {MAX_C_BYTES / 2**20:.0f} MB "
-                               "the cache compiles (compile time and memory)")
+        size, limit = Path(c_file).stat().st_size, max_c_bytes()
+        if size > limit:
+            raise RuntimeError(f"the generated C ({size / 2**20:.1f} MB) exceeds the {limit / 2**20:.0f} MB the cache "
+                               "compiles (compile time and memory; raise VSOPT_CACHE_MAX_MB)")
         self.folder.mkdir(parents=True, exist_ok=True)
         so, manifest = self._paths(key)
         fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=f".{key}.", suffix=".so.tmp")
