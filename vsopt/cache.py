@@ -162,7 +162,7 @@ class CompiledCache:
     mode: str
 
     @classmethod
-    def from_environment(cls) -> "CompiledCache | None":
+    def from_environment(cls) -> CompiledCache | None:
         """The cache the environment asks for, or None when it is off."""
         folder = cache_folder()
         if folder is None:
@@ -218,7 +218,8 @@ class CompiledCache:
         os.close(fd)
         t0 = time.perf_counter()
         try:
-            run = subprocess.run([self.compiler, *FLAGS, str(c_file), "-o", tmp, "-lm"], capture_output=True, text=True)
+            run = subprocess.run([self.compiler, *FLAGS, str(c_file), "-o", tmp, "-lm"], capture_output=True, text=True,
+                                 check=False)
             if run.returncode != 0:
                 raise RuntimeError(f"{Path(self.compiler).name} failed: {run.stderr.strip()[-2000:]}")
             digest = file_sha256(Path(tmp))
@@ -270,11 +271,10 @@ class CompiledCache:
             jobdir = Path(tempfile.mkdtemp(dir=self.folder, prefix=f".job-{key[:16]}-"))
             (jobdir / "function.casadi").write_text(function_text)
             (jobdir / "job.json").write_text(json.dumps({**job, "key": key}))
-            log = open(self.folder / f"{key}.log", "wb")
             env = {**os.environ, "VSOPT_CACHE_DIR": str(self.folder), "VSOPT_CACHE": "on"}
-            subprocess.Popen([sys.executable, "-m", "vsopt.cache", str(jobdir)], stdin=subprocess.DEVNULL, stdout=log,
-                             stderr=subprocess.STDOUT, start_new_session=True, env=env, close_fds=True)
-            log.close()
+            with open(self.folder / f"{key}.log", "wb") as log:  # the child keeps its own descriptor
+                subprocess.Popen([sys.executable, "-m", "vsopt.cache", str(jobdir)], stdin=subprocess.DEVNULL, stdout=log,
+                                 stderr=subprocess.STDOUT, start_new_session=True, env=env, close_fds=True)
         except BaseException:
             self.unlock(key)
             raise
@@ -477,7 +477,7 @@ def run_job(jobdir: Path) -> int:
         cache.compile(key, generate_c(function, jobdir, solver))
         (cache.folder / f"{key}.log").unlink(missing_ok=True)  # kept only when something went wrong
         return 0
-    except Exception as exc:  # recorded, so that the next run does not queue it again
+    except Exception as exc:  # noqa: BLE001 - whatever failed is recorded, so that no later run queues it again
         cache.record_failure(key, f"{type(exc).__name__}: {exc}")
         return 1
     finally:

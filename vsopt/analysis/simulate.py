@@ -55,7 +55,7 @@ class TimeSeries:
     def coordinate(self, name: str) -> np.ndarray:
         return self.q[:, COORDINATES.index(name)]
 
-    def last(self, duration: float) -> "TimeSeries":
+    def last(self, duration: float) -> TimeSeries:
         """The samples of the final ``duration`` seconds."""
         keep = self.t >= self.t[-1] - duration - 1e-12
         return TimeSeries(self.t[keep], self.q[keep], self.dq[keep], self.ddq[keep])

@@ -22,8 +22,8 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.harmonic import build_harmonic_function
-from ..cache import cached_nlpsol
 from ..analysis.sieve import AGGREGATES, excitation_direction, point_metrics, surface_metrics
+from ..cache import cached_nlpsol
 from ..model.parameters import COORDINATES, PARAMETER_INDEX
 from ..model.separator import SeparatorModel
 from .design import DesignSpace

@@ -14,9 +14,9 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.sieve import excitation_direction, harmonic_sieve, point_metrics, surface_metrics
+from ..cache import batched, cached_function, compiled_batch
 from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX
 from ..model.separator import NQ, SeparatorModel
-from ..cache import batched, cached_function, compiled_batch
 from ..optimize.problem import objective as objective_expression
 
 STEADY = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max")
