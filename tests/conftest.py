@@ -14,12 +14,12 @@ BASELINE = ROOT / "configs" / "baseline.yaml"
 def isolated_cache(tmp_path_factory):
     """Tests never read or write the user's cache folder (vsopt.cache): one folder for the session.
     NLPs stay interpreted (compiling one takes minutes of the suite's two cores); small Functions are
-    compiled, once per session. Subprocesses (CLI tests, study workers) inherit the settings."""
+    compiled, once per session. Subprocesses (CLI tests, study workers) inherit the settings; VSOPT_CACHE=off
+    in the environment is kept (the suite then runs interpreted, as before the cache)."""
     mp = pytest.MonkeyPatch()
     folder = tmp_path_factory.mktemp("vsopt-cache")
     mp.setenv("VSOPT_CACHE_DIR", str(folder))
     mp.setenv("VSOPT_COMPILE", "functions")
-    mp.delenv("VSOPT_CACHE", raising=False)
     yield folder
     mp.undo()
 

@@ -128,7 +128,8 @@ def test_bad_settings_are_named(monkeypatch):
         max_c_bytes()
 
 
-def test_the_suite_uses_its_own_cache_folder(isolated_cache):
+def test_the_suite_uses_its_own_cache_folder(isolated_cache, monkeypatch):
+    monkeypatch.delenv("VSOPT_CACHE", raising=False)
     cache = CompiledCache.from_environment()
     assert cache.folder == isolated_cache and cache.mode == "functions"
 
