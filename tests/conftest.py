@@ -11,16 +11,19 @@ BASELINE = ROOT / "configs" / "baseline.yaml"
 
 
 @pytest.fixture(scope="session", autouse=True)
-def isolated_cache(tmp_path_factory):
-    """Tests never read or write the user's cache folder (vsopt.cache): one folder for the session.
-    NLPs stay interpreted (compiling one takes minutes of the suite's two cores); small Functions are
-    compiled, once per session. Subprocesses (CLI tests, study workers) inherit the settings; VSOPT_CACHE=off
-    in the environment is kept (the suite then runs interpreted, as before the cache)."""
+def isolated_cache(request, tmp_path_factory):
+    """Tests never read or write the user's cache folder (vsopt.cache): they keep their own, in pytest's
+    cache (.pytest_cache/d/vsopt-cache, kept between runs: a second run of the suite compiles nothing),
+    or a session folder when pytest's cache is off (-p no:cacheprovider). NLPs stay interpreted
+    (compiling one takes minutes of the suite's two cores); small Functions are compiled once.
+    Subprocesses (CLI tests, study workers) inherit the settings; VSOPT_CACHE=off in the environment
+    is kept (the suite then runs interpreted)."""
     mp = pytest.MonkeyPatch()
-    folder = tmp_path_factory.mktemp("vsopt-cache")
+    cache = getattr(request.config, "cache", None)
+    folder = cache.mkdir("vsopt-cache") if cache is not None else tmp_path_factory.mktemp("vsopt-cache")
     mp.setenv("VSOPT_CACHE_DIR", str(folder))
     mp.setenv("VSOPT_COMPILE", "functions")
-    yield folder
+    yield Path(folder)
     mp.undo()
 
 
