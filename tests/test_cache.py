@@ -198,3 +198,25 @@ def test_a_design_problem_is_keyed_by_its_structure():
     assert a.solve(a.start()).objective == b.solve(b.start()).objective
     summary = a.solution(a.solve(a.start()), ()).solver_summary()
     assert summary["derivatives"] == "CasADi virtual machine (VSOPT_COMPILE=functions)"
+
+
+@needs_compiler
+def test_simulation_on_the_compiled_rhs_matches_the_interpreted_one(model, params, monkeypatch):
+    """cvodes on the compiled RHS takes other rounding, so other steps: the motion agrees to the integration
+    error (benchmarks/bench_simulation.py: each run within 4e-8 of the largest translation of a run at 100x
+    tighter tolerances; 1e-6 leaves 25x of room); the accelerations at the same states are the same numbers."""
+    from vsopt.analysis.simulate import Simulator
+
+    p = params.replace(beta=np.radians(20))
+    compiled = Simulator(model)
+    assert compiled.rhs_method.startswith("compiled C")
+    run = compiled.run(p, 2.0, 1e-3)
+    monkeypatch.setenv("VSOPT_CACHE", "off")
+    interpreted = Simulator(model)
+    assert interpreted.rhs_method.startswith("CasADi virtual machine")
+    ref = interpreted.run(p, 2.0, 1e-3)
+    for block in (slice(0, 3), slice(3, 6)):  # translations (m), angles (rad): each against its own largest
+        assert np.abs(run.q[:, block] - ref.q[:, block]).max() <= 1e-6 * np.abs(ref.q[:, block]).max()
+    X = np.hstack([run.q, run.dq])
+    at_same_states = np.array(model.ode.map(len(run.t))(X.T, run.t[None, :], p.vector())).T[:, 6:]
+    assert np.array_equal(run.ddq, at_same_states)
