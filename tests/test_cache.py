@@ -202,10 +202,11 @@ def test_a_design_problem_is_keyed_by_its_structure():
 
 @needs_compiler
 def test_simulation_on_the_compiled_rhs_matches_the_interpreted_one(model, params, monkeypatch):
-    """cvodes on the compiled RHS takes other rounding, so other steps: the motion agrees to the integration
-    error (benchmarks/bench_simulation.py: each run within 4e-8 of the largest translation of a run at 100x
-    tighter tolerances; 1e-6 leaves 25x of room); the accelerations at the same states are the same numbers."""
-    from vsopt.analysis.simulate import Simulator
+    """cvodes on the compiled RHS takes other rounding, so other steps: the motion may differ by the
+    integration error, not more. Against a run at 100x tighter tolerances, the compiled run's error is no
+    larger than the interpreted run's (twice it, plus ten abstol: cvodes bounds each step's error by
+    reltol |x| + abstol); the accelerations at the same states are the same numbers."""
+    from vsopt.analysis.simulate import IntegratorSettings, Simulator
 
     p = params.replace(beta=np.radians(20))
     compiled = Simulator(model)
@@ -215,8 +216,11 @@ def test_simulation_on_the_compiled_rhs_matches_the_interpreted_one(model, param
     interpreted = Simulator(model)
     assert interpreted.rhs_method.startswith("CasADi virtual machine")
     ref = interpreted.run(p, 2.0, 1e-3)
-    for block in (slice(0, 3), slice(3, 6)):  # translations (m), angles (rad): each against its own largest
-        assert np.abs(run.q[:, block] - ref.q[:, block]).max() <= 1e-6 * np.abs(ref.q[:, block]).max()
+    s = compiled.settings
+    tight = Simulator(model, IntegratorSettings(abstol=s.abstol / 100, reltol=s.reltol / 100)).run(p, 2.0, 1e-3).q
+    err_compiled, err_interpreted = np.abs(run.q - tight).max(axis=0), np.abs(ref.q - tight).max(axis=0)
+    assert np.all(err_compiled <= 2 * err_interpreted + 10 * s.abstol), (err_compiled, err_interpreted)
+    assert np.abs(run.q - ref.q).max() > 0  # other steps indeed (else this test would compare a run with itself)
     X = np.hstack([run.q, run.dq])
     at_same_states = np.array(model.ode.map(len(run.t))(X.T, run.t[None, :], p.vector())).T[:, 6:]
     assert np.array_equal(run.ddq, at_same_states)
