@@ -224,3 +224,19 @@ def test_simulation_on_the_compiled_rhs_matches_the_interpreted_one(model, param
     X = np.hstack([run.q, run.dq])
     at_same_states = np.array(model.ode.map(len(run.t))(X.T, run.t[None, :], p.vector())).T[:, 6:]
     assert np.array_equal(run.ddq, at_same_states)
+
+
+def test_a_bad_setting_stops_the_cli_cleanly(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    from tests.conftest import BASELINE
+
+    out = tmp_path / "out"
+    env = {**os.environ, "VSOPT_COMPILE": "sometimes"}
+    proc = subprocess.run([sys.executable, "-m", "vsopt", "run", str(BASELINE), "-o", str(out)], capture_output=True,
+                          text=True, env=env, check=False)
+    assert proc.returncode == 2
+    assert "VSOPT_COMPILE='sometimes' is not a compile mode" in proc.stderr and "Traceback" not in proc.stderr
+    assert not out.exists()
