@@ -405,6 +405,7 @@ class CompiledBatch:
     straight from numpy through ctypes: one C loop over ``chunk`` columns, no conversion of CasADi
     matrices. The rows of a C-ordered (n, n_in) array are the columns CasADi expects, so the inputs
     and outputs are read and written in place; a last, partial chunk is padded with its last row.
+    One instance holds one work area: not for concurrent calls from threads (give each its own).
     """
 
     def __init__(self, library: Path, name: str, n_in: int, n_out: int, chunk: int):
