@@ -13,7 +13,7 @@ from typing import Any, Callable, Mapping
 from .config.loader import LoadedConfig, load_data, load_text, read_file
 from .errors import ConfigError
 
-__all__ = ["analyse", "load", "optimize", "run_study", "sensitivity"]
+__all__ = ["analyse", "build_model", "load", "optimize", "run_study", "sensitivity"]
 
 #: A one-line string that is YAML text, not a path: it starts with ``key: ``.
 _YAML_MAPPING = re.compile(r"^\s*\{|^\s*[A-Za-z_]\w*\s*:\s")
@@ -57,14 +57,41 @@ def _case(case) -> LoadedConfig:
     return case if isinstance(case, LoadedConfig) else load(case)
 
 
-def analyse(case, progress: Callable[[str], None] | None = None):
+def analyse(case, progress: Callable[[str], None] | None = None, model=None):
     """Run every analysis the config asks for; an :class:`~vsopt.analysis.pipeline.AnalysisResult`.
 
-    ``case`` is anything :func:`load` takes. Nothing is written (see ``vsopt.report.write_analysis``).
-    """
-    from .analysis.pipeline import run_analysis
+    ``case`` is anything :func:`load` takes; ``model`` (:func:`build_model` of a case with the same
+    ``model:`` section) saves building the symbolic model again, a few seconds a call. Nothing is
+    written (see ``vsopt.report.write_analysis``).
 
-    return run_analysis(_case(case), progress)
+    Raises
+    ------
+    ValueError
+        When ``model`` is of another variant (kinematics, spring frame) than the case.
+    """
+    from .analysis.pipeline import model_variant, run_analysis
+
+    loaded = _case(case)
+    if model is not None and model.variant != model_variant(loaded):
+        raise ValueError(f"analyse: the model is {model.variant}, the case needs {model_variant(loaded)}: "
+                         "build it with vsopt.build_model(case)")
+    return run_analysis(loaded, progress, model)
+
+
+def build_model(case):
+    """The symbolic model of a case's variant (kinematics, spring frame): a
+    :class:`~vsopt.model.separator.SeparatorModel`.
+
+    ``case`` is anything :func:`load` takes; its parameters are ``vsopt.load(case).parameters()``.
+
+    Examples
+    --------
+    >>> case = vsopt.load("configs/baseline.yaml")                          # doctest: +SKIP
+    >>> M, C, K, f = vsopt.build_model(case).linearize(case.parameters())  # doctest: +SKIP
+    """
+    from .analysis.pipeline import build_model as build
+
+    return build(_case(case))
 
 
 def optimize(case, progress: Callable[[str], None] | None = None):

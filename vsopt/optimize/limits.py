@@ -19,8 +19,11 @@ import numpy as np
 
 from ..analysis.foundation import foundation_harmonic, isolation_ratios
 from ..analysis.harmonic import build_harmonic_function, harmonic_response
+from ..analysis.material.deck import Deck, PointMotion, throw_index
+from ..analysis.material.throw import throw_solution
 from ..analysis.modal import modal_analysis
 from ..analysis.sieve import sieve_from_harmonic
+from ..analysis.springs import spring_report
 from ..model.parameters import COORDINATES, Parameters
 from ..model.separator import SeparatorModel
 from ..model.supports import SUPPORTS
@@ -32,6 +35,9 @@ MISS_TOLERANCE = 1e-6
 
 METHOD = "harmonic steady state of the linear model and eigen-analysis of the design"
 
+#: The throw index of a miss: from the harmonic sieve motion's normal amplitude.
+METHOD_THROW_INDEX = "harmonic solution"
+
 
 def _entry(value: float, limit: float, upper: bool, unit: str) -> dict:
     excess = value / limit - 1.0 if upper else 1.0 - value / limit
@@ -39,8 +45,13 @@ def _entry(value: float, limit: float, upper: bool, unit: str) -> dict:
             "excess": float(excess), "missed": bool(excess > MISS_TOLERANCE)}
 
 
-def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None) -> dict:
-    """{limit name: value, limit, kind (max/min), unit, excess, missed} for every limit that is set."""
+def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None, springs=None,
+                 gravity=None) -> dict:
+    """{limit name: value, limit, kind (max/min), unit, excess, missed} for every limit that is set.
+
+    ``springs``: the config's ``springs:`` section, for the spring limits (the analysis' beam closed forms);
+    ``gravity`` (3,), the deck's (with a process: section), for the material's limits.
+    """
     hf = harmonic if harmonic is not None else build_harmonic_function(model)
     h = harmonic_response(hf, params)
     sieve = sieve_from_harmonic(model, h, params, points)
@@ -74,6 +85,12 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
                                    "per_support_N": {s: forces.support_peak(j) for j, s in enumerate(SUPPORTS)}}
     if limits.transmissibility is not None:
         out["transmissibility"] = _entry(forces.transmissibility, limits.transmissibility, True, "1")
+    if getattr(limits, "spring_stress", None) is not None or getattr(limits, "goodman_safety", None) is not None:
+        rep = spring_report(springs, params, forces)
+        if limits.spring_stress is not None:
+            out["spring_stress"] = _entry(rep.stress_amplitude, limits.spring_stress, True, "Pa")
+        if limits.goodman_safety is not None:
+            out["goodman_safety"] = _entry(rep.goodman_safety, limits.goodman_safety, False, "1")
     if limits.isolation_ratio is not None or any(getattr(limits, q) is not None for q in QUANTITIES):
         f = np.asarray(modal_analysis(model, params).natural_frequencies_hz)
         if limits.isolation_ratio is not None:
@@ -85,6 +102,28 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
                 sweep = fine_sweep(model, params, q, f)
                 out[q] = {**_entry(sweep["value"], getattr(limits, q), True, QUANTITIES[q]),
                           "speed_rad_s": sweep["speed_rad_s"], "method": sweep["method"]}
+    if gravity is not None and limits.throw_index is not None:
+        out.update(material_misses(sieve, params.omega, limits, gravity))
+    return out
+
+
+def material_misses(sieve, omega: float, limits, gravity) -> dict:
+    """The material's limits (issue 13) on the harmonic sieve motion: the Kv band's ends and, by the throw
+    solution (a), the transport limits (a point outside the throw regime transports nothing by (a))."""
+    deck = Deck(tuple(map(float, gravity)), friction=0.0)
+    motions = [PointMotion(a, b, omega) for a, b in zip(sieve.a, sieve.b)]
+    kv = np.array([throw_index(m, deck) for m in motions])
+    lo, hi = limits.throw_index
+    out = {"throw_index_min": {**_entry(kv.min(), lo, False, "1"), "method": METHOD_THROW_INDEX},
+           "throw_index_max": {**_entry(kv.max(), hi, True, "1"), "method": METHOD_THROW_INDEX}}
+    if limits.transport_min is not None or limits.transport_spread is not None:
+        sol = [throw_solution(m, deck) for m in motions]
+        speed = np.array([0.0 if s is None else float(np.linalg.norm(s["transport"])) for s in sol])
+        if limits.transport_min is not None:
+            out["transport_min"] = {**_entry(speed.min(), limits.transport_min, False, "m/s"), "method": "throw solution"}
+        if limits.transport_spread is not None:
+            spread = (speed.max() - speed.min()) / speed.mean() if speed.mean() > 0 else np.inf
+            out["transport_spread"] = {**_entry(spread, limits.transport_spread, True, "1"), "method": "throw solution"}
     return out
 
 

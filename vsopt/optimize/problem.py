@@ -22,6 +22,7 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.harmonic import build_harmonic_function
+from ..analysis.material.surface import ZERO_SPEED
 from ..analysis.sieve import AGGREGATES, excitation_direction, point_metrics, surface_metrics
 from ..cache import cached_nlpsol
 from ..model.parameters import COORDINATES, PARAMETER_INDEX
@@ -31,6 +32,10 @@ from .limits import limit_misses, worst_excess
 from .margin import add_frequency_margin
 from .nlp import NLPBuilder
 from .passage import METHOD_NLP, QUANTITIES, add_passage
+from .springs import METHOD_NLP as STRESS_METHOD
+from .springs import add_spring_stress, needs_springs
+from .transport import METHOD_NLP as TRANSPORT_METHOD_NLP
+from .transport import add_material, transport_objective
 
 #: A bound multiplier above this (relative to the objective) marks the bound active.
 ACTIVE_MULTIPLIER = 1e-6
@@ -96,6 +101,8 @@ class Solution:
     active: tuple  # per variable: "lower", "upper" or None, from the bound multipliers
     misses: dict | None = None  # infeasible: the limits the closest design misses (limits.limit_misses)
     passage: dict = field(default_factory=dict)  # passage limit -> the NLP grid's largest value (passage.py)
+    spring_stress: dict | None = None  # the NLP's largest leaf stress amplitude, with a spring limit (springs.py)
+    throw: dict = field(default_factory=dict)  # the NLP's material prediction (transport.py): per point and over the surface
     derivatives: str = ""  # what evaluated the NLP's functions and derivatives (vsopt.cache.Lookup.method)
 
     @property
@@ -136,10 +143,11 @@ class Solution:
         }
 
 
-def objective(per: dict, mean, spread, obj):
-    """J = -along_mean / A_ref + w_t mean(tr_i^2) + w_e mean(el_i^2) + w_s spread^2 (README)."""
+def objective(per: dict, mean, spread, obj, material=None):
+    """J = -along_mean / A_ref + w_t mean(tr_i^2) + w_e mean(el_i^2) + w_s spread^2 (README); for a transport
+    kind the first term is the material's (:func:`vsopt.optimize.transport.transport_objective`)."""
     n = per["along"].shape[1]
-    J = -mean / obj.along_reference
+    J = transport_objective(material, obj) if obj.transport else -mean / obj.along_reference
     if obj.transverse_weight:
         J += obj.transverse_weight * ca.sum2(per["transverse_ratio_sq"]) / n
     if obj.ellipticity_weight:
@@ -155,10 +163,15 @@ class DesignProblem:
     The fixed parameters and the bounds are NLP parameters, not constants: one built
     problem serves every case with the same variables and limits (study cases,
     perturbed parameters), and IPOPT's parametric sensitivities are available.
+    ``springs``: the config's ``springs:`` section, needed by the spring limits.
     """
 
-    def __init__(self, model: SeparatorModel, design: DesignSpace, optimize, path, warm: bool = False):
+    def __init__(self, model: SeparatorModel, design: DesignSpace, optimize, path, warm: bool = False, springs=None):
         self.model, self.design, self.settings, self.path = model, design, optimize, path
+        self.springs = springs
+        stress_limits = needs_springs(optimize.limits)
+        if stress_limits and springs is None:
+            raise ValueError(f"optimize.limits.{stress_limits[0]} needs the springs: section's leaf geometry")
         P = path.symbol.sym("nlp_parameters", design.n_nlp_parameters())
         nlp = NLPBuilder(P)
         z = path.symbol.sym("z", design.size)
@@ -188,7 +201,8 @@ class DesignProblem:
             if lim.along_spread is not None:
                 nlp.add_constraints("along_spread", (band[1] - band[0]) / lim.along_spread, -np.inf, 1.0)
             spread = band[1] - band[0]  # the exact (max - min) / mean at the optimum, smooth
-        J = objective(per, mean, spread, obj)
+        material = add_material(nlp, resp.a, resp.b, z, p, design, optimize)
+        J = objective(per, mean, spread, obj, material)
         passage = {}
         if lim.frequency_margin is not None:
             mu, c = add_frequency_margin(nlp, model, p, lim.frequency_margin, lim.isolation_ratio)
@@ -204,6 +218,7 @@ class DesignProblem:
             path.add_force_limit(nlp, lim.foundation_force)
         if lim.transmissibility is not None:
             path.add_force_limit(nlp, lim.transmissibility, "transmissibility", per_force=True)
+        stress = add_spring_stress(nlp, model, p, path.phasors(), lim, springs) if stress_limits else None
 
         self.nlp = nlp
         x = nlp.x
@@ -230,6 +245,14 @@ class DesignProblem:
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         self._design_slice = nlp.slices(nlp.variables)["design"]
         self._passage = {q: ca.Function(q, [x, P], [e]) for q, e in passage.items()}
+        self._stress = None if stress is None else ca.Function("spring_stress", [x, P], [stress])
+        self._throw = None
+        if material is not None and material.transport is not None:
+            m = material
+            self._throw = ca.Function("throw_nlp", [x, P], [m.kv, m.flight_fraction, m.transport, m.speed, m.mean,
+                                                            resp.a, resp.b, m.gravity, p[PARAMETER_INDEX["omega"]]])
+        elif material is not None:
+            self._throw = ca.Function("throw_nlp", [x, P], [material.kv])
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
 
     def solver_with(self, name: str, **options):
@@ -315,7 +338,9 @@ class DesignProblem:
         values = case.from_scaled(attempt.x[self._design_slice])  # as Solution.values reports them
         if self._harmonic is None:
             self._harmonic = build_harmonic_function(self.model)
-        return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic)
+        gravity = None if case.gravity is None else case.gravity_at(values)
+        return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic,
+                            springs=self.springs, gravity=gravity)
 
     def refine(self, previous: Solution) -> Solution:
         """Solve from another path's optimum (same case)."""
@@ -330,8 +355,34 @@ class DesignProblem:
             path=self.path.name, design=case, best=best, attempts=attempts, values=values,
             metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
             constraints=self.violations(g), active=self.active_bounds(best), misses=misses,
-            passage={q: self.passage_value(best, q) for q in self._passage}, derivatives=self.build.method(),
+            passage={q: self.passage_value(best, q) for q in self._passage},
+            spring_stress=self.stress_value(best),
+            throw=self.throw_value(best), derivatives=self.build.method(),
         )
+
+    def stress_value(self, attempt: Attempt) -> dict | None:
+        """The NLP's largest leaf stress amplitude at the attempt (None without a spring limit)."""
+        if self._stress is None:
+            return None
+        v = float(self._stress(attempt.x, attempt.design.nlp_parameters()))
+        return {"stress_amplitude_Pa": v, "method": f"{STRESS_METHOD} ({self.path.name} path)"}
+
+    def throw_value(self, attempt: Attempt) -> dict:
+        """The NLP's material prediction at the attempt (empty without a Kv band): the throw index per point
+        and, with transport, (a)'s flight fraction and transport per point and over the surface, with the motion."""
+        if self._throw is None:
+            return {}
+        out = [np.array(v) for v in self._throw(attempt.x, attempt.design.nlp_parameters())]
+        res = {"throw_index": out[0].ravel(), "method": TRANSPORT_METHOD_NLP}
+        if len(out) > 1:
+            speed, a, b, omega = out[3].ravel(), out[5].T, out[6].T, float(out[8].item())
+            # as the analysis reports it (surface.py): no spread where the transport is zero to rounding
+            deck_speed = omega * max(np.linalg.norm(ai) + np.linalg.norm(bi) for ai, bi in zip(a, b))
+            zero = speed.mean() <= ZERO_SPEED * deck_speed
+            res.update(flight_fraction=out[1].ravel(), transport=out[2].T, speed=speed, mean=float(out[4].item()),
+                       spread=None if zero else float((speed.max() - speed.min()) / speed.mean()), a=a, b=b,
+                       gravity=out[7].ravel(), omega=omega, zero_speed=float(ZERO_SPEED * deck_speed))
+        return res
 
     def passage_value(self, attempt: Attempt, quantity: str) -> dict:
         """The NLP's passage bound at the attempt: the largest gated grid value and its speed."""
