@@ -10,6 +10,23 @@ ROOT = Path(__file__).resolve().parents[1]
 BASELINE = ROOT / "configs" / "baseline.yaml"
 
 
+@pytest.fixture(scope="session", autouse=True)
+def isolated_cache(request, tmp_path_factory):
+    """Tests never read or write the user's cache folder (vsopt.cache): they keep their own, in pytest's
+    cache (.pytest_cache/d/vsopt-cache, kept between runs: a second run of the suite compiles nothing),
+    or a session folder when pytest's cache is off (-p no:cacheprovider). NLPs stay interpreted
+    (compiling one takes minutes of the suite's two cores); small Functions are compiled once.
+    Subprocesses (CLI tests, study workers) inherit the settings; VSOPT_CACHE=off in the environment
+    is kept (the suite then runs interpreted)."""
+    mp = pytest.MonkeyPatch()
+    cache = getattr(request.config, "cache", None)
+    folder = cache.mkdir("vsopt-cache") if cache is not None else tmp_path_factory.mktemp("vsopt-cache")
+    mp.setenv("VSOPT_CACHE_DIR", str(folder))
+    mp.setenv("VSOPT_COMPILE", "functions")
+    yield Path(folder)
+    mp.undo()
+
+
 @pytest.fixture(scope="session")
 def baseline():
     return load_config(BASELINE)

@@ -24,6 +24,7 @@ import numpy as np
 from ..analysis.harmonic import build_harmonic_function
 from ..analysis.material.surface import ZERO_SPEED
 from ..analysis.sieve import AGGREGATES, excitation_direction, point_metrics, surface_metrics
+from ..cache import cached_nlpsol
 from ..model.parameters import COORDINATES, PARAMETER_INDEX
 from ..model.separator import SeparatorModel
 from .design import DesignSpace
@@ -103,6 +104,7 @@ class Solution:
     passage: dict = field(default_factory=dict)  # passage limit -> the NLP grid's largest value (passage.py)
     spring_stress: dict | None = None  # the NLP's largest leaf stress amplitude, with a spring limit (springs.py)
     throw: dict = field(default_factory=dict)  # the NLP's material prediction (transport.py): per point and over the surface
+    derivatives: str = ""  # what evaluated the NLP's functions and derivatives (vsopt.cache.Lookup.method)
 
     @property
     def success(self) -> bool:
@@ -138,6 +140,7 @@ class Solution:
             "starts": [{"status": a.status, "objective": a.objective, "iterations": a.iterations, "side_choices": a.side_choices}
                        for a in self.attempts],
             "max_constraint_violation": b.violation,
+            "derivatives": self.derivatives,
         }
 
 
@@ -224,7 +227,9 @@ class DesignProblem:
         opts = design_options(optimize.solver, path.hessian, path.linear_solver, warm)
         self.nlp_dict = {"x": x, "f": J, "g": nlp.g, "p": P}
         self.options = opts
-        self.solver = ca.nlpsol(f"design_{path.name}", "ipopt", self.nlp_dict, opts)
+        self.oracle = ca.Function("nlp", [x, P], [J, nlp.g], ["x", "p"], ["f", "g"])
+        #: the solver and what the cache did (vsopt.cache): IPOPT on compiled derivatives, or interpreted
+        self.solver, self.build = cached_nlpsol(f"design_{path.name}", self.oracle, opts)
         self._report = ca.Function("report", [x, P], [ca.vertcat(*[agg[k] for k in AGGREGATES]), resp.amplitude, nlp.g])
         #: where the scaled design variables sit in the NLP's x (the rest: periodic states, mode unknowns)
         self.design_slice = nlp.slices(nlp.variables)["design"]
@@ -239,6 +244,11 @@ class DesignProblem:
         elif material is not None:
             self._throw = ca.Function("throw_nlp", [x, P], [material.kv])
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
+
+    def solver_with(self, name: str, **options):
+        """Another IPOPT solver of the same NLP with ``options`` over the problem's own (the cache's library
+        serves both: the derivatives do not depend on IPOPT's options, only on the Hessian's kind)."""
+        return cached_nlpsol(name, self.oracle, {**self.options, **options})[0]
 
     def start(self, case: DesignSpace | None = None) -> np.ndarray:
         case = case or self.design
@@ -337,7 +347,7 @@ class DesignProblem:
             constraints=self.violations(g), active=self.active_bounds(best), misses=misses,
             passage={q: self.passage_value(best, q) for q in self._passage},
             spring_stress=self.stress_value(best),
-            throw=self.throw_value(best),
+            throw=self.throw_value(best), derivatives=self.build.method(),
         )
 
     def stress_value(self, attempt: Attempt) -> dict | None:

@@ -99,7 +99,7 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
     Lp, gf, hd = (np.array(v).ravel() for v in kkt(a.x, Pv, a.lam_g))
     cols = [PARAMETER_INDEX[n] for n in fixed]
 
-    warm = ca.nlpsol("optimum_warm", "ipopt", nlp, warm_restart_options(problem.options))
+    warm = problem.solver_with("optimum_warm", **warm_restart_options({}))
     dv = np.full((design.size, len(fixed)), np.nan)
     for k, (n, c) in enumerate(zip(fixed, cols)):
         h = STEP * abs(normalization(n, Pv[c])[1])
