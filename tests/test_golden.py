@@ -11,7 +11,7 @@ import json
 import pytest
 from conftest import ROOT
 
-from vsopt.golden import GOLDEN, KEYS, compare, golden_summary, printed_figures, tolerance
+from vsopt.golden import GOLDEN, KEYS, PRINTED, compare, printed, printed_figures, tolerance
 from vsopt.report.summary import analysis_summary
 from vsopt.report.writing import to_jsonable
 
@@ -32,7 +32,10 @@ def test_fresh_baseline_agrees_with_the_golden_summary(fresh, golden):
     assert list(golden["values"]) == [k for k, _ in KEYS]
     for key, g in golden["values"].items():
         assert {"rtol": g["rtol"], "atol": g["atol"]} == tolerance(g["method"], g["unit"]), key
-    assert golden_summary(fresh)["printed"] == golden["printed"]
+    # the printed figures are the golden values as the README prints them; a fresh run's may print one last
+    # digit apart at a rounding boundary within the tolerance (compare() allows that, and no more)
+    values = {k: g["value"] for k, g in golden["values"].items()}
+    assert [p["text"] for p in golden["printed"]] == [printed(values[k], sc, f, af) for k, sc, f, af in PRINTED]
 
 
 def test_the_readme_prints_the_golden_figures(golden):

@@ -110,8 +110,9 @@ def test_translational_deck_lands_on_the_closed_form(objective, workspace):
 def test_nlp_transport_is_a_evaluated_separately_and_b_on_a_rocking_surface(workspace):
     """The optimize_throw problem (3 x 3 points, the inclination a design variable): the NLP's per-point transport
     is (a)'s; (b) with ample friction agrees with (a) to 1e-4 (both model no slip), at mu = 0.5 it does not: the
-    optimum is reported as not verified, and why."""
-    loaded = vsopt.load(THROW)
+    optimum is reported as not verified, and why. With beta from 10 deg (the config's bound is 40 deg for this
+    reason) the optimum lies at 26.7 deg, where the material slides 13 to 17 % of the period."""
+    loaded = vsopt.load(THROW, overrides={"optimize.variables.beta.lower": "10 deg"})
     pr, design = problem(loaded, workspace)
     sol = pr.run(design)
     assert sol.status == "optimal"

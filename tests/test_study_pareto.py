@@ -78,7 +78,7 @@ def test_analysis_study_marks_the_dominated_designs(tmp_path):
     html = (out / "report.html").read_text()
     assert "Pareto front" in html and "non-dominated" in html
     header = (out / "cases.csv").read_text().splitlines()[0].split(",")
-    assert "pareto" in header and "foundation_force_N" in header
+    assert "pareto" in header and "foundation_force_N [N]" in header
     assert "## Pareto front" in (out / "report.md").read_text()
 
 

@@ -50,7 +50,12 @@ def test_metric_table_is_what_every_writer_uses():
     from vsopt.study.report import CASE_METRICS
 
     assert sieve.AGGREGATES is AGGREGATES and sieve.PER_POINT is PER_POINT
-    assert set(AGGREGATES) | set(PER_POINT) | {"nearest_mode_relative", "objective"} == set(METRICS)
+    life = {"foundation_force_N", "transmissibility", "isolation_ratio_min", "passage_force_N", "passage_amplitude_m"}
+    assert set(AGGREGATES) | set(PER_POINT) | {"nearest_mode_relative", "objective"} | life == set(METRICS)
+    from vsopt.study.pareto import CRITERIA
+
+    assert all(CRITERIA[k] == (METRICS[k].heading, METRICS[k].scale) for k in CRITERIA)
+    assert set(CRITERIA) <= set(CASE_METRICS)
     for key, title, scale in SWEPT:
         assert (title, scale) == (METRICS[key].heading, METRICS[key].scale)
     assert all(UNITS[k] == METRICS[k].unit for k in STEADY) and all(LABEL[k] == METRICS[k].label for k in STEADY)

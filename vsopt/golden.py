@@ -142,10 +142,26 @@ def compare(summary: dict, golden: dict) -> list[str]:
         if summary.get("units", {}).get(key, g["unit"]) != g["unit"]:
             problems.append(f"{key}: unit {summary['units'][key]}, golden {g['unit']}")
     for p in golden["printed"]:
-        text = printed(lookup(summary, p["key"]), p["scale"], p["format"], p["after"])
-        if text != p["text"]:
+        fresh = lookup(summary, p["key"])
+        tol = golden["values"].get(p["key"], {"rtol": 0.0, "atol": 0.0})
+        if not _prints_as(fresh, p, tol["rtol"], tol["atol"]):
+            text = printed(fresh, p["scale"], p["format"], p["after"])
             problems.append(f"{p['key']}: prints as {text!r}, the README's figure is {p['text']!r}")
     return problems
+
+
+def _prints_as(fresh, p: dict, rtol: float, atol: float) -> bool:
+    """Whether the README's printed figure stands for ``fresh``: within half a unit of its last printed digit
+    plus the value's tolerance (a figure at a rounding boundary may print either way within the tolerance)."""
+    texts = p["text"] if isinstance(p["text"], list) else [p["text"]]
+    shown = [float(x) for t in texts for x in t.removesuffix(p["after"].removesuffix(" each")).split(", ")]
+    values = fresh if isinstance(fresh, list) else [fresh]
+    if len(shown) != len(values):
+        return False
+    digits = int(p["format"].strip(".f"))
+    half = 0.5 * 10.0 ** -digits
+    return all(abs(v * p["scale"] - x) <= half + (atol + rtol * abs(v)) * abs(p["scale"]) * (1 + 1e-9)
+               for v, x in zip(values, shown))
 
 
 def printed_figures(golden: dict) -> list[str]:

@@ -65,7 +65,11 @@ process:                      # what the material does (issue 13)
 
 optimize:
   variables:
-    beta: {lower: 10 deg, upper: 90 deg}      # the force's angle from the deck
+    # the force's angle from the deck. Below about 35 deg the material slides for 13 to 17 % of the period
+    # before it lifts off, which the NLP's throw solution (a) neglects: the particle simulation (b) then moves it
+    # 5 to 16 % faster and the optimum is not verified (from 10 deg: beta 26.7 deg, 441 mm/s by (a), (b) +4.9
+    # to +6.2 %, exit 1). From 40 deg: 381 mm/s, (b) within 3.2 %, sliding under 2 % of the period.
+    beta: {lower: 40 deg, upper: 90 deg}
     e: {lower: 5 mm, upper: 30 mm}            # the paper's eccentricity range (0 to 30 mm)
     inclination: {lower: 0 deg, upper: 8 deg} # the deck's slope (+y, the throw's direction, runs down it)
     ky:  {lower: 1200.25 N/m, upper: 19204.0 N/m}    # 0.25x to 4x the paper's stiffnesses (as optimize.yaml):
