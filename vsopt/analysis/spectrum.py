@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
-import scipy.signal
 
 #: Windows :func:`amplitude_spectrum` applies. "rectangular" reads a line on a bin exactly;
 #: "flat-top" (scipy's five-term window, D'Antona & Ferrero) reads any line within its
 #: scalloping ripple of 0.01 dB (1.2e-3), wherever it falls between bins.
+#:
+#: The window and the peak search are numpy here, not scipy.signal: importing scipy.signal loads
+#: scipy.stats and most of scipy (over a second), for a cosine sum and a scan of local maxima. Tests
+#: compare both with scipy.signal.
 WINDOWS = ("rectangular", "flat-top")
 
 #: Relative amplitude error bound of the flat-top window (0.01 dB ripple).
@@ -27,12 +30,66 @@ def amplitude_spectrum(t: np.ndarray, signal: np.ndarray, window: str = "rectang
     x = np.asarray(signal, dtype=float)
     dt = float(np.mean(np.diff(t)))
     n = len(t)
-    w = np.ones(n) if window == "rectangular" else scipy.signal.windows.flattop(n, sym=False)
+    w = np.ones(n) if window == "rectangular" else flat_top_window(n)
     w = w.reshape((n,) + (1,) * (x.ndim - 1))
     Y = np.fft.rfft(x * w, axis=0) / np.sum(w)
     P1 = np.abs(Y)
     P1[1 : (n + 1) // 2] *= 2  # the Nyquist bin (n even) is not doubled
     return np.fft.rfftfreq(n, dt), P1
+
+
+#: Coefficients of the flat-top window (scipy.signal.windows.flattop; D'Antona & Ferrero, 2006, p. 48).
+FLAT_TOP = (0.21557895, 0.41663158, 0.277263158, 0.083578947, 0.006947368)
+
+
+def flat_top_window(n: int) -> np.ndarray:
+    """The periodic flat-top window of ``n`` samples (as ``scipy.signal.windows.flattop(n, sym=False)``)."""
+    if n <= 1:
+        return np.ones(n)
+    fac = np.linspace(-np.pi, np.pi, n + 1)[:-1]  # periodic: the symmetric window of n + 1, its last sample dropped
+    w = np.zeros(n)
+    for k, a in enumerate(FLAT_TOP):
+        w += a * np.cos(k * fac)
+    return w
+
+
+def local_maxima(x: np.ndarray) -> np.ndarray:
+    """Indices of the local maxima of ``x`` (as scipy.signal.find_peaks): a sample above its left
+    neighbour and, after any run of equal samples, above the next different one; a flat top is
+    reported at its middle (rounded down). The end samples are never maxima."""
+    x = np.asarray(x, dtype=float)
+    if x.size < 3:
+        return np.zeros(0, dtype=np.intp)
+    change = np.flatnonzero(np.diff(x) != 0) + 1  # the first sample of each run of equal values
+    starts = np.concatenate(([0], change))
+    ends = np.concatenate((change, [x.size])) - 1  # the last sample of each run
+    v = x[starts]
+    inner = np.arange(1, starts.size - 1)
+    top = inner[(v[inner] > v[inner - 1]) & (v[inner] > v[inner + 1])]
+    return (starts[top] + ends[top]) // 2
+
+
+def prominent_peaks(x: np.ndarray, min_prominence: float) -> np.ndarray:
+    """Indices of the local maxima of ``x`` of prominence at least ``min_prominence``, ascending
+    (as ``scipy.signal.find_peaks(x, prominence=min_prominence)[0]``).
+
+    The prominence of a peak is its height above the higher of the two lowest points between it and
+    the nearest higher sample on either side (or the end of the record).
+    """
+    x = np.asarray(x, dtype=float)
+    keep = []
+    candidates = local_maxima(x)
+    if candidates.size:  # no peak rises more than min_prominence above the lowest sample: most of a noise floor
+        candidates = candidates[x[candidates] - x.min() >= min_prominence]
+    for k in candidates:
+        higher_left = np.flatnonzero(x[:k] > x[k])
+        higher_right = np.flatnonzero(x[k + 1:] > x[k])
+        lo = higher_left[-1] + 1 if higher_left.size else 0
+        hi = k + 1 + higher_right[0] if higher_right.size else x.size
+        base = max(x[lo:k + 1].min(), x[k:hi].min())
+        if x[k] - base >= min_prominence:
+            keep.append(k)
+    return np.asarray(keep, dtype=np.intp)
 
 
 def find_peaks(
@@ -48,7 +105,7 @@ def find_peaks(
     if P.size < 3 or not np.any(P[1:] > 0):
         return []
     top = P[1:].max()
-    idx, _ = scipy.signal.find_peaks(P[1:], prominence=rel_prominence * top)
+    idx = prominent_peaks(P[1:], rel_prominence * top)
     peaks = []
     df = f[1] - f[0]
     for k in idx + 1:

@@ -11,7 +11,6 @@ from importlib import resources
 from pathlib import Path
 
 from ..errors import ConfigError
-from .schema import plain_name_problem
 
 __all__ = ["EXAMPLES", "STARTERS", "example_text", "starter_files", "write_starter"]
 
@@ -60,6 +59,8 @@ def starter_files(path: str | Path, kind: str = "baseline") -> dict[Path, str]:
         raise ConfigError(str(path), ["expected a file name ending in .yaml, such as my_separator.yaml, "
                                       f"got {path.name!r}"])
     stem = path.stem
+    from .schema import plain_name_problem  # pydantic only when a starter is written, not for --help
+
     problem = plain_name_problem(stem)
     if problem is None and not _NAME_OK.fullmatch(stem):
         problem = "expected letters, digits, '_', '-' and '.', starting with a letter, digit or '_'"

@@ -1,8 +1,12 @@
 """Units at the edge: turn "235 mm", "30 deg" or "1000 rpm" into SI floats, once.
 
-Plain numbers are taken as SI. Strings are parsed by pint and converted to the
-field's SI unit; a wrong dimension or an unknown unit is a :class:`UnitError`
-that names the value and what was expected.
+Plain numbers are taken as SI. Strings are converted to the field's SI unit; a wrong dimension or an
+unknown unit is a :class:`UnitError` that names the value and what was expected.
+
+The units a config usually holds ("235 mm", "30 deg", "1.8e6 N/m", "1000 rpm") are read from the
+table :data:`FAST_UNITS` (products and quotients of its names only); anything else, and every
+refusal, goes to pint, whose import and registry (about 0.5 s each) are then paid once. A test checks
+every entry of the table against pint.
 """
 
 from __future__ import annotations
@@ -11,14 +15,12 @@ import math
 import re
 from functools import lru_cache
 
-import pint
-
 from .text import excerpt
 
 #: Units of angle. pint treats the radian as dimensionless, so "16 Hz" would be
 #: taken as 16 rad/s; for an angular velocity a value without one of these units
 #: is read as cycles per second (Hz means revolutions per second: x 2 pi).
-_ANGLE_UNITS = frozenset(
+ANGLE_UNITS = frozenset(
     {"radian", "degree", "revolution", "turn", "arcminute", "arcsecond", "revolutions_per_minute", "revolutions_per_second"}
 )
 
@@ -45,9 +47,67 @@ class UnitError(ValueError):
 
 
 @lru_cache(maxsize=1)
-def registry() -> pint.UnitRegistry:
-    """The one pint registry (built lazily; read-only after construction)."""
+def registry():
+    """The one pint registry (imported and built on first use; read-only after construction)."""
+    import pint
+
     return pint.UnitRegistry()
+
+
+#: Units read without pint: name -> (factor to SI, exponents of (kg, m, s), pint's name of the unit).
+#: Angles are dimensionless, as in pint; pint's name says whether a unit is an angle (:data:`ANGLE_UNITS`).
+FAST_UNITS = {
+    "kg": (1.0, (1, 0, 0), "kilogram"),
+    "g": (1e-3, (1, 0, 0), "gram"),
+    "m": (1.0, (0, 1, 0), "meter"),
+    "cm": (1e-2, (0, 1, 0), "centimeter"),
+    "mm": (1e-3, (0, 1, 0), "millimeter"),
+    "s": (1.0, (0, 0, 1), "second"),
+    "ms": (1e-3, (0, 0, 1), "millisecond"),
+    "min": (60.0, (0, 0, 1), "minute"),
+    "Hz": (1.0, (0, 0, -1), "hertz"),
+    "N": (1.0, (1, 1, -2), "newton"),
+    "kN": (1e3, (1, 1, -2), "kilonewton"),
+    "Pa": (1.0, (1, -1, -2), "pascal"),
+    "kPa": (1e3, (1, -1, -2), "kilopascal"),
+    "MPa": (1e6, (1, -1, -2), "megapascal"),
+    "GPa": (1e9, (1, -1, -2), "gigapascal"),
+    "rad": (1.0, (0, 0, 0), "radian"),
+    "deg": (math.pi / 180, (0, 0, 0), "degree"),
+    "rpm": (2 * math.pi / 60, (0, 0, -1), "revolutions_per_minute"),
+}
+
+#: A unit the table reads: names of :data:`FAST_UNITS` joined by * and /, each with an optional
+#: single-digit exponent (read left to right, as pint reads them).
+_FAST_TERM = re.compile(r"([*/]?)([A-Za-z]+)(?:\*\*([-+]?\d))?")
+
+
+def table_units(expression: str) -> tuple[float, tuple[int, int, int], bool] | None:
+    """Factor to SI, dimension and whether an angle unit is named, of a unit the table reads; else None."""
+    factor, dims, angle, pos = 1.0, (0, 0, 0), False, 0
+    while pos < len(expression):
+        m = _FAST_TERM.match(expression, pos)
+        if m is None or (pos == 0) != (m.group(1) == "") or m.group(2) not in FAST_UNITS:
+            return None
+        f, d, name = FAST_UNITS[m.group(2)]
+        p = int(m.group(3) or 1) * (-1 if m.group(1) == "/" else 1)
+        factor *= f ** p
+        dims = tuple(a + p * b for a, b in zip(dims, d))
+        angle = angle or name in ANGLE_UNITS
+        pos = m.end()
+    return (factor, dims, angle) if pos else None
+
+
+def table_si(magnitude: float, expression: str, unit: str) -> float | None:
+    """``magnitude`` in ``expression`` converted to ``unit`` by the table, or None where pint must read it."""
+    given, wanted = table_units(expression), table_units(unit.replace("^", "**")) if unit != "1" else (1.0, (0, 0, 0), False)
+    if given is None or wanted is None or given[1] != wanted[1]:
+        return None  # not in the table, or the wrong dimension: pint reads it and words the refusal
+    scale = given[0] / wanted[0]
+    if unit == "rad/s" and not given[2]:
+        scale *= 2 * math.pi  # Hz or 1/s on a shaft: cycles per second (as below)
+    out = magnitude * scale
+    return out if math.isfinite(out) else None  # beyond a float: pint words it
 
 
 def _expected(unit: str) -> str:
@@ -161,6 +221,11 @@ def _parse(text: str, unit: str) -> float:
     if expression is None:
         raise UnitError(f"cannot read {shown}: expected a number then a unit such as 'N*s/m' or 'kg*m^2' "
                         f"(no arithmetic); expected {_expected(unit)}")
+    fast = table_si(magnitude, expression, unit)
+    if fast is not None:
+        return fast
+    import pint
+
     ureg = registry()
     try:
         units = ureg.parse_units(expression)
@@ -174,7 +239,7 @@ def _parse(text: str, unit: str) -> float:
         q = ureg.Quantity(magnitude, units)
     except Exception:  # e.g. an offset unit (degC) in a product
         raise UnitError(f"cannot read {shown} as a quantity; expected {_expected(unit)}") from None
-    if unit == "rad/s" and not (set(dict(q.unit_items())) & _ANGLE_UNITS):
+    if unit == "rad/s" and not (set(dict(q.unit_items())) & ANGLE_UNITS):
         q = q * (2 * math.pi)  # Hz or 1/s on a shaft: cycles per second
     try:
         return float(q.to(unit.replace("^", "**")).magnitude)

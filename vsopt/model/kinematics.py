@@ -10,6 +10,7 @@ about the moving axes, section 3):
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from types import MappingProxyType
 
@@ -84,3 +85,16 @@ def get_kinematics(name: str) -> Kinematics:
         return KINEMATICS[name]
     except KeyError:
         raise ValueError(f"unknown kinematics {name!r}; expected one of {sorted(KINEMATICS)}") from None
+
+
+@functools.lru_cache(maxsize=4)
+def rotation_function(name: str) -> ca.Function:
+    """``rotation(angles) -> R``: the rotation matrix of variant ``name`` for angles (psi, theta, phi).
+
+    A point's displacement is affine in its body coordinates (eq. 9: r_O1 + (R - I) r), so many points
+    at many instants need R once an instant: evaluated by this Function (mapped over the instants),
+    the points then in numpy. Memoized: a pure builder of an immutable Function.
+    """
+    angles = ca.SX.sym("angles", 3)
+    R = get_kinematics(name).rotation(angles[0], angles[1], angles[2])
+    return ca.Function("rotation", [angles], [R], ["angles"], ["R"])

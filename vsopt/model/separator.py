@@ -14,7 +14,7 @@ import casadi as ca
 import numpy as np
 
 from .energies import SPRING_FRAMES, build_energies, point_displacement
-from .kinematics import get_kinematics
+from .kinematics import get_kinematics, rotation_function
 from .lagrange import derive
 from .parameters import N_PARAMETERS, PARAMETER_INDEX, Parameters
 
@@ -108,8 +108,9 @@ class SeparatorModel:
         """Displacements (n_t, n_points, 3) of body points for states q (n_t, 6)."""
         q = np.atleast_2d(np.asarray(q, dtype=float))
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        f = self.displacement_point.map(q.shape[0] * pts.shape[0])
-        qq = np.repeat(q, pts.shape[0], axis=0).T
-        rr = np.tile(pts, (q.shape[0], 1)).T
-        d = np.array(f(qq, params.vector(), rr)).T
-        return d.reshape(q.shape[0], pts.shape[0], 3)
+        # eq. (9), r_O1 + R r - r (as displacement_point), with R from the variant's own expression once an
+        # instant and the points in bulk: the CasADi map over every (instant, point) pair took 50x longer.
+        nt = q.shape[0]
+        R = np.array(rotation_function(self.variant.kinematics).map(nt)(q[:, 3:6].T))  # 3 x 3 nt
+        R = R.reshape(3, 3, nt, order="F").transpose(2, 0, 1)  # (nt, 3, 3)
+        return (q[:, None, 0:3] + np.einsum("tij,pj->tpi", R, pts)) - pts[None, :, :]
