@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import TYPE_CHECKING, Callable
 
 import numpy as np
 
@@ -20,7 +20,6 @@ from .harmonic import (
     frequency_response,
     harmonic_response,
 )
-from .material.run import MaterialResult, run_material
 from .modal import ModalResult, modal_analysis
 from .sieve import SieveMetrics, sieve_from_harmonic, sieve_from_timeseries, surface_points
 from .simulate import IntegratorSettings, Simulator, TimeSeries
@@ -28,6 +27,9 @@ from .spectrum import amplitude_spectrum, find_peaks, harmonic_fit, hermite_resa
 from .springs import SpringReport, spring_report
 from .transient import TransientReport, run_transient
 from .validity import resonance_warnings, small_angle_warnings
+
+if TYPE_CHECKING:  # the material model (scipy.integrate, scipy.optimize) is imported only by a run with process:
+    from .material.run import MaterialResult
 
 Progress = Callable[[str], None]
 
@@ -374,6 +376,8 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
         out["springs"] = spring_report(cfg.springs, params, out["foundation"], out.get("transient"))
     if cfg.process is not None:
         step("material on the sieve")
+        from .material.run import run_material
+
         origin = np.zeros((1, 3))
         if cfg.forced is not None:
             centre, motion, source = sieve_from_timeseries(model, steady, params, origin), out["sieve"], "simulated"

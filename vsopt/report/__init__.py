@@ -7,10 +7,8 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.pipeline import AnalysisResult
-from .figures import analysis_figures
 from .markdown import analysis_report
 from .output import Owner, atomic_directory, write_json
-from .process_figures import process_figures
 from .summary import analysis_summary
 
 #: What a run can draw: static PNG figures and the interactive report.html.
@@ -40,9 +38,14 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = Fa
         if result.transient is not None:
             arrays.update(transient_t=result.transient.run.t, transient_x=result.transient.run.x)
         np.savez_compressed(tmp / "timeseries.npz", **arrays)
-        drawn = analysis_figures(result, tmp, model) if "png" in figures else {}
-        if "png" in figures and result.material is not None:
-            drawn.update(process_figures(result, tmp))
+        drawn = {}
+        if "png" in figures:  # matplotlib only when drawing
+            from .figures import analysis_figures
+            from .process_figures import process_figures
+
+            drawn.update(analysis_figures(result, tmp, model))
+            if result.material is not None:
+                drawn.update(process_figures(result, tmp))
         if "html" in figures:
             from .html import write_analysis_html  # plotly and jinja2 only when a page is written
 
