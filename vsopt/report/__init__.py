@@ -9,6 +9,7 @@ import numpy as np
 from ..analysis.pipeline import AnalysisResult
 from .markdown import analysis_report
 from .output import Owner, atomic_directory, write_json
+from .parallel import render
 from .summary import analysis_summary
 
 #: What a run can draw: static PNG figures and the interactive report.html.
@@ -38,20 +39,39 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = Fa
         if result.transient is not None:
             arrays.update(transient_t=result.transient.run.t, transient_x=result.transient.run.x)
         np.savez_compressed(tmp / "timeseries.npz", **arrays)
-        drawn = {}
+        jobs = {}
         if "png" in figures:  # matplotlib only when drawing
-            from .figures import analysis_figures
-            from .process_figures import process_figures
+            from .figures import analysis_figure_jobs
 
-            drawn.update(analysis_figures(result, tmp, model))
+            jobs.update(analysis_figure_jobs(result, tmp, model))
             if result.material is not None:
-                drawn.update(process_figures(result, tmp))
+                from .process_figures import process_figure_jobs
+
+                jobs.update(process_figure_jobs(result, tmp))
         if "html" in figures:
             from .html import write_analysis_html  # plotly and jinja2 only when a page is written
 
-            drawn["html"] = write_analysis_html(result, tmp / "report.html", model)
+            jobs["html"] = lambda: write_analysis_html(result, tmp / "report.html", model)
+        drawn = _report_order(render(_slowest_first(jobs)), jobs)
         (tmp / "report.md").write_text(analysis_report(summary, drawn), encoding="utf-8")
     return Path(out_dir)
+
+
+def _slowest_first(jobs: dict) -> dict:
+    """The interactive page after the two largest figures (it takes about as long as one of them)."""
+    keys = list(jobs)
+    if "html" in keys:
+        keys.remove("html")
+        keys.insert(min(2, len(keys)), "html")
+    return {k: jobs[k] for k in keys}
+
+
+def _report_order(drawn: dict, jobs: dict) -> dict:
+    """The figures in report.md's order (the analysis figures' own, then the process figures, then the page)."""
+    from .figures import FIGURE_ORDER
+
+    first = [k for k in FIGURE_ORDER if k in drawn]
+    return {k: drawn[k] for k in first + [k for k in jobs if k not in first]}
 
 
 __all__ = ["FIGURE_KINDS", "analysis_summary", "write_analysis"]

@@ -203,25 +203,43 @@ def frequency_response_figure(r: AnalysisResult):
     return fig
 
 
-def analysis_figures(r: AnalysisResult, folder: Path, model=None) -> dict[str, str]:
-    figs = {
-        "mode_shapes": mode_shapes(r, folder / "mode_shapes.png", model),
-        "frequency_response": frequency_response(r, folder / "frequency_response.png"),
-        "sieve_trajectories": sieve_trajectories(r, folder / "sieve_trajectories.png", f"sieve ({r.steady_method})"),
-    }
+def analysis_figure_jobs(r: AnalysisResult, folder: Path, model=None) -> dict:
+    """The drawings of an analysis run as jobs for :func:`vsopt.report.parallel.render` (slowest first)."""
     fn = r.modal.natural_frequencies_hz
+    jobs = {
+        "mode_shapes": lambda: mode_shapes(r, folder / "mode_shapes.png", model),
+        "frequency_response": lambda: frequency_response(r, folder / "frequency_response.png"),
+    }
     if r.free is not None:
-        figs["free_time"] = time_histories(r.free, "free vibration (paper fig. 8)", folder / "free_time.png")
-        figs["free_spectrum"] = spectra(r.free_spectrum, fn, "free vibration spectrum (paper fig. 9)", folder / "free_spectrum.png")
+        jobs["free_spectrum"] = lambda: spectra(r.free_spectrum, fn, "free vibration spectrum (paper fig. 9)",
+                                                folder / "free_spectrum.png")
     if r.forced is not None:
-        figs["forced_time"] = time_histories(r.forced, "forced vibration (paper fig. 10)", folder / "forced_time.png")
-        figs["forced_spectrum"] = spectra(
+        jobs["forced_spectrum"] = lambda: spectra(
             r.forced_spectrum, fn, "forced vibration spectrum of the steady motion (paper fig. 11)",
             folder / "forced_spectrum.png",
         )
     if r.transient is not None:
-        figs["transient"] = transient_history(r, folder / "transient.png")
-    return figs
+        jobs["transient"] = lambda: transient_history(r, folder / "transient.png")
+    if r.free is not None:
+        jobs["free_time"] = lambda: time_histories(r.free, "free vibration (paper fig. 8)", folder / "free_time.png")
+    if r.forced is not None:
+        jobs["forced_time"] = lambda: time_histories(r.forced, "forced vibration (paper fig. 10)", folder / "forced_time.png")
+    jobs["sieve_trajectories"] = lambda: sieve_trajectories(r, folder / "sieve_trajectories.png",
+                                                            f"sieve ({r.steady_method})")
+    return jobs
+
+
+#: The order of an analysis run's figures in report.md.
+FIGURE_ORDER = ("mode_shapes", "frequency_response", "sieve_trajectories", "free_time", "free_spectrum", "forced_time",
+                "forced_spectrum", "transient")
+
+
+def analysis_figures(r: AnalysisResult, folder: Path, model=None) -> dict[str, str]:
+    """Draw the figures of an analysis run into ``folder`` (in parallel where it can: :mod:`.parallel`)."""
+    from .parallel import render
+
+    drawn = render(analysis_figure_jobs(r, folder, model))
+    return {k: drawn[k] for k in FIGURE_ORDER if k in drawn}
 
 
 def transient_history(r: AnalysisResult, path: Path) -> str:

@@ -15,6 +15,7 @@ from ..optimize.run import OptimizationResult, margin_check, paths_difference
 from .figures import save_figure, sieve_trajectories
 from .markdown import image
 from .output import Owner, atomic_directory, write_json
+from .parallel import render
 from .summary import analysis_summary, meta
 
 
@@ -193,15 +194,19 @@ def write_optimization(r: OptimizationResult, out_dir: str | Path, force: bool =
         write_json(tmp / "summary.json", summary)
         (tmp / "optimized.yaml").write_text(r.optimized_loaded.text, encoding="utf-8")
         np.savez_compressed(tmp / "timeseries.npz", **r.optimized.forced.arrays("optimized_forced"))
-        drawn = {
-            "convergence": convergence(r, tmp / "convergence.png"),
-            "frequencies": frequencies(r, tmp / "natural_frequencies.png"),
-            "sieve_baseline": sieve_trajectories(r.baseline, tmp / "sieve_baseline.png", "baseline"),
-            "sieve_optimized": sieve_trajectories(r.optimized, tmp / "sieve_optimized.png", "optimized"),
-        } if "png" in figures else {}
+        jobs = {}
         if "html" in figures:
             from .optimization_html import write_optimization_html  # plotly and jinja2 only for a page
 
-            drawn["html"] = write_optimization_html(r, tmp / "report.html")
+            jobs["html"] = lambda: write_optimization_html(r, tmp / "report.html")
+        if "png" in figures:
+            jobs.update({
+                "convergence": lambda: convergence(r, tmp / "convergence.png"),
+                "frequencies": lambda: frequencies(r, tmp / "natural_frequencies.png"),
+                "sieve_baseline": lambda: sieve_trajectories(r.baseline, tmp / "sieve_baseline.png", "baseline"),
+                "sieve_optimized": lambda: sieve_trajectories(r.optimized, tmp / "sieve_optimized.png", "optimized"),
+            })
+        drawn = render(jobs)  # in parallel where it can (vsopt.report.parallel)
+        drawn = {k: drawn[k] for k in ("convergence", "frequencies", "sieve_baseline", "sieve_optimized", "html") if k in drawn}
         (tmp / "report.md").write_text(optimization_report(summary, drawn), encoding="utf-8")
     return Path(out_dir)

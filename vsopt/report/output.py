@@ -70,6 +70,10 @@ def to_jsonable(obj):
     if isinstance(obj, (list, tuple)):
         return [to_jsonable(v) for v in obj]
     if isinstance(obj, np.ndarray):
+        if obj.dtype.kind == "f":  # in bulk: the element-wise recursion took most of report.html's time
+            out = obj.astype(object)
+            out[~np.isfinite(obj)] = None
+            return out.tolist()
         return to_jsonable(obj.tolist())
     if isinstance(obj, (np.floating, float)):
         v = float(obj)

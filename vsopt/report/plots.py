@@ -44,13 +44,22 @@ def min_max_line(t: np.ndarray, y: np.ndarray, samples: int = PAGE_SAMPLES) -> t
     if n <= samples:
         return t, y
     edges = np.linspace(0, n, samples // 2 + 1).astype(int)
-    tt, yy = [], []
-    for a, b in zip(edges[:-1], edges[1:]):
-        seg = y[a:b]
-        i, j = sorted((int(np.argmin(seg)), int(np.argmax(seg))))
-        tt += [t[a + i], t[a + j]]
-        yy += [seg[i], seg[j]]
-    return np.array(tt), np.array(yy)
+    y = np.asarray(y)
+    starts = edges[:-1]
+    bucket = np.repeat(np.arange(starts.size), np.diff(edges))
+    lo, hi = np.minimum.reduceat(y, starts), np.maximum.reduceat(y, starts)
+    # the first sample of each bucket at its minimum (maximum), as argmin (argmax) takes it; NaN first, as they do
+    i = _first_in_bucket((y == lo[bucket]) | np.isnan(y), bucket, starts)
+    j = _first_in_bucket((y == hi[bucket]) | np.isnan(y), bucket, starts)
+    first, second = np.minimum(i, j), np.maximum(i, j)
+    idx = np.column_stack([first, second]).ravel()
+    return np.asarray(t)[idx], y[idx]
+
+
+def _first_in_bucket(hit: np.ndarray, bucket: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Index of the first True of ``hit`` in each bucket (every bucket has one)."""
+    where = np.flatnonzero(hit)
+    return where[np.searchsorted(bucket[where], np.arange(starts.size))]
 
 
 def decimation_note(n: int, samples: int = PAGE_SAMPLES) -> str:

@@ -100,9 +100,16 @@ def regime_map_figure(r: AnalysisResult, path: Path) -> str:
     return save_figure(fig, path)
 
 
-def process_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
+def process_figure_jobs(r: AnalysisResult, folder: Path) -> dict:
+    """The drawings of the material on the sieve, as jobs for :func:`vsopt.report.parallel.render`."""
     return {
-        "particle_paths": particle_paths(r, folder / "particle_paths.png"),
-        "transport_surface": transport_surface(r, folder / "transport_surface.png"),
-        "regime_map": regime_map_figure(r, folder / "regime_map.png"),
+        "particle_paths": lambda: particle_paths(r, folder / "particle_paths.png"),
+        "transport_surface": lambda: transport_surface(r, folder / "transport_surface.png"),
+        "regime_map": lambda: regime_map_figure(r, folder / "regime_map.png"),
     }
+
+
+def process_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
+    from .parallel import render
+
+    return render(process_figure_jobs(r, folder))

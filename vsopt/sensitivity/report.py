@@ -13,6 +13,7 @@ import numpy as np
 
 from ..report.figures import save_figure
 from ..report.output import Owner, atomic_directory, to_jsonable, write_atomic, write_json
+from ..report.parallel import render
 from ..report.summary import meta
 from .run import SensitivityResult
 
@@ -198,10 +199,15 @@ def write_sensitivity(r: SensitivityResult, out_dir: str | Path, force: bool = F
     """Write the sensitivity report folder whole (atomically; only over a folder vsopt wrote, unless ``force``)."""
     s = summary(r)
     with atomic_directory(out_dir, Owner.of_config("sensitivity", r.loaded), force, keep=()) as tmp:
-        figures = [tornado_figure(r, o, tmp / f"tornado_{o}.png") for o in key_outputs(r)]
-        figures += [heatmap_figure(r, tmp / "elasticities.png"), sobol_figure(r, tmp / "sobol.png"), morris_figure(r, tmp / "morris.png")]
+        jobs = {"elasticities": lambda: heatmap_figure(r, tmp / "elasticities.png"),
+                "sobol": lambda: sobol_figure(r, tmp / "sobol.png"), "morris": lambda: morris_figure(r, tmp / "morris.png")}
         if r.optimum is not None:
-            figures.append(optimum_figure(r, tmp / "optimum.png"))
+            jobs["optimum"] = lambda: optimum_figure(r, tmp / "optimum.png")
+        for o in key_outputs(r):
+            jobs[f"tornado_{o}"] = lambda o=o: tornado_figure(r, o, tmp / f"tornado_{o}.png")
+        drawn = render(jobs)  # in parallel where it can (vsopt.report.parallel)
+        order = [f"tornado_{o}" for o in key_outputs(r)] + ["elasticities", "sobol", "morris", "optimum"]
+        figures = [drawn[k] for k in order if k in drawn]
         csvs = tables(r, tmp)
         write_json(tmp / "sensitivity.json", to_jsonable(s))
         md = markdown(r, s, figures, csvs)
