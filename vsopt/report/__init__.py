@@ -39,8 +39,9 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = Fa
         if result.transient is not None:
             arrays.update(transient_t=result.transient.run.t, transient_x=result.transient.run.x)
         np.savez_compressed(tmp / "timeseries.npz", **arrays)
-        jobs = {}
+        jobs, first = {}, ()
         if "png" in figures:  # matplotlib only when drawing
+            from .figures import FIGURE_ORDER as first
             from .figures import analysis_figure_jobs
 
             jobs.update(analysis_figure_jobs(result, tmp, model))
@@ -52,7 +53,8 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = Fa
             from .html import write_analysis_html  # plotly and jinja2 only when a page is written
 
             jobs["html"] = lambda: write_analysis_html(result, tmp / "report.html", model)
-        drawn = _report_order(render(_slowest_first(jobs)), jobs)
+        done = render(_slowest_first(jobs))
+        drawn = _report_order({k: done[k] for k in jobs}, first)
         (tmp / "report.md").write_text(analysis_report(summary, drawn), encoding="utf-8")
     return Path(out_dir)
 
@@ -66,12 +68,11 @@ def _slowest_first(jobs: dict) -> dict:
     return {k: jobs[k] for k in keys}
 
 
-def _report_order(drawn: dict, jobs: dict) -> dict:
-    """The figures in report.md's order (the analysis figures' own, then the process figures, then the page)."""
-    from .figures import FIGURE_ORDER
-
-    first = [k for k in FIGURE_ORDER if k in drawn]
-    return {k: drawn[k] for k in first + [k for k in jobs if k not in first]}
+def _report_order(drawn: dict, first: tuple[str, ...]) -> dict:
+    """The figures in report.md's order: ``first`` (the analysis figures' own), then the rest as given
+    (the process figures, then the page)."""
+    head = [k for k in first if k in drawn]
+    return {k: drawn[k] for k in head + [k for k in drawn if k not in head]}
 
 
 __all__ = ["FIGURE_KINDS", "analysis_summary", "write_analysis"]
