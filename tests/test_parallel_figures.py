@@ -100,3 +100,12 @@ def test_analysis_figures_drawn_in_parallel_are_the_same_pixels(baseline_result,
 def test_worker_count_is_one_without_fork(monkeypatch):
     monkeypatch.setattr(sys, "platform", "darwin")
     assert worker_count(8) == 1
+
+
+def test_worker_count_is_one_in_a_daemon_process():
+    """A multiprocessing.Pool worker (daemonic) may not start processes: it draws one figure after another."""
+    import multiprocessing
+
+    ctx = multiprocessing.get_context("fork" if sys.platform.startswith("linux") else "spawn")
+    with ctx.Pool(1) as pool:
+        assert pool.apply(worker_count, (8,)) == 1

@@ -25,8 +25,13 @@ MAX_WORKERS = 4
 
 
 def worker_count(jobs: int) -> int:
-    """Processes to draw ``jobs`` figures: the cores this process may use, at most one a job."""
+    """Processes to draw ``jobs`` figures: the cores this process may use, at most one a job (one where
+    it cannot fork children)."""
     if not sys.platform.startswith("linux"):  # fork is the only start that inherits the results; Linux only
+        return 1
+    import multiprocessing
+
+    if multiprocessing.current_process().daemon:  # e.g. a multiprocessing.Pool worker: it may have no children
         return 1
     cores = len(os.sched_getaffinity(0))
     return max(1, min(cores, MAX_WORKERS, jobs))
