@@ -60,7 +60,8 @@ def load() -> str:
 def wall(argv: list[str]) -> float:
     """Wall time of one process (its output discarded); a failed process stops the benchmark."""
     t0 = time.perf_counter()
-    done = subprocess.run(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    done = subprocess.run(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+                          check=False)
     seconds = time.perf_counter() - t0
     if done.returncode != 0:
         raise SystemExit(f"bench_cli: {' '.join(argv)} failed ({done.returncode}):\n{done.stderr[-2000:]}")
@@ -78,7 +79,7 @@ def median_wall(make_argv, runs: int) -> tuple[float, list[float]]:
 def phases(name: str) -> dict:
     """Where one process of the command spends its time (run in a child: imports counted from a cold start)."""
     code = f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import bench_cli; bench_cli.instrumented({name!r})"
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True)
+    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=False)
     if out.returncode != 0:
         raise SystemExit(f"bench_cli: the instrumented {name} run failed:\n{out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])

@@ -25,7 +25,7 @@ HEAVY = ("matplotlib", "plotly", "jinja2", "dask", "distributed", "SALib", "pand
 def loaded_after(code: str) -> set[str]:
     """The HEAVY packages in sys.modules after running ``code`` in a fresh interpreter (from the repository)."""
     probe = f"{code}\nimport json, sys\nprint(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
-    out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
     assert out.returncode == 0, out.stderr
     return set(json.loads(out.stdout.strip().splitlines()[-1]))
 

@@ -13,7 +13,7 @@ import os
 import queue
 import sys
 import traceback
-from typing import Callable
+from collections.abc import Callable
 
 __all__ = ["Job", "render", "worker_count"]
 
@@ -102,7 +102,7 @@ def _child(jobs, keys, counter, answers) -> None:
                 answers.put((i, True, jobs[keys[i]]()))
             except OSError as exc:
                 answers.put((i, False, ("OSError", exc.errno, exc.strerror, exc.filename)))
-            except Exception:
+            except Exception:  # noqa: BLE001 - any failure of a drawing goes back to the parent, named
                 answers.put((i, False, ("Exception", traceback.format_exc())))
     except KeyboardInterrupt:  # Ctrl-C reaches the whole process group: the parent reports it, once
         os._exit(130)
