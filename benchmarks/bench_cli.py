@@ -10,7 +10,8 @@ Each command runs as its own process, several times (median wall time):
 
 Then one instrumented process per command prints where the time goes: imports, computation, and the
 writing of the results folder split into the static figures (png), the interactive page (html) and the
-rest (summary, arrays, report.md), each written alone into its own folder. The aims of issue 15 are
+rest (summary, arrays, report.md), each written alone into its own folder; for the baseline, its figures
+drawn one after another against the same drawn in parallel (vsopt.report.parallel). The aims of issue 15 are
 printed beside the times, and the load average before and after: on a busy machine (load near or above
 the core count) every time here is inflated; rerun it on an idle one.
 
@@ -127,6 +128,17 @@ def instrumented(name: str) -> None:
                 t[label] = time.perf_counter() - t2
             t["figures (png)"] -= t["writing (summary, arrays, report.md)"]
             t["html"] -= t["writing (summary, arrays, report.md)"]
+            if name == "baseline":  # the alternative: the same figures drawn one after another, in this process
+                from vsopt.report.figures import analysis_figure_jobs
+                from vsopt.report.parallel import render, worker_count
+
+                jobs = analysis_figure_jobs(result, Path(tmp))
+                t2 = time.perf_counter()
+                render(jobs, workers=1)
+                t["  the same figures one after another"] = time.perf_counter() - t2
+                t2 = time.perf_counter()
+                render(jobs)
+                t[f"  the same figures in {worker_count(len(jobs))} processes"] = time.perf_counter() - t2
     print(json.dumps(t))
 
 
