@@ -21,6 +21,7 @@ the core count) every time here is inflated; rerun it on an idle one.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import statistics
@@ -128,7 +129,8 @@ def instrumented(name: str) -> None:
                 t[label] = time.perf_counter() - t2
             t["figures (png)"] -= t["writing (summary, arrays, report.md)"]
             t["html"] -= t["writing (summary, arrays, report.md)"]
-            if name == "baseline":  # the alternative: the same figures drawn one after another, in this process
+            if name == "baseline" and importlib.util.find_spec("vsopt.report.parallel"):
+                # the alternative: the same figures drawn one after another, in this process
                 from vsopt.report.figures import analysis_figure_jobs
                 from vsopt.report.parallel import render, worker_count
 
