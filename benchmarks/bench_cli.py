@@ -15,7 +15,10 @@ drawn one after another against the same drawn in parallel (vsopt.report.paralle
 printed beside the times, and the load average before and after: on a busy machine (load near or above
 the core count) every time here is inflated; rerun it on an idle one.
 
-    python benchmarks/bench_cli.py [--quick] [--runs N] [--only baseline,optimize,sensitivity]
+    python benchmarks/bench_cli.py [--quick] [--runs N] [--only baseline,optimize,sensitivity] [--root CHECKOUT]
+
+``--root`` times another checkout of vsopt (its code and configs; e.g. the main branch, for a before and
+after): every process runs in that folder, so its vsopt is the one imported.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ import tempfile
 import time
 from pathlib import Path
 
+#: The checkout timed by default (its configs, and its vsopt: processes start in it).
 ROOT = Path(__file__).resolve().parents[1]
 
 #: The commands timed: name -> (vsopt arguments, config, aim for the whole command in s).
@@ -59,10 +63,10 @@ def load() -> str:
     return f"{one:.2f} {five:.2f} {fifteen:.2f} (1, 5, 15 min) on {os.cpu_count()} cores"
 
 
-def wall(argv: list[str]) -> float:
-    """Wall time of one process (its output discarded); a failed process stops the benchmark."""
+def wall(argv: list[str], root: Path) -> float:
+    """Wall time of one process started in ``root`` (its output discarded); a failed process stops the benchmark."""
     t0 = time.perf_counter()
-    done = subprocess.run(argv, cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
+    done = subprocess.run(argv, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
                           check=False)
     seconds = time.perf_counter() - t0
     if done.returncode != 0:
@@ -70,18 +74,19 @@ def wall(argv: list[str]) -> float:
     return seconds
 
 
-def median_wall(make_argv, runs: int) -> tuple[float, list[float]]:
+def median_wall(make_argv, runs: int, root: Path) -> tuple[float, list[float]]:
     times = []
     for _ in range(runs):
         with tempfile.TemporaryDirectory() as tmp:
-            times.append(wall(make_argv(Path(tmp))))
+            times.append(wall(make_argv(Path(tmp)), root))
     return statistics.median(times), times
 
 
-def phases(name: str) -> dict:
+def phases(name: str, root: Path) -> dict:
     """Where one process of the command spends its time (run in a child: imports counted from a cold start)."""
-    code = f"import sys; sys.path.insert(0, {str(ROOT / 'benchmarks')!r}); import bench_cli; bench_cli.instrumented({name!r})"
-    out = subprocess.run([sys.executable, "-c", code], cwd=ROOT, capture_output=True, text=True, check=False)
+    code = (f"import sys; sys.path.append({str(Path(__file__).resolve().parent)!r}); import bench_cli; "
+            f"bench_cli.instrumented({name!r})")
+    out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=False)
     if out.returncode != 0:
         raise SystemExit(f"bench_cli: the instrumented {name} run failed:\n{out.stderr[-2000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])
@@ -149,20 +154,22 @@ def main():
     ap.add_argument("--runs", type=int, default=5, help="runs of each process (median; default 5)")
     ap.add_argument("--quick", action="store_true", help="2 runs each")
     ap.add_argument("--only", default=",".join(COMMANDS), help="commands to time (comma-separated)")
+    ap.add_argument("--root", help="the vsopt checkout to time (default: this one)")
     args = ap.parse_args()
+    root = Path(args.root).resolve() if args.root else ROOT
     runs = 2 if args.quick else args.runs
     names = [n for n in args.only.split(",") if n]
     vsopt = [sys.executable, "-m", "vsopt"]
     print(f"load average before: {load()}")
-    print(f"python {sys.version.split()[0]}, {runs} runs each (median)\n")
-    help_s, help_all = median_wall(lambda _tmp: vsopt + ["--help"], max(runs, 5))
+    print(f"python {sys.version.split()[0]}, {runs} runs each (median); timing {root}\n")
+    help_s, help_all = median_wall(lambda _tmp: vsopt + ["--help"], max(runs, 5), root)
     print(f"vsopt --help: {help_s:.3f} s (aim {HELP_AIM} s; runs {', '.join(f'{x:.3f}' for x in help_all)})")
     results = {}
     for name in names:
         argv, config, aim = COMMANDS[name]
-        cmd_s, cmd_all = median_wall(lambda tmp, argv=argv: vsopt + ["-q"] + argv + ["-o", str(tmp / "out")], runs)
+        cmd_s, cmd_all = median_wall(lambda tmp, argv=argv: vsopt + ["-q"] + argv + ["-o", str(tmp / "out")], runs, root)
         code = COMPUTE_ONLY[name].format(config=config)
-        alone_s, alone_all = median_wall(lambda _tmp, code=code: [sys.executable, "-c", code], runs)
+        alone_s, alone_all = median_wall(lambda _tmp, code=code: [sys.executable, "-c", code], runs, root)
         results[name] = (cmd_s, alone_s)
         print(f"\nvsopt {' '.join(argv)}: {cmd_s:.2f} s (aim {aim:g} s: {'met' if cmd_s <= aim else 'not met'}; "
               f"runs {', '.join(f'{x:.2f}' for x in cmd_all)})")
@@ -170,7 +177,7 @@ def main():
         print(f"  computation alone (imports + compute, nothing written): {alone_s:.2f} s; "
               f"the command takes x{cmd_s / alone_s:.2f} of it{ratio_note} (runs {', '.join(f'{x:.2f}' for x in alone_all)})")
         print("  breakdown (one instrumented process):")
-        for phase, seconds in phases(name).items():
+        for phase, seconds in phases(name, root).items():
             print(f"    {phase:<40} {seconds:7.2f} s")
     print(f"\nload average after: {load()}")
 
