@@ -6,7 +6,7 @@ import subprocess
 import sys
 
 import pytest
-from conftest import BASELINE, OPTIMIZE
+from conftest import BASELINE
 from pydantic import ValidationError
 
 import vsopt
@@ -96,9 +96,8 @@ def test_analysis_repr_names_the_simulated_method(baseline_result):
     assert len(text) < 1000 and "steady amplitude (simulated): y 1.3025 mm, psi 0.52866 mrad" in text
 
 
-def test_optimize_and_its_repr():
-    case = vsopt.load(OPTIMIZE, overrides={"optimize.path": "harmonic", "optimize.solver.multistart": 0})
-    result = vsopt.optimize(case)
+def test_optimize_and_its_repr(quick_optimization):
+    result = quick_optimization
     text = repr(result)
     assert len(text) < 1000 and text.startswith("OptimizationResult of optimize")
     assert "status: optimal" in text and "harmonic path (IPOPT): optimal" in text
@@ -177,3 +176,32 @@ def test_load_dict_with_python_types_keeps_a_readable_text():
     assert [tuple(p) for p in again.config.sieve.points] == [(0.0, 0.1, 0.1), (0.0, -0.1, 0.1)]
     assert again.config.parameters.M == 70.0
     assert vsopt.load(case.text).hash == case.hash
+
+
+def test_overrides_keep_the_files_comments():
+    """Scalar overrides and deletions are written into the file's own text (what an exported optimum starts
+    from); a section set as a whole is written fresh. Either way the text reads back as the config."""
+    source = BASELINE.read_text()
+    case = vsopt.load(BASELINE, overrides={"parameters.beta": "30 deg", "simulation.reltol": 1e-9, "free": None})
+    assert "beta: 30 deg                # the paper's range is 0 to 90 deg" in case.text
+    kept = [line for line in source.splitlines() if line.lstrip().startswith("#")]
+    assert kept and all(line in case.text.splitlines() for line in kept)
+    assert "free" not in read_yaml(case.text, "x") and vsopt.load(case.text).hash == case.hash
+    assert "# the paper's range" in case.with_overrides({"parameters.M": 70}).text
+    whole = vsopt.load(BASELINE, overrides={"forced": {"duration": "2 s", "settle": "1 s"}})
+    assert "#" not in whole.text and vsopt.load(whole.text).hash == whole.hash
+
+
+def test_analyse_reuses_a_model_of_the_same_variant():
+    import numpy as np
+
+    case = vsopt.load(BASELINE, overrides=FAST)
+    model = vsopt.build_model(case)
+    changed = vsopt.load(case, overrides={"parameters.beta": "30 deg"})
+    again, fresh = vsopt.analyse(changed, model=model), vsopt.analyse(changed)
+    assert again.params.beta == pytest.approx(math.radians(30), rel=1e-15)
+    for a, b in ((again.modal.natural_frequencies_hz, fresh.modal.natural_frequencies_hz),
+                 (again.harmonic.X, fresh.harmonic.X), (again.frf.amplitude, fresh.frf.amplitude)):
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
+    with pytest.raises(ValueError, match="kinematics='small_angle'.*the case needs.*kinematics='exact'"):
+        vsopt.analyse(vsopt.load(case, overrides={"model.kinematics": "exact"}), model=model)
