@@ -7,10 +7,9 @@ from pathlib import Path
 import numpy as np
 
 from ..analysis.pipeline import AnalysisResult
-from .figures import analysis_figures
 from .markdown import analysis_report
 from .output import Owner, atomic_directory
-from .process_figures import process_figures
+from .parallel import render
 from .summary import analysis_summary
 from .writing import write_csv, write_json
 
@@ -50,20 +49,57 @@ def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = Fa
         if result.transient is not None:
             arrays.update(transient_t=result.transient.run.t, transient_x=result.transient.run.x)
         np.savez_compressed(tmp / "timeseries.npz", **arrays)
+        # the figures, the page and the CSV files are independent: drawn and written in parallel (parallel.py)
+        files = {}
         for name in ("free", "forced"):  # the same samples as named columns with units, beside the npz
             ts = getattr(result, name)
             if ts is not None:
-                write_csv(tmp / f"timeseries_{name}.csv", *ts.table())
-        write_csv(tmp / "sieve_points.csv", *sieve_points_table(result))
-        drawn = analysis_figures(result, tmp, model) if "png" in figures else {}
-        if "png" in figures and result.material is not None:
-            drawn.update(process_figures(result, tmp))
+                files[f"timeseries_{name}.csv"] = _csv_job(tmp / f"timeseries_{name}.csv", ts.table)
+        files["sieve_points.csv"] = _csv_job(tmp / "sieve_points.csv", lambda: sieve_points_table(result))
+        jobs, first = {}, ()
+        if "png" in figures:  # matplotlib only when drawing
+            from .figures import FIGURE_ORDER as first
+            from .figures import analysis_figure_jobs
+
+            jobs.update(analysis_figure_jobs(result, tmp, model))
+            if result.material is not None:
+                from .process_figures import process_figure_jobs
+
+                jobs.update(process_figure_jobs(result, tmp))
         if "html" in figures:
             from .html import write_analysis_html  # plotly and jinja2 only when a page is written
 
-            drawn["html"] = write_analysis_html(result, tmp / "report.html", model)
+            jobs["html"] = lambda: write_analysis_html(result, tmp / "report.html", model)
+        done = render({**_slowest_first(jobs), **files})
+        drawn = _report_order({k: done[k] for k in jobs}, first)
         (tmp / "report.md").write_text(analysis_report(summary, drawn), encoding="utf-8")
     return Path(out_dir)
+
+
+def _csv_job(path: Path, table):
+    """A job writing ``table()`` (header, rows) to ``path``; returns the file's name."""
+
+    def job() -> str:
+        write_csv(path, *table())
+        return path.name
+
+    return job
+
+
+def _slowest_first(jobs: dict) -> dict:
+    """The interactive page after the two largest figures (it takes about as long as one of them)."""
+    keys = list(jobs)
+    if "html" in keys:
+        keys.remove("html")
+        keys.insert(min(2, len(keys)), "html")
+    return {k: jobs[k] for k in keys}
+
+
+def _report_order(drawn: dict, first: tuple[str, ...]) -> dict:
+    """The figures in report.md's order: ``first`` (the analysis figures' own), then the rest as given
+    (the process figures, then the page)."""
+    head = [k for k in first if k in drawn]
+    return {k: drawn[k] for k in head + [k for k in drawn if k not in head]}
 
 
 __all__ = ["FIGURE_KINDS", "write_analysis"]
