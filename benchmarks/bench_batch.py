@@ -39,8 +39,14 @@ ROOT = Path(__file__).resolve().parents[1]
 def skew(r):
     """(n, 3) -> (n, 3, 3) with skew(r) v = r x v."""
     z = np.zeros(len(r))
-    return np.stack([np.stack([z, -r[:, 2], r[:, 1]], -1), np.stack([r[:, 2], z, -r[:, 0]], -1),
-                     np.stack([-r[:, 1], r[:, 0], z], -1)], 1)
+    return np.stack(
+        [
+            np.stack([z, -r[:, 2], r[:, 1]], -1),
+            np.stack([r[:, 2], z, -r[:, 0]], -1),
+            np.stack([-r[:, 1], r[:, 0], z], -1),
+        ],
+        1,
+    )
 
 
 def numpy_outputs(P, points, along_reference):
@@ -54,11 +60,19 @@ def numpy_outputs(P, points, along_reference):
     K, C = np.zeros((n, 6, 6)), np.zeros((n, 6, 6))
     leaf_k = np.stack([g("kx"), g("ky"), g("kz")], -1)
     leaf_b = np.stack([g("bx"), g("by"), g("bz")], -1)
-    elements = [(np.stack([zero, sy * g("y1"), sz * g("z1")], -1), frame, leaf_k, leaf_b)
-                for sy, sz in ((1, 1), (1, -1), (-1, -1), (-1, 1))]
+    elements = [
+        (np.stack([zero, sy * g("y1"), sz * g("z1")], -1), frame, leaf_k, leaf_b)
+        for sy, sz in ((1, 1), (1, -1), (-1, -1), (-1, 1))
+    ]
     r5 = np.stack([g("x5") - g("r_c") * c, g("y5") + g("r_c") * s, g("z5")], -1)
-    elements.append((r5, np.broadcast_to(np.eye(3), (n, 3, 3)), np.stack([g("kx5"), g("ky5"), g("kz5")], -1),
-                     np.stack([g("bx5"), g("by5"), g("bz5")], -1)))
+    elements.append(
+        (
+            r5,
+            np.broadcast_to(np.eye(3), (n, 3, 3)),
+            np.stack([g("kx5"), g("ky5"), g("kz5")], -1),
+            np.stack([g("bx5"), g("by5"), g("bz5")], -1),
+        )
+    )
     for r, F, k, b in elements:
         J = F @ np.concatenate([np.broadcast_to(np.eye(3), (n, 3, 3)), -skew(r)], 2)  # delta = J q
         Jt = np.swapaxes(J, 1, 2)
@@ -87,30 +101,42 @@ def numpy_outputs(P, points, along_reference):
     tr = np.sqrt(major_sq(a - ea[..., None] * e, bb - eb[..., None] * e)) / along
     el = np.sqrt((np.cross(a, bb) ** 2).sum(-1)) / major_sq(a, bb)
     mean = along.mean(1)
-    lam = np.linalg.eigvalsh(np.linalg.solve(np.linalg.cholesky(M), np.linalg.solve(np.linalg.cholesky(M), K).swapaxes(1, 2)))
+    lam = np.linalg.eigvalsh(
+        np.linalg.solve(np.linalg.cholesky(M), np.linalg.solve(np.linalg.cholesky(M), K).swapaxes(1, 2))
+    )
     freqs = np.sqrt(np.maximum(lam, 0)) / (2 * np.pi)
-    return np.column_stack([mean, (along.max(1) - along.min(1)) / mean, tr.max(1), el.max(1), -mean / along_reference, freqs])
+    return np.column_stack(
+        [mean, (along.max(1) - along.min(1)) / mean, tr.max(1), el.max(1), -mean / along_reference, freqs]
+    )
 
 
 def jit_before(out: OutputModel):
     """The output Function as vsopt compiled it before the cache: CasADi's JIT, on every run."""
     p = ca.SX.sym("p", out.raw.size1_in(0))
-    f = ca.Function("sample_outputs_jit", [p], [out.raw(p)], {"jit": True, "compiler": "shell",
-                                                               "jit_options": {"flags": ["-O1"], "verbose": False}})
+    f = ca.Function(
+        "sample_outputs_jit",
+        [p],
+        [out.raw(p)],
+        {"jit": True, "compiler": "shell", "jit_options": {"flags": ["-O1"], "verbose": False}},
+    )
     f(np.ones(out.raw.size1_in(0)))
     return f
 
 
 def evaluate_before(out: OutputModel, f, P, chunk=8192):
     """OutputModel.evaluate as it was: a mapped CasADi call and a DM -> numpy conversion per chunk."""
-    return np.vstack([out._finish(np.array(f.map(len(Q))(Q.T)).T) for Q in (P[s : s + chunk] for s in range(0, len(P), chunk))])
+    return np.vstack(
+        [out._finish(np.array(f.map(len(Q))(Q.T)).T) for Q in (P[s : s + chunk] for s in range(0, len(P), chunk))]
+    )
 
 
 def load() -> str:
     """The load average, and the BLAS threads numpy may use: on a busy machine OpenBLAS's threads thrash
     (the exact discretization took 36 ms instead of 0.7 ms at load 9 on 2 cores); OPENBLAS_NUM_THREADS=1 avoids it."""
-    return ("load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
-            f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})")
+    return (
+        "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})"
+    )
 
 
 def best_of(fn, repeat):
@@ -154,13 +180,21 @@ def main():
     n = args.designs
     rel = lambda A, B: float(np.max(np.abs(A - B) / np.maximum(np.abs(B), 1e-300)))
     print(f"{n} designs x 11 outputs ({', '.join(out.names)}), best of {args.repeat}:")
-    print(f"  vsopt ({out.compiled_with}): {t_vsopt * 1e3:7.1f} ms  {n / t_vsopt / 1e3:6.1f}k designs/s "
-          f"(loading the compiled Functions: {t_load * 1e3:.0f} ms)")
-    print(f"  vsopt before the cache (JIT, CasADi map, DM -> numpy): {t_before * 1e3:7.1f} ms  {n / t_before / 1e3:6.1f}k "
-          f"designs/s (its JIT compile, on every run: {t_jit * 1e3:.0f} ms)")
+    print(
+        f"  vsopt ({out.compiled_with}): {t_vsopt * 1e3:7.1f} ms  {n / t_vsopt / 1e3:6.1f}k designs/s "
+        f"(loading the compiled Functions: {t_load * 1e3:.0f} ms)"
+    )
+    print(
+        f"  vsopt before the cache (JIT, CasADi map, DM -> numpy): {t_before * 1e3:7.1f} ms  {n / t_before / 1e3:6.1f}k "
+        f"designs/s (its JIT compile, on every run: {t_jit * 1e3:.0f} ms)"
+    )
     print(f"  vectorized numpy: {t_np * 1e3:7.1f} ms  {n / t_np / 1e3:6.1f}k designs/s")
-    print(f"  vsopt vs numpy x{t_np / t_vsopt:.2f} ({'at least as fast' if t_vsopt <= t_np else 'SLOWER'}); vs before x{t_before / t_vsopt:.2f}")
-    print(f"  same outputs (largest relative difference): vsopt vs numpy {rel(Y, Y_np):.1e}, vsopt vs before {rel(Y, Y_before):.1e}")
+    print(
+        f"  vsopt vs numpy x{t_np / t_vsopt:.2f} ({'at least as fast' if t_vsopt <= t_np else 'SLOWER'}); vs before x{t_before / t_vsopt:.2f}"
+    )
+    print(
+        f"  same outputs (largest relative difference): vsopt vs numpy {rel(Y, Y_np):.1e}, vsopt vs before {rel(Y, Y_before):.1e}"
+    )
     print("after:", load())
 
 

@@ -45,8 +45,10 @@ ROOT = Path(__file__).resolve().parents[1]
 def load() -> str:
     """The load average, and the BLAS threads numpy may use: on a busy machine OpenBLAS's threads thrash
     (the exact discretization took 36 ms instead of 0.7 ms at load 9 on 2 cores); OPENBLAS_NUM_THREADS=1 avoids it."""
-    return ("load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
-            f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})")
+    return (
+        "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})"
+    )
 
 
 def timed(fn, repeat):
@@ -65,7 +67,9 @@ def main():
     args = ap.parse_args()
     print("before:", load())
     data = read_yaml((ROOT / "configs" / "optimize_amplitude.yaml").read_text(), "optimize_amplitude.yaml")
-    loaded = LoadedConfig(validate(data, "optimize_amplitude.yaml"), "bench", "optimize_amplitude.yaml", yaml.safe_dump(data))
+    loaded = LoadedConfig(
+        validate(data, "optimize_amplitude.yaml"), "bench", "optimize_amplitude.yaml", yaml.safe_dump(data)
+    )
     model = build_model(loaded)
     design = DesignSpace.from_config(loaded.config.optimize, loaded.parameters())
     points = surface_points(loaded.parameters(), loaded.config.sieve.grid, loaded.config.sieve.points)
@@ -85,7 +89,9 @@ def main():
     filled = DesignProblem(model, design, loaded.config.optimize, HarmonicPath(model, points))
     t_fill = time.perf_counter() - t0
     t_warm, (warm, warm_a) = timed(vsopt_run, args.repeat)
-    t_build, _ = timed(lambda: DesignProblem(model, design, loaded.config.optimize, HarmonicPath(model, points)), args.repeat)
+    t_build, _ = timed(
+        lambda: DesignProblem(model, design, loaded.config.optimize, HarmonicPath(model, points)), args.repeat
+    )
 
     def slsqp():
         up = UserProblem(loaded, model, design, harmonic_numpy(model))
@@ -95,27 +101,39 @@ def main():
     t_np, (res, J, g, m, evals) = timed(slsqp, args.repeat)
 
     print(f"harmonic optimization of optimize_amplitude.yaml, one start, median of {args.repeat}:")
-    print(f"  vsopt cold (cache off, {cold.build.method()}): {t_cold * 1e3:7.1f} ms  "
-          f"({cold_a.iterations} iterations, {cold_a.status}, objective {cold_a.objective:.9f})")
-    print(f"  vsopt warm cache ({warm.build.state}: {warm.build.method()}): {t_warm * 1e3:7.1f} ms  "
-          f"of which building {t_build * 1e3:.1f} ms  ({warm_a.iterations} iterations, {warm_a.status}, "
-          f"objective {warm_a.objective:.9f})")
-    print(f"  scipy SLSQP over numpy (finite differences): {t_np * 1e3:7.1f} ms  ({res.nit} iterations, {evals} steady "
-          f"states, '{res.message}', objective {J:.9f}, min constraint {g.min():+.1e})")
-    print(f"  warm vsopt vs SLSQP: x{t_np / t_warm:.2f} ({'faster' if t_warm < t_np else 'SLOWER'}); "
-          f"cold vsopt vs SLSQP: x{t_np / t_cold:.2f}; cache vs cold: x{t_cold / t_warm:.1f}")
+    print(
+        f"  vsopt cold (cache off, {cold.build.method()}): {t_cold * 1e3:7.1f} ms  "
+        f"({cold_a.iterations} iterations, {cold_a.status}, objective {cold_a.objective:.9f})"
+    )
+    print(
+        f"  vsopt warm cache ({warm.build.state}: {warm.build.method()}): {t_warm * 1e3:7.1f} ms  "
+        f"of which building {t_build * 1e3:.1f} ms  ({warm_a.iterations} iterations, {warm_a.status}, "
+        f"objective {warm_a.objective:.9f})"
+    )
+    print(
+        f"  scipy SLSQP over numpy (finite differences): {t_np * 1e3:7.1f} ms  ({res.nit} iterations, {evals} steady "
+        f"states, '{res.message}', objective {J:.9f}, min constraint {g.min():+.1e})"
+    )
+    print(
+        f"  warm vsopt vs SLSQP: x{t_np / t_warm:.2f} ({'faster' if t_warm < t_np else 'SLOWER'}); "
+        f"cold vsopt vs SLSQP: x{t_np / t_cold:.2f}; cache vs cold: x{t_cold / t_warm:.1f}"
+    )
     print(f"  one-time compile that filled the cache ({filled.build.state}): {t_fill:.1f} s")
     zv, zs = warm_a.x[: design.size], np.clip(res.x, 0, 1)
     steady = harmonic_numpy(model)
     qv, qs = (np.concatenate(steady(design.parameters(design.from_scaled(z)))) for z in (zv, zs))
     mv, ms = UserProblem(loaded, model, design, steady)._eval(zv)[2], m
-    print(f"  same optimum: cached vs uncached iterates identical: {np.array_equal(cold_a.x, warm_a.x)}; vsopt vs SLSQP: "
-          f"steady state (first harmonics of q) max difference {np.abs(qv - qs).max() / np.abs(qs).max():.1e} of its "
-          f"largest, along mean {abs(mv[0] / ms[0] - 1):.1e}, transverse ratio max {abs(mv[1] - ms[1]):.1e}, "
-          f"ellipticity max {abs(mv[2] - ms[2]):.1e}")
+    print(
+        f"  same optimum: cached vs uncached iterates identical: {np.array_equal(cold_a.x, warm_a.x)}; vsopt vs SLSQP: "
+        f"steady state (first harmonics of q) max difference {np.abs(qv - qs).max() / np.abs(qs).max():.1e} of its "
+        f"largest, along mean {abs(mv[0] / ms[0] - 1):.1e}, transverse ratio max {abs(mv[1] - ms[1]):.1e}, "
+        f"ellipticity max {abs(mv[2] - ms[2]):.1e}"
+    )
     flat = [n for n, a, b in zip(design.names, zv, zs) if abs(a - b) > 1e-3]
-    print(f"  designs (scaled) differ by {np.abs(zv - zs).max():.1e} in {', '.join(flat) or 'none'}: a direction the "
-          "objective and the active limits hardly see (the sieve metrics agree; the steady state differs in the small motions it sets)")
+    print(
+        f"  designs (scaled) differ by {np.abs(zv - zs).max():.1e} in {', '.join(flat) or 'none'}: a direction the "
+        "objective and the active limits hardly see (the sieve metrics agree; the steady state differs in the small motions it sets)"
+    )
     print("after:", load())
 
 

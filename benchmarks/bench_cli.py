@@ -50,11 +50,11 @@ HELP_AIM = 0.1
 #: The yardstick: the command's own imports and computation in one process, nothing written.
 COMPUTE_ONLY = {
     "baseline": "from vsopt.config import load_config\nfrom vsopt.analysis.pipeline import run_analysis\n"
-                "run_analysis(load_config({config!r}))",
+    "run_analysis(load_config({config!r}))",
     "optimize": "from vsopt.config import load_config\nfrom vsopt.optimize.run import run_optimization\n"
-                "run_optimization(load_config({config!r}))",
+    "run_optimization(load_config({config!r}))",
     "sensitivity": "from vsopt.config import load_config\nfrom vsopt.sensitivity.run import run_sensitivity\n"
-                   "run_sensitivity(load_config({config!r}))",
+    "run_sensitivity(load_config({config!r}))",
 }
 
 
@@ -66,8 +66,7 @@ def load() -> str:
 def wall(argv: list[str], root: Path) -> float:
     """Wall time of one process started in ``root`` (its output discarded); a failed process stops the benchmark."""
     t0 = time.perf_counter()
-    done = subprocess.run(argv, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True,
-                          check=False)
+    done = subprocess.run(argv, cwd=root, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, check=False)
     seconds = time.perf_counter() - t0
     if done.returncode != 0:
         raise SystemExit(f"bench_cli: {' '.join(argv)} failed ({done.returncode}):\n{done.stderr[-2000:]}")
@@ -84,8 +83,10 @@ def median_wall(make_argv, runs: int, root: Path) -> tuple[float, list[float]]:
 
 def phases(name: str, root: Path) -> dict:
     """Where one process of the command spends its time (run in a child: imports counted from a cold start)."""
-    code = (f"import sys; sys.path.append({str(Path(__file__).resolve().parent)!r}); import bench_cli; "
-            f"bench_cli.instrumented({name!r})")
+    code = (
+        f"import sys; sys.path.append({str(Path(__file__).resolve().parent)!r}); import bench_cli; "
+        f"bench_cli.instrumented({name!r})"
+    )
     out = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=False)
     if out.returncode != 0:
         raise SystemExit(f"bench_cli: the instrumented {name} run failed:\n{out.stderr[-2000:]}")
@@ -127,8 +128,11 @@ def instrumented(name: str) -> None:
             write_sensitivity(result, Path(tmp) / "all")
             t["report (figures, html, writing)"] = time.perf_counter() - t2
         else:
-            for label, kinds in (("writing (summary, arrays, report.md)", ()), ("figures (png)", ("png",)),
-                                 ("html", ("html",))):
+            for label, kinds in (
+                ("writing (summary, arrays, report.md)", ()),
+                ("figures (png)", ("png",)),
+                ("html", ("html",)),
+            ):
                 t2 = time.perf_counter()
                 write(result, Path(tmp) / label.split()[0], figures=kinds)
                 t[label] = time.perf_counter() - t2
@@ -167,15 +171,23 @@ def main():
     results = {}
     for name in names:
         argv, config, aim = COMMANDS[name]
-        cmd_s, cmd_all = median_wall(lambda tmp, argv=argv: vsopt + ["-q"] + argv + ["-o", str(tmp / "out")], runs, root)
+        cmd_s, cmd_all = median_wall(
+            lambda tmp, argv=argv: vsopt + ["-q"] + argv + ["-o", str(tmp / "out")], runs, root
+        )
         code = COMPUTE_ONLY[name].format(config=config)
         alone_s, alone_all = median_wall(lambda _tmp, code=code: [sys.executable, "-c", code], runs, root)
         results[name] = (cmd_s, alone_s)
-        print(f"\nvsopt {' '.join(argv)}: {cmd_s:.2f} s (aim {aim:g} s: {'met' if cmd_s <= aim else 'not met'}; "
-              f"runs {', '.join(f'{x:.2f}' for x in cmd_all)})")
-        ratio_note = f"; aim {RATIO_AIM}x: {'met' if cmd_s <= RATIO_AIM * alone_s else 'not met'}" if name == "baseline" else ""
-        print(f"  computation alone (imports + compute, nothing written): {alone_s:.2f} s; "
-              f"the command takes x{cmd_s / alone_s:.2f} of it{ratio_note} (runs {', '.join(f'{x:.2f}' for x in alone_all)})")
+        print(
+            f"\nvsopt {' '.join(argv)}: {cmd_s:.2f} s (aim {aim:g} s: {'met' if cmd_s <= aim else 'not met'}; "
+            f"runs {', '.join(f'{x:.2f}' for x in cmd_all)})"
+        )
+        ratio_note = (
+            f"; aim {RATIO_AIM}x: {'met' if cmd_s <= RATIO_AIM * alone_s else 'not met'}" if name == "baseline" else ""
+        )
+        print(
+            f"  computation alone (imports + compute, nothing written): {alone_s:.2f} s; "
+            f"the command takes x{cmd_s / alone_s:.2f} of it{ratio_note} (runs {', '.join(f'{x:.2f}' for x in alone_all)})"
+        )
         print("  breakdown (one instrumented process):")
         for phase, seconds in phases(name, root).items():
             print(f"    {phase:<40} {seconds:7.2f} s")

@@ -81,17 +81,27 @@ class UserProblem:
             fn = np.sqrt(np.abs(eigh(K, M, eigvals_only=True))) / (2 * np.pi)
             fe = p.omega / (2 * np.pi)
             angles = np.hypot(qa[3:], qb[3:])
-            g = np.concatenate([
-                1 - tr / 0.05, 1 - el / 0.05, [1 - (along.max() - along.min()) / along.mean() / 0.10],
-                np.abs(fn - fe) / fe / 0.2 - 1, 1 - angles / np.radians(5),
-            ])
+            g = np.concatenate(
+                [
+                    1 - tr / 0.05,
+                    1 - el / 0.05,
+                    [1 - (along.max() - along.min()) / along.mean() / 0.10],
+                    np.abs(fn - fe) / fe / 0.2 - 1,
+                    1 - angles / np.radians(5),
+                ]
+            )
             self.cache[key] = (-along.mean() / 1e-3, g, (along.mean(), tr.max(), el.max()))
         return self.cache[key]
 
     def solve(self, z0):
-        res = minimize(lambda z: self._eval(z)[0], z0, method="SLSQP", bounds=[(0, 1)] * len(z0),
-                       constraints=[{"type": "ineq", "fun": lambda z: self._eval(z)[1]}],
-                       options={"maxiter": 200, "ftol": 1e-9})
+        res = minimize(
+            lambda z: self._eval(z)[0],
+            z0,
+            method="SLSQP",
+            bounds=[(0, 1)] * len(z0),
+            constraints=[{"type": "ineq", "fun": lambda z: self._eval(z)[1]}],
+            options={"maxiter": 200, "ftol": 1e-9},
+        )
         return res, self._eval(res.x)
 
 
@@ -137,37 +147,54 @@ def main():
     t_full = time.perf_counter() - t0
     t_vsopt = t_full - r.seconds["baseline"]
     t0 = time.perf_counter()
-    hp = DesignProblem(model, design, loaded.config.optimize, HarmonicPath(model, surface_points(loaded.parameters(), (5, 5))))
+    hp = DesignProblem(
+        model, design, loaded.config.optimize, HarmonicPath(model, surface_points(loaded.parameters(), (5, 5)))
+    )
     t_build = time.perf_counter() - t0
     t0 = time.perf_counter()
     ha = hp.solve(z0)
     t_harm = time.perf_counter() - t0
-    print(f"vsopt full run (harmonic + periodic + verification): {t_vsopt:.2f} s, objective {r.final.best.objective:.6f}, "
-          f"along {r.final.metrics['along_mean'] * 1e3:.4f} mm, verified {r.verified} (stages: "
-          + ", ".join(f"{k} {v:.2f} s" for k, v in r.seconds.items()) + ")")
-    print(f"vsopt harmonic path: solve {t_harm * 1e3:.1f} ms ({ha.iterations} iterations, {ha.status}), "
-          f"NLP build {t_build * 1e3:.0f} ms, objective {ha.objective:.6f}")
+    print(
+        f"vsopt full run (harmonic + periodic + verification): {t_vsopt:.2f} s, objective {r.final.best.objective:.6f}, "
+        f"along {r.final.metrics['along_mean'] * 1e3:.4f} mm, verified {r.verified} (stages: "
+        + ", ".join(f"{k} {v:.2f} s" for k, v in r.seconds.items())
+        + ")"
+    )
+    print(
+        f"vsopt harmonic path: solve {t_harm * 1e3:.1f} ms ({ha.iterations} iterations, {ha.status}), "
+        f"NLP build {t_build * 1e3:.0f} ms, objective {ha.objective:.6f}"
+    )
 
     up = UserProblem(loaded, model, design, harmonic_numpy(model))
     check = up._eval(ha.x[: design.size])[2]
-    print(f"same problem: at vsopt's harmonic optimum the numpy metrics give along {check[0] * 1e3:.6f} mm "
-          f"(vsopt {hp.solution(ha, (ha,)).metrics['along_mean'] * 1e3:.6f} mm)")
+    print(
+        f"same problem: at vsopt's harmonic optimum the numpy metrics give along {check[0] * 1e3:.6f} mm "
+        f"(vsopt {hp.solution(ha, (ha,)).metrics['along_mean'] * 1e3:.6f} mm)"
+    )
     t0 = time.perf_counter()
     res, (J, g, m) = up.solve(z0)
     t_np = time.perf_counter() - t0
-    print(f"SLSQP over the numpy harmonic steady state: {t_np * 1e3:.1f} ms, {res.nit} iterations, {up.evaluations} "
-          f"steady states, '{res.message}', objective {J:.6f}, min constraint {g.min():+.2e}")
-    print(f"  vsopt harmonic solve vs SLSQP numpy: x{t_np / t_harm:.1f} (with vsopt's NLP build: x{t_np / (t_harm + t_build):.2f})")
+    print(
+        f"SLSQP over the numpy harmonic steady state: {t_np * 1e3:.1f} ms, {res.nit} iterations, {up.evaluations} "
+        f"steady states, '{res.message}', objective {J:.6f}, min constraint {g.min():+.2e}"
+    )
+    print(
+        f"  vsopt harmonic solve vs SLSQP numpy: x{t_np / t_harm:.1f} (with vsopt's NLP build: x{t_np / (t_harm + t_build):.2f})"
+    )
 
     if not args.skip_ivp:
         up = UserProblem(loaded, model, design, simulated(model))
         t0 = time.perf_counter()
         res, (J, g, m) = up.solve(z0)
         t_ivp = time.perf_counter() - t0
-        print(f"SLSQP over solve_ivp steady states: {t_ivp:.1f} s, {res.nit} iterations, {up.evaluations} simulations, "
-              f"'{res.message}', objective {J:.6f}, min constraint {g.min():+.2e}")
-        print(f"  vsopt full run vs SLSQP + solve_ivp: x{t_ivp / t_vsopt:.1f} faster; objective vsopt {r.final.best.objective:.6f} "
-              f"vs {J:.6f} ({'equal or better' if r.final.best.objective <= J + 1e-6 * abs(J) else 'WORSE'})")
+        print(
+            f"SLSQP over solve_ivp steady states: {t_ivp:.1f} s, {res.nit} iterations, {up.evaluations} simulations, "
+            f"'{res.message}', objective {J:.6f}, min constraint {g.min():+.2e}"
+        )
+        print(
+            f"  vsopt full run vs SLSQP + solve_ivp: x{t_ivp / t_vsopt:.1f} faster; objective vsopt {r.final.best.objective:.6f} "
+            f"vs {J:.6f} ({'equal or better' if r.final.best.objective <= J + 1e-6 * abs(J) else 'WORSE'})"
+        )
 
 
 if __name__ == "__main__":

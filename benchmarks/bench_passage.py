@@ -71,23 +71,33 @@ def main() -> None:
             if label != "without":
                 nlp = {q: sol.passage[q]["value"] for q in sol.passage}
                 sweep = {q: fine_sweep(problem.model, sol.parameters(), q)["value"] for q in sol.passage}
-                print(f"  {label}: NLP bound / fine sweep - 1 at the optimum: "
-                      + ", ".join(f"{q} {nlp[q] / sweep[q] - 1:.2e} ({nlp[q]:.6g} vs {sweep[q]:.6g})" for q in nlp))
+                print(
+                    f"  {label}: NLP bound / fine sweep - 1 at the optimum: "
+                    + ", ".join(f"{q} {nlp[q] / sweep[q] - 1:.2e} ({nlp[q]:.6g} vs {sweep[q]:.6g})" for q in nlp)
+                )
                 print(f"  {label}: design {sol.design_dict()}")
     print(f"load average after: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
-    print(f"{'':26s} {'build':>9s} {'solve':>9s} {'solve CPU':>10s} {'build+solve':>12s} {'iterations':>10s} {'unknowns':>9s}"
-          "  starts, best status, objective")
+    print(
+        f"{'':26s} {'build':>9s} {'solve':>9s} {'solve CPU':>10s} {'build+solve':>12s} {'iterations':>10s} {'unknowns':>9s}"
+        "  starts, best status, objective"
+    )
     for label, build, solve, a, iters, n, cpu, _sol, nx in rows:
-        print(f"{label:26s} {build:8.2f}s {solve:8.2f}s {cpu:9.2f}s {build + solve:11.2f}s {iters:10d} {nx:9d}  "
-              f"{n}, {a.status}, {a.objective:.7f}")
+        print(
+            f"{label:26s} {build:8.2f}s {solve:8.2f}s {cpu:9.2f}s {build + solve:11.2f}s {iters:10d} {nx:9d}  "
+            f"{n}, {a.status}, {a.objective:.7f}"
+        )
     for label, *_, sol, _nx in rows:
-        print(f"  {label}: per start (status, iterations, side choices, wall s): "
-              + "; ".join(f"{x.status}, {x.iterations}, {x.side_choices}, {x.seconds:.1f}" for x in sol.attempts))
+        print(
+            f"  {label}: per start (status, iterations, side choices, wall s): "
+            + "; ".join(f"{x.status}, {x.iterations}, {x.side_choices}, {x.seconds:.1f}" for x in sol.attempts)
+        )
     _, b0, s0, _, i0, _, c0, *_ = rows[-1]
     for label, b1, s1, _, i1, _, c1, *_ in rows[:-1]:
-        print(f"ratio {label} / without: solve {s1 / s0:.2f}x (CPU {c1 / c0:.2f}x), build+solve "
-              f"{(b1 + s1) / (b0 + s0):.2f}x (aim: at most 2x); iterations {i1 / i0:.2f}x, "
-              f"CPU per iteration {(c1 / i1) / (c0 / i0):.2f}x")
+        print(
+            f"ratio {label} / without: solve {s1 / s0:.2f}x (CPU {c1 / c0:.2f}x), build+solve "
+            f"{(b1 + s1) / (b0 + s0):.2f}x (aim: at most 2x); iterations {i1 / i0:.2f}x, "
+            f"CPU per iteration {(c1 / i1) / (c0 / i0):.2f}x"
+        )
 
 
 if __name__ == "__main__":

@@ -64,7 +64,10 @@ def draw_problem(base: dict, si_bounds: dict, rng: np.random.Generator, index: i
         width = rng.uniform(0.3, 1.0) * (b - a)
         new_lo = a + rng.uniform(0.0, 1.0) * (b - a - width)
         lo_n, hi_n = (np.exp(new_lo), np.exp(new_lo + width)) if log else (new_lo, new_lo + width)
-        variables[n] = {"lower": f"{float(lo_n)!r} {PARAMETER_UNITS[n]}", "upper": f"{float(hi_n)!r} {PARAMETER_UNITS[n]}"}
+        variables[n] = {
+            "lower": f"{float(lo_n)!r} {PARAMETER_UNITS[n]}",
+            "upper": f"{float(hi_n)!r} {PARAMETER_UNITS[n]}",
+        }
     params = data["parameters"]
     for n in names:  # the variables left out are fixed at a random value in their range
         if n not in chosen and n != "beta":
@@ -80,7 +83,9 @@ def draw_problem(base: dict, si_bounds: dict, rng: np.random.Generator, index: i
     opt["solver"] = {**opt["solver"], "multistart": 0}
     data["name"] = f"robustness_{index:03d}"
     text = yaml.safe_dump(data, sort_keys=False)
-    return LoadedConfig(config=validate(yaml.safe_load(text), data["name"]), name=data["name"], source=data["name"], text=text)
+    return LoadedConfig(
+        config=validate(yaml.safe_load(text), data["name"]), name=data["name"], source=data["name"], text=text
+    )
 
 
 def limits_broken(loaded: LoadedConfig, solution, model) -> list[str]:
@@ -90,10 +95,16 @@ def limits_broken(loaded: LoadedConfig, solution, model) -> list[str]:
     sim = run_analysis(optimized_config(loaded, solution.design_dict(), solution.parameters()), model=model)
     agg, amp = sim.sieve.aggregates, sim.steady_amplitude
     out = []
-    if lim.frequency_margin is not None and not margin_check(sim.modal, sim.params.omega, lim.frequency_margin)["passed"]:
+    if (
+        lim.frequency_margin is not None
+        and not margin_check(sim.modal, sim.params.omega, lim.frequency_margin)["passed"]
+    ):
         out.append("frequency_margin")
-    for key, limit in (("transverse_ratio_max", lim.transverse_ratio), ("ellipticity_max", lim.ellipticity),
-                       ("along_spread", lim.along_spread)):
+    for key, limit in (
+        ("transverse_ratio_max", lim.transverse_ratio),
+        ("ellipticity_max", lim.ellipticity),
+        ("along_spread", lim.along_spread),
+    ):
         if limit is not None and agg[key] > limit + tol.ratio_atol:
             out.append(key)
     if lim.max_angle is not None and max(amp["psi"], amp["theta"], amp["phi"]) > lim.max_angle * (1 + tol.along_rtol):
@@ -113,9 +124,16 @@ def classify(loaded: LoadedConfig, ws: Workspace, confirm: int) -> dict:
     problem = problem_for(ws, model, design, opt, "harmonic", points, warm=False)
     raw = problem.solve(problem.start(design), case=design)
     sol = problem.run(design, opt.solver)
-    row = {"variables": "+".join(design.names), "status": raw.status, "iterations": raw.iterations,
-           "seconds": raw.seconds, "objective": raw.objective, "starts": len(sol.attempts),
-           "optimizer_objective": sol.best.objective, "optimizer_seconds": sum(a.seconds for a in sol.attempts)}
+    row = {
+        "variables": "+".join(design.names),
+        "status": raw.status,
+        "iterations": raw.iterations,
+        "seconds": raw.seconds,
+        "objective": raw.objective,
+        "starts": len(sol.attempts),
+        "optimizer_objective": sol.best.objective,
+        "optimizer_seconds": sum(a.seconds for a in sol.attempts),
+    }
     if sol.success:
         broken = limits_broken(loaded, sol, model)
         row["optimizer"] = "wrong" if broken else "converged"
@@ -142,7 +160,9 @@ def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--problems", type=int, default=40)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--confirm", type=int, default=20, help="starts of the multi-start that confirms an infeasible case")
+    ap.add_argument(
+        "--confirm", type=int, default=20, help="starts of the multi-start that confirms an infeasible case"
+    )
     ap.add_argument("--verbose", action="store_true")
     ap.add_argument("--json", type=Path, help="also write every problem's row to this file")
     args = ap.parse_args(argv)
@@ -166,8 +186,10 @@ def main(argv=None) -> None:
 
     if args.json:
         args.json.write_text(json.dumps(rows, indent=1))
-    print(f"{args.problems} problems (seed {args.seed}), harmonic path, multistart 0; {wall:.1f} s "
-          f"(NLP builds {ws.build_seconds:.1f} s)\n")
+    print(
+        f"{args.problems} problems (seed {args.seed}), harmonic path, multistart 0; {wall:.1f} s "
+        f"(NLP builds {ws.build_seconds:.1f} s)\n"
+    )
     print("| outcome | single IPOPT solve from the config's start | optimizer (`multistart: 0`) |")
     print("|---|---|---|")
     for k in OUTCOMES:
@@ -182,15 +204,21 @@ def main(argv=None) -> None:
         print(f"| {'reported infeasible' if k == 'infeasible' else k} | {cells[0]} | {cells[1]} |")
     iters = sorted(r["iterations"] for r in rows if r["outcome"] == "converged")
     if iters:
-        print(f"\nSingle solves that converged: IPOPT iterations median {int(np.median(iters))}, max {iters[-1]}; "
-              f"all {len(rows)} single solves: {sum(r['iterations'] for r in rows)} iterations, "
-              f"{sum(r['seconds'] for r in rows):.1f} s. Optimizer: {sum(r['starts'] for r in rows)} starts, "
-              f"{sum(r['optimizer_seconds'] for r in rows):.1f} s.")
+        print(
+            f"\nSingle solves that converged: IPOPT iterations median {int(np.median(iters))}, max {iters[-1]}; "
+            f"all {len(rows)} single solves: {sum(r['iterations'] for r in rows)} iterations, "
+            f"{sum(r['seconds'] for r in rows):.1f} s. Optimizer: {sum(r['starts'] for r in rows)} starts, "
+            f"{sum(r['optimizer_seconds'] for r in rows):.1f} s."
+        )
     for i, r in enumerate(rows):
         if r["optimizer"] != "converged" and not r["confirmed"]:
-            found = f" feasible designs found by the other starts: {r['feasible_found']}" if "feasible_found" in r else ""
-            print(f"- problem {i} ({r['variables']}): optimizer {r['optimizer']}, single solve {r['status']} "
-                  f"{r.get('broken', '')}{found}")
+            found = (
+                f" feasible designs found by the other starts: {r['feasible_found']}" if "feasible_found" in r else ""
+            )
+            print(
+                f"- problem {i} ({r['variables']}): optimizer {r['optimizer']}, single solve {r['status']} "
+                f"{r.get('broken', '')}{found}"
+            )
     print(f"\nload average: {' '.join(f'{x:.2f}' for x in os.getloadavg())} ({os.cpu_count()} cores)")
 
 

@@ -69,20 +69,33 @@ def main():
     for p in P[:m]:
         prm = Parameters.from_vector(p)
         g = sieve_from_harmonic(model, harmonic_response(hf, prm), prm, points).aggregates
-        api.append([g["along_mean"], g["along_spread"], g["transverse_ratio_max"], g["ellipticity_max"],
-                    *modal_analysis(model, prm).natural_frequencies_hz])
+        api.append(
+            [
+                g["along_mean"],
+                g["along_spread"],
+                g["transverse_ratio_max"],
+                g["ellipticity_max"],
+                *modal_analysis(model, prm).natural_frequencies_hz,
+            ]
+        )
     t_api = (time.perf_counter() - t0) * n / m
     api = np.array(api)
     cols = [0, 1, 2, 3, *range(5, 11)]
-    print(f"{n} evaluations ({len(ranges.names)} parameters, Sobol' N = {s.samples}); outputs agree: "
-          f"loop {np.abs(Y_vm - Y).max():.1e}, compiled loop {np.abs(Y_jit - Y).max():.1e}, "
-          f"API {np.max(np.abs(api - Y[:m, cols]) / np.abs(Y[:m, cols])):.1e} (relative)")
-    print(f"vsopt vectorized (compiled, mapped, batched eigen): {t_vec:.3f} s  ({1e6 * t_vec / n:.1f} us/sample; "
-          f"JIT compile once {t_jit:.2f} s, evaluated by {out.compiled_with})")
+    print(
+        f"{n} evaluations ({len(ranges.names)} parameters, Sobol' N = {s.samples}); outputs agree: "
+        f"loop {np.abs(Y_vm - Y).max():.1e}, compiled loop {np.abs(Y_jit - Y).max():.1e}, "
+        f"API {np.max(np.abs(api - Y[:m, cols]) / np.abs(Y[:m, cols])):.1e} (relative)"
+    )
+    print(
+        f"vsopt vectorized (compiled, mapped, batched eigen): {t_vec:.3f} s  ({1e6 * t_vec / n:.1f} us/sample; "
+        f"JIT compile once {t_jit:.2f} s, evaluated by {out.compiled_with})"
+    )
     print(f"per-sample loop, same Function (interpreted):       {t_loop:.3f} s  x{t_loop / t_vec:.1f}")
     print(f"per-sample loop, same Function (compiled):          {t_loop_jit:.3f} s  x{t_loop_jit / t_vec:.1f}")
     print(f"per-sample loop over the one-design API (scaled):   {t_api:.1f} s  x{t_api / t_vec:.0f}")
-    print(f"vectorized incl. the JIT compile: {t_vec + t_jit:.2f} s, x{t_loop / (t_vec + t_jit):.1f} vs the interpreted loop")
+    print(
+        f"vectorized incl. the JIT compile: {t_vec + t_jit:.2f} s, x{t_loop / (t_vec + t_jit):.1f} vs the interpreted loop"
+    )
 
 
 if __name__ == "__main__":

@@ -40,7 +40,11 @@ def inertia_terms(p, q, dq):
     dpsi, dth, dph = dq[3:]
     Mq = np.zeros((6, 6))
     Mq[0, 0] = Mq[1, 1] = Mq[2, 2] = M
-    Mq[3:, 3:] = [[Jx + Jy * ph**2 + Jz * th**2, (Jx - Jy) * ph, Jz * th], [(Jx - Jy) * ph, Jy + Jx * ph**2, 0.0], [Jz * th, 0.0, Jz]]
+    Mq[3:, 3:] = [
+        [Jx + Jy * ph**2 + Jz * th**2, (Jx - Jy) * ph, Jz * th],
+        [(Jx - Jy) * ph, Jy + Jx * ph**2, 0.0],
+        [Jz * th, 0.0, Jz],
+    ]
     g = np.zeros(6)
     g[3] = 2 * Jy * dpsi * dph * ph + (Jx - Jy + Jz) * dth * dph + 2 * Jz * dpsi * dth * th
     g[4] = (Jx - Jy - Jz) * dpsi * dph - Jz * dpsi**2 * th + 2 * Jx * dth * dph * ph
@@ -91,8 +95,10 @@ def linear_exact(M, C, K, f, omega, t):
 def load() -> str:
     """The load average, and the BLAS threads numpy may use: on a busy machine OpenBLAS's threads thrash
     (the exact discretization took 36 ms instead of 0.7 ms at load 9 on 2 cores); OPENBLAS_NUM_THREADS=1 avoids it."""
-    return ("load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
-            f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})")
+    return (
+        "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
+        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})"
+    )
 
 
 def best_of(fn, repeat):
@@ -130,8 +136,12 @@ def main():
     t_build_vm = time.perf_counter() - t0
     t_vm, ts_vm = best_of(lambda: vm.run(p, duration, dt, accelerations=False), args.repeat)
     t_vm_acc, ts_vm_acc = best_of(lambda: vm.run(p, duration, dt), args.repeat)
-    tight = Simulator(model, IntegratorSettings(abstol=s.abstol / 100, reltol=s.reltol / 100, multistep=s.multistep,
-                                                max_num_steps=10 * s.max_num_steps))
+    tight = Simulator(
+        model,
+        IntegratorSettings(
+            abstol=s.abstol / 100, reltol=s.reltol / 100, multistep=s.multistep, max_num_steps=10 * s.max_num_steps
+        ),
+    )
     ref_tight = tight.run(p, duration, dt, accelerations=False).q
     os.environ.pop("VSOPT_CACHE")
 
@@ -143,30 +153,47 @@ def main():
     rhs = numpy_rhs(p, K, C)
     results = {"vsopt (cvodes)": (t_vsopt, ts.q)}
     for method, repeat in (("LSODA", args.repeat), ("RK45", 1)):
-        t, sol = best_of(lambda: solve_ivp(rhs, (0, duration), np.zeros(12), method=method, t_eval=grid, rtol=s.reltol, atol=s.abstol), repeat)
+        t, sol = best_of(
+            lambda method=method: solve_ivp(
+                rhs, (0, duration), np.zeros(12), method=method, t_eval=grid, rtol=s.reltol, atol=s.abstol
+            ),
+            repeat,
+        )
         results[f"solve_ivp {method}"] = (t, sol.y[:6].T)
 
     ref = ts.q
     scale = np.abs(ref[:, :3]).max()
     rel = lambda a, b: float(np.abs(a[:, :3] - b[:, :3]).max() / scale)  # translations, of the largest amplitude
-    print(f"10 s forced simulation at beta = {args.beta_deg} deg, rtol {s.reltol}, atol {s.abstol}, {len(grid)} samples "
-          f"(best of {args.repeat})")
-    print(f"vsopt, RHS {sim.rhs_method}: {t_vsopt * 1e3:.1f} ms states only, {t_accel * 1e3:.1f} ms with exact "
-          f"accelerations (build/load and first run {t_build * 1e3:.0f} ms)")
-    print(f"vsopt, RHS interpreted (VSOPT_CACHE=off): {t_vm * 1e3:.1f} ms states only, {t_vm_acc * 1e3:.1f} ms with "
-          f"accelerations (build and first run {t_build_vm * 1e3:.0f} ms); compiled x{t_vm / t_vsopt:.2f}, with "
-          f"accelerations x{t_vm_acc / t_accel:.2f}")
-    print(f"same motion: compiled vs interpreted {rel(ts.q, ts_vm.q):.1e}; each vs 100x tighter tolerances: compiled "
-          f"{rel(ts.q, ref_tight):.1e}, interpreted {rel(ts_vm.q, ref_tight):.1e} (of the largest translation); "
-          f"accelerations compiled vs interpreted {float((np.abs(ts_acc.ddq - ts_vm_acc.ddq).max(axis=0) / np.abs(ts_vm_acc.ddq).max(axis=0)).max()):.1e}")
+    print(
+        f"10 s forced simulation at beta = {args.beta_deg} deg, rtol {s.reltol}, atol {s.abstol}, {len(grid)} samples "
+        f"(best of {args.repeat})"
+    )
+    print(
+        f"vsopt, RHS {sim.rhs_method}: {t_vsopt * 1e3:.1f} ms states only, {t_accel * 1e3:.1f} ms with exact "
+        f"accelerations (build/load and first run {t_build * 1e3:.0f} ms)"
+    )
+    print(
+        f"vsopt, RHS interpreted (VSOPT_CACHE=off): {t_vm * 1e3:.1f} ms states only, {t_vm_acc * 1e3:.1f} ms with "
+        f"accelerations (build and first run {t_build_vm * 1e3:.0f} ms); compiled x{t_vm / t_vsopt:.2f}, with "
+        f"accelerations x{t_vm_acc / t_accel:.2f}"
+    )
+    print(
+        f"same motion: compiled vs interpreted {rel(ts.q, ts_vm.q):.1e}; each vs 100x tighter tolerances: compiled "
+        f"{rel(ts.q, ref_tight):.1e}, interpreted {rel(ts_vm.q, ref_tight):.1e} (of the largest translation); "
+        f"accelerations compiled vs interpreted {float((np.abs(ts_acc.ddq - ts_vm_acc.ddq).max(axis=0) / np.abs(ts_vm_acc.ddq).max(axis=0)).max()):.1e}"
+    )
     small = p.replace(e=p.e * 1e-3)  # nearly linear: the exact discretization and cvodes must agree
     Ms, Cs, Ks, fs = model.linearize(small)
     q_small = sim.run(small, duration, dt, accelerations=False).q
     check = rel(linear_exact(Ms, Cs, Ks, fs, small.omega, grid)[:, :6], q_small) * scale / np.abs(q_small[:, :3]).max()
-    print(f"floor check: at 1/1000 of the eccentricity (nearly linear) the exact discretization and vsopt agree to {check:.1e}")
-    print(f"floor, exact discretization of the linearized model: {t_floor * 1e3:.2f} ms (vsopt compiled x{t_vsopt / t_floor:.1f}, "
-          f"aim <= x10; interpreted x{t_vm / t_floor:.1f}); it differs from the nonlinear run by "
-          f"{rel(x_lin[:, :6], ts.q):.1e}")
+    print(
+        f"floor check: at 1/1000 of the eccentricity (nearly linear) the exact discretization and vsopt agree to {check:.1e}"
+    )
+    print(
+        f"floor, exact discretization of the linearized model: {t_floor * 1e3:.2f} ms (vsopt compiled x{t_vsopt / t_floor:.1f}, "
+        f"aim <= x10; interpreted x{t_vm / t_floor:.1f}); it differs from the nonlinear run by "
+        f"{rel(x_lin[:, :6], ts.q):.1e}"
+    )
     for name, (t, q) in results.items():
         diff = np.abs(q[:, :3] - ref[:, :3]).max() / np.abs(ref[:, 1]).max()
         print(f"{name:18s} {t * 1e3:9.1f} ms   x{t / t_vsopt:7.1f} vs vsopt   max diff {diff:.1e} of |y|")

@@ -35,9 +35,13 @@ def main():
         worker_s = sum(r["seconds"] or 0 for r in run.rows)
         build_s = sum(r["build_seconds"] or 0 for r in run.rows)
         rates[workers] = len(run.rows) / wall
-        print(f"{workers} worker(s): {len(run.rows)} cases ({len(run.failed)} failed) in {wall:.1f} s = {rates[workers]:.3f} cases/s; "
-              f"building {build_s:.1f} s of {worker_s:.1f} s worker time ({100 * build_s / worker_s:.0f} %)")
-    print(f"speed-up 2 vs 1 worker: x{rates[2] / rates[1]:.2f}, parallel efficiency {100 * rates[2] / (2 * rates[1]):.0f} %")
+        print(
+            f"{workers} worker(s): {len(run.rows)} cases ({len(run.failed)} failed) in {wall:.1f} s = {rates[workers]:.3f} cases/s; "
+            f"building {build_s:.1f} s of {worker_s:.1f} s worker time ({100 * build_s / worker_s:.0f} %)"
+        )
+    print(
+        f"speed-up 2 vs 1 worker: x{rates[2] / rates[1]:.2f}, parallel efficiency {100 * rates[2] / (2 * rates[1]):.0f} %"
+    )
 
 
 if __name__ == "__main__":

@@ -29,7 +29,7 @@ from vsopt.config import load_config
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # the numpy model beside it, also when loaded by a test
 
-from bench_simulation import best_of, inertia_terms
+from bench_simulation import best_of, inertia_terms  # noqa: E402 (after the path above)
 
 
 def numpy_rhs(p, K, C, w0: float, ramp: float):
@@ -75,12 +75,18 @@ def main():
     rhs = numpy_rhs(p, K, C, profile.speeds[0], profile.times[1])
     results = {}
     for method in ("LSODA", "DOP853"):
-        t, sol = best_of(lambda: solve_ivp(rhs, (0, duration), x0, method=method, t_eval=grid, rtol=s.reltol, atol=s.abstol),
-                         args.repeat if method == "LSODA" else 1)
+        t, sol = best_of(
+            lambda method=method: solve_ivp(
+                rhs, (0, duration), x0, method=method, t_eval=grid, rtol=s.reltol, atol=s.abstol
+            ),
+            args.repeat if method == "LSODA" else 1,
+        )
         results[f"solve_ivp {method}"] = (t, sol.y.T)
 
-    print(f"{duration:g} s run-down (shaft angle a state) at beta = {args.beta_deg} deg, rtol {s.reltol}, atol {s.abstol}, "
-          f"{len(grid)} samples")
+    print(
+        f"{duration:g} s run-down (shaft angle a state) at beta = {args.beta_deg} deg, rtol {s.reltol}, atol {s.abstol}, "
+        f"{len(grid)} samples"
+    )
     print(f"vsopt model + integrator build and first run (once): {t_build * 1e3:.1f} ms")
     print(f"{'vsopt (cvodes)':18s} {t_vsopt * 1e3:9.1f} ms")
     for name, (t, x) in results.items():
@@ -116,9 +122,11 @@ def where_the_time_goes(model, profile, duration, dt, s, x0, p):
         cpu = time.process_time() - c0
         st = G.stats()
         rhs, jac = st["t_proc_daeF"], st["t_proc_jacF"]
-        print(f"vsopt CPU, {label:15s}: {cpu * 1e3:6.1f} ms; right-hand side {rhs * 1e3:5.1f} ms ({st['nfevals']} calls, "
-              f"{rhs / st['nfevals'] * 1e6:.1f} us each), Jacobian {jac * 1e3:5.1f} ms ({st['nlinsetups']} setups), "
-              f"rest {(cpu - rhs - jac) * 1e3:5.1f} ms; {st['nsteps']} steps")
+        print(
+            f"vsopt CPU, {label:15s}: {cpu * 1e3:6.1f} ms; right-hand side {rhs * 1e3:5.1f} ms ({st['nfevals']} calls, "
+            f"{rhs / st['nfevals'] * 1e6:.1f} us each), Jacobian {jac * 1e3:5.1f} ms ({st['nlinsetups']} setups), "
+            f"rest {(cpu - rhs - jac) * 1e3:5.1f} ms; {st['nsteps']} steps"
+        )
 
 
 def _dae_of(F):

@@ -71,7 +71,9 @@ def quick_optimization():
     """The amplitude problem on the harmonic path from one start (seconds), verified by simulation."""
     import vsopt
 
-    return vsopt.optimize(vsopt.load(OPTIMIZE, overrides={"optimize.path": "harmonic", "optimize.solver.multistart": 0}))
+    return vsopt.optimize(
+        vsopt.load(OPTIMIZE, overrides={"optimize.path": "harmonic", "optimize.solver.multistart": 0})
+    )
 
 
 def write_config(folder: Path, name: str, base: Path = OPTIMIZE, **sections) -> Path:

@@ -6,8 +6,15 @@ import os
 def run_or_die(payload: dict) -> dict:
     if payload.get("die"):
         os._exit(13)
-    return {"id": payload["id"], "status": "ok", "result": {"metrics": {"value": payload["value"]}}, "error": None,
-            "seconds": 0.0, "build_seconds": 0.0, "worker": os.getpid()}
+    return {
+        "id": payload["id"],
+        "status": "ok",
+        "result": {"metrics": {"value": payload["value"]}},
+        "error": None,
+        "seconds": 0.0,
+        "build_seconds": 0.0,
+        "worker": os.getpid(),
+    }
 
 
 def sleep_then_return(payload: dict) -> dict:

@@ -121,10 +121,14 @@ def test_bad_settings_are_named(monkeypatch):
     from vsopt.cache import max_c_bytes
 
     monkeypatch.setenv("VSOPT_COMPILE", "sometimes")
-    with pytest.raises(CacheSettingError, match="VSOPT_COMPILE='sometimes'.*expected one of background, wait, functions, never"):
+    with pytest.raises(
+        CacheSettingError, match="VSOPT_COMPILE='sometimes'.*expected one of background, wait, functions, never"
+    ):
         compile_mode()
     monkeypatch.setenv("VSOPT_CACHE_MAX_MB", "lots")
-    with pytest.raises(CacheSettingError, match="VSOPT_CACHE_MAX_MB='lots' is not a size; expected a number of megabytes"):
+    with pytest.raises(
+        CacheSettingError, match="VSOPT_CACHE_MAX_MB='lots' is not a size; expected a number of megabytes"
+    ):
         max_c_bytes()
 
 
@@ -235,8 +239,13 @@ def test_a_bad_setting_stops_the_cli_cleanly(tmp_path):
 
     out = tmp_path / "out"
     env = {**os.environ, "VSOPT_COMPILE": "sometimes"}
-    proc = subprocess.run([sys.executable, "-m", "vsopt", "run", str(BASELINE), "-o", str(out)], capture_output=True,
-                          text=True, env=env, check=False)
+    proc = subprocess.run(
+        [sys.executable, "-m", "vsopt", "run", str(BASELINE), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
     assert proc.returncode == 2
     assert "VSOPT_COMPILE='sometimes' is not a compile mode" in proc.stderr and "Traceback" not in proc.stderr
     assert not out.exists()

@@ -13,13 +13,31 @@ from conftest import BASELINE, ROOT
 from vsopt.cli import main
 
 SUMMARY_KEYS = {
-    "parameters", "natural_frequencies_hz", "damped_frequencies_hz", "damping_ratios", "modes",
-    "spectrum_peaks_hz", "steady_amplitude", "sieve", "meta", "methods", "warnings", "spectrum_drive_amplitude",
-    "free_decay_modes", "dominant_coordinates",
+    "parameters",
+    "natural_frequencies_hz",
+    "damped_frequencies_hz",
+    "damping_ratios",
+    "modes",
+    "spectrum_peaks_hz",
+    "steady_amplitude",
+    "sieve",
+    "meta",
+    "methods",
+    "warnings",
+    "spectrum_drive_amplitude",
+    "free_decay_modes",
+    "dominant_coordinates",
 }
 SIEVE_KEYS = {"along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max"}
-FIGURES = ["free_time.png", "free_spectrum.png", "forced_time.png", "forced_spectrum.png", "sieve_trajectories.png",
-           "mode_shapes.png", "frequency_response.png"]
+FIGURES = [
+    "free_time.png",
+    "free_spectrum.png",
+    "forced_time.png",
+    "forced_spectrum.png",
+    "sieve_trajectories.png",
+    "mode_shapes.png",
+    "frequency_response.png",
+]
 
 
 def earlier_run(out, config, name, text):
@@ -104,7 +122,9 @@ def test_bad_config_exits_2_without_traceback_or_output(tmp_path, capsys):
 
 def test_failed_simulation_exits_1_and_keeps_previous_results(tmp_path, capsys):
     cfg = tmp_path / "diverge.yaml"
-    cfg.write_text(BASELINE.read_text().replace("  max_num_steps: 100000", "  max_num_steps: 100000\n  max_angle: 1.0e-6"))
+    cfg.write_text(
+        BASELINE.read_text().replace("  max_num_steps: 100000", "  max_num_steps: 100000\n  max_angle: 1.0e-6")
+    )
     out = tmp_path / "out"
     earlier_run(out, cfg, "keep.txt", "previous")
     assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 1
@@ -123,14 +143,20 @@ def test_integrator_failure_names_the_setting(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
-@pytest.mark.parametrize("argv", [[], ["fly"], ["run"], ["run", "a.yaml", "--bogus"]], ids=["none", "unknown-command", "no-config", "unknown-flag"])
+@pytest.mark.parametrize(
+    "argv",
+    [[], ["fly"], ["run"], ["run", "a.yaml", "--bogus"]],
+    ids=["none", "unknown-command", "no-config", "unknown-flag"],
+)
 def test_bad_arguments_exit_2(argv, capsys):
     assert main(argv) == 2  # argparse's exit is returned as the code, like every other
     assert "usage" in capsys.readouterr().err
 
 
 def test_module_entry_point_reports_missing_file():
-    proc = subprocess.run([sys.executable, "-m", "vsopt", "run", "missing.yaml"], capture_output=True, text=True, cwd=ROOT)
+    proc = subprocess.run(
+        [sys.executable, "-m", "vsopt", "run", "missing.yaml"], capture_output=True, text=True, cwd=ROOT
+    )
     assert proc.returncode == 2
     assert "file not found" in proc.stderr and "Traceback" not in proc.stderr
 

@@ -40,8 +40,9 @@ def test_bad_arguments_return_2(capsys):
     assert "invalid choice" in capsys.readouterr().err
 
 
-@pytest.mark.parametrize("argv", [["-q", "check", str(BASELINE)], ["check", str(BASELINE), "-q"],
-                                  ["check", "-q", str(BASELINE)]])
+@pytest.mark.parametrize(
+    "argv", [["-q", "check", str(BASELINE)], ["check", str(BASELINE), "-q"], ["check", "-q", str(BASELINE)]]
+)
 def test_quiet_before_or_after_the_subcommand(argv, capsys):
     assert main(argv) == 0
     assert capsys.readouterr().out == ""
@@ -63,15 +64,18 @@ def test_check_with_set(capsys):
     assert again.beta == pytest.approx(math.pi / 4, rel=1e-15) and again.y1 == pytest.approx(0.25, rel=1e-15)
 
 
-@pytest.mark.parametrize("assignment, message", [
-    ("parameters.bet=45 deg", "parameters.bet: unknown key (did you mean 'parameters.beta'?)"),
-    ("parameters.beta=-5 deg", "parameters.beta: must be >= 0 rad"),
-    ("parameters.beta=45 furlongs", "parameters.beta"),
-    ("parameters.beta", "expected key=value such as parameters.beta="),
-    ("=3", "expected key=value"),
-    ("parameters.beta=", "expected a value after '='"),
-    ("parameters.M.x=1", "parameters.M.x: parameters.M is not a section"),
-])
+@pytest.mark.parametrize(
+    "assignment, message",
+    [
+        ("parameters.bet=45 deg", "parameters.bet: unknown key (did you mean 'parameters.beta'?)"),
+        ("parameters.beta=-5 deg", "parameters.beta: must be >= 0 rad"),
+        ("parameters.beta=45 furlongs", "parameters.beta"),
+        ("parameters.beta", "expected key=value such as parameters.beta="),
+        ("=3", "expected key=value"),
+        ("parameters.beta=", "expected a value after '='"),
+        ("parameters.M.x=1", "parameters.M.x: parameters.M is not a section"),
+    ],
+)
 def test_set_bad_input(assignment, message, tmp_path, capsys):
     out = tmp_path / "out"
     assert main(["run", str(BASELINE), "-o", str(out), "--set", assignment]) == 2
@@ -158,9 +162,14 @@ def test_init_refuses_to_overwrite(tmp_path, capsys):
     assert not (tmp_path / "s.yaml").exists() and (tmp_path / "s_base.yaml").read_text() == "keep\n"
 
 
-@pytest.mark.parametrize("name, message", [("notes.txt", "expected a file name ending in .yaml"),
-                                           ("my sep.yaml", "becomes the results folder's name"),
-                                           (".hidden.yaml", "becomes the results folder's name")])
+@pytest.mark.parametrize(
+    "name, message",
+    [
+        ("notes.txt", "expected a file name ending in .yaml"),
+        ("my sep.yaml", "becomes the results folder's name"),
+        (".hidden.yaml", "becomes the results folder's name"),
+    ],
+)
 def test_init_bad_names(name, message, tmp_path, capsys):
     assert main(["init", str(tmp_path / name)]) == 2
     assert message in capsys.readouterr().err
@@ -176,8 +185,9 @@ def test_init_then_run_in_an_empty_folder(tmp_path, monkeypatch, capsys):
     monkeypatch.chdir(tmp_path)
     assert main(["init", "x.yaml"]) == 0
     assert main(["run", "x.yaml", "-q", *FAST]) == 0
-    assert json.loads((tmp_path / "results" / "x" / "summary.json").read_text())["natural_frequencies_hz"][0] == \
-        pytest.approx(3.3066, abs=1e-4)
+    assert json.loads((tmp_path / "results" / "x" / "summary.json").read_text())["natural_frequencies_hz"][
+        0
+    ] == pytest.approx(3.3066, abs=1e-4)
 
 
 def test_examples_ship_identical_to_configs():
@@ -223,8 +233,9 @@ def test_configuration_reference_is_current():
     from vsopt.config.schema import Config, MachineParameters
 
     text = reference_markdown()
-    assert (ROOT / "docs" / "configuration.md").read_text(encoding="utf-8") == text, \
+    assert (ROOT / "docs" / "configuration.md").read_text(encoding="utf-8") == text, (
         "regenerate: python -m vsopt.config.reference > docs/configuration.md"
+    )
     for section in Config.model_fields:
         assert f"| **{section}** |" in text or f"| `{section}` |" in text, section
     for name in MachineParameters.model_fields:
@@ -250,14 +261,28 @@ def test_init_then_run_with_the_installed_package_only(tmp_path):
     work.mkdir()
     env = {**os.environ, "PYTHONPATH": str(lib)}
     vsopt_cmd = [sys.executable, "-m", "vsopt"]
-    where = subprocess.run([sys.executable, "-c", "import vsopt; print(vsopt.__file__)"], cwd=work, env=env,
-                           capture_output=True, text=True, check=True).stdout.strip()
+    where = subprocess.run(
+        [sys.executable, "-c", "import vsopt; print(vsopt.__file__)"],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
     assert where == str(lib / "vsopt" / "__init__.py")
-    init = subprocess.run([*vsopt_cmd, "init", "x.yaml"], cwd=work, env=env, capture_output=True, text=True, check=False)
+    init = subprocess.run(
+        [*vsopt_cmd, "init", "x.yaml"], cwd=work, env=env, capture_output=True, text=True, check=False
+    )
     assert init.returncode == 0, init.stderr
     # the static PNGs (12 s) need no package data and are drawn by the in-process tests; the page needs the templates
-    run = subprocess.run([*vsopt_cmd, "run", "x.yaml", "-q", "--figures", "html"], cwd=work, env=env,
-                         capture_output=True, text=True, check=False)
+    run = subprocess.run(
+        [*vsopt_cmd, "run", "x.yaml", "-q", "--figures", "html"],
+        cwd=work,
+        env=env,
+        capture_output=True,
+        text=True,
+        check=False,
+    )
     assert run.returncode == 0, run.stderr
     out = work / "results" / "x"
     assert {"summary.json", "report.md", "report.html", "timeseries.npz"} <= {p.name for p in out.iterdir()}

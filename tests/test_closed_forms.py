@@ -99,7 +99,9 @@ def test_harmonic_fit_is_exact_on_any_window():
     w = 104.72
     sig = 0.2 + 1.5 * np.cos(w * t) - 0.7 * np.sin(w * t) + 0.05 * np.sin(2 * w * t)
     fit = harmonic_fit(t, sig, w)
-    np.testing.assert_allclose([fit["c0"][0], fit["a"][0, 0], fit["b"][0, 0], fit["b"][1, 0]], [0.2, 1.5, -0.7, 0.05], atol=1e-10)
+    np.testing.assert_allclose(
+        [fit["c0"][0], fit["a"][0, 0], fit["b"][0, 0], fit["b"][1, 0]], [0.2, 1.5, -0.7, 0.05], atol=1e-10
+    )
 
 
 @pytest.mark.parametrize("delta", [0.0, 0.1, 0.5], ids=["along", "tilted-0.1", "tilted-0.5"])

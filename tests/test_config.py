@@ -60,7 +60,11 @@ CASES = [
     ("wrong-dimension", _set("parameters", "y1", "235 kg"), ["parameters.y1", "wrong dimension", "expected a length"]),
     ("beta-range", _set("parameters", "beta", "120 deg"), ["parameters", "beta", "0 to 90 deg"]),
     ("coupling-both", _set("parameters", "x5", 0.1), ["r_c", "x5", "not both"]),
-    ("bad-initial-coordinate", lambda d: d["free"].update(initial={"w": 1}), ["free.initial", "unknown coordinate 'w'"]),
+    (
+        "bad-initial-coordinate",
+        lambda d: d["free"].update(initial={"w": 1}),
+        ["free.initial", "unknown coordinate 'w'"],
+    ),
     ("settle-too-long", lambda d: d["forced"].update(settle="20 s"), ["forced", "settle", "shorter than duration"]),
     ("bad-integrator", _set("simulation", "integrator", "euler"), ["simulation.integrator", "cvodes"]),
     ("bad-kinematics", _set("model", "kinematics", "linear"), ["model.kinematics", "small_angle"]),
@@ -125,9 +129,32 @@ def test_to_si(value, unit, expected):
 
 def test_baseline_holds_every_paper_parameter(baseline):
     p = baseline.parameters()
-    paper = dict(M=67.1, Jx1=2.97, Jy1=1.77, Jz1=2.89, kx=882143.2, ky=4801.0, kz=189460.3, bx=273.5, by=63.5, bz=77.0,
-                 kx5=9996.7, ky5=9996.7, kz5=54699.9, bx5=126.4, by5=126.4, bz5=87.4, y1=0.235, z1=0.29, r_c=0.05,
-                 z5=-0.32, beta=0.0, m_d=9.14, e=0.0092, omega=104.72)
+    paper = dict(
+        M=67.1,
+        Jx1=2.97,
+        Jy1=1.77,
+        Jz1=2.89,
+        kx=882143.2,
+        ky=4801.0,
+        kz=189460.3,
+        bx=273.5,
+        by=63.5,
+        bz=77.0,
+        kx5=9996.7,
+        ky5=9996.7,
+        kz5=54699.9,
+        bx5=126.4,
+        by5=126.4,
+        bz5=87.4,
+        y1=0.235,
+        z1=0.29,
+        r_c=0.05,
+        z5=-0.32,
+        beta=0.0,
+        m_d=9.14,
+        e=0.0092,
+        omega=104.72,
+    )
     for k, v in paper.items():
         assert getattr(p, k) == pytest.approx(v, rel=1e-12, abs=1e-15), f"baseline {k} vs paper section 5/6"
     cfg = baseline.config

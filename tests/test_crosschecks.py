@@ -22,7 +22,11 @@ def test_exact_angular_velocity_is_skew_of_Rt_Rdot():
     R = kin.rotation(a[0], a[1], a[2])
     Rdot = ca.reshape(ca.jtimes(ca.vec(R), a, da), 3, 3)
     W = R.T @ Rdot
-    f = ca.Function("w", [a, da], [ca.vertcat(W[2, 1], W[0, 2], W[1, 0]), kin.angular_velocity(a[0], a[1], a[2], da[0], da[1], da[2]), R.T @ R])
+    f = ca.Function(
+        "w",
+        [a, da],
+        [ca.vertcat(W[2, 1], W[0, 2], W[1, 0]), kin.angular_velocity(a[0], a[1], a[2], da[0], da[1], da[2]), R.T @ R],
+    )
     rng = np.random.default_rng(3)
     for _ in range(5):
         av, dav = rng.uniform(-1, 1, 3), rng.normal(size=3)
@@ -34,7 +38,9 @@ def test_exact_angular_velocity_is_skew_of_Rt_Rdot():
 def test_small_angle_forms_are_first_order_of_exact():
     a = ca.SX.sym("a", 3)
     da = ca.SX.sym("da", 3)
-    f = ca.Function("d", [a, da], [Exact().rotation(*[a[i] for i in range(3)]) - SmallAngle().rotation(*[a[i] for i in range(3)])])
+    f = ca.Function(
+        "d", [a, da], [Exact().rotation(*[a[i] for i in range(3)]) - SmallAngle().rotation(*[a[i] for i in range(3)])]
+    )
     for h in (1e-2, 1e-3):
         err = np.abs(np.array(f(h * np.array([1.0, -0.7, 0.4]), np.zeros(3)))).max()
         assert err < 2 * h**2, f"R exact - R small = {err:.2e} at angles ~{h}: should be O(angle^2)"

@@ -90,10 +90,24 @@ def test_local_maxima_flat_tops_and_ends():
 #: Field units a quantity is converted to (those of the config schema).
 FIELD_UNITS = ("kg", "m", "s", "Hz", "N", "N/m", "N/m^2", "N*s/m", "kg*m^2", "m/s", "rad", "rad/s", "rad/s^2", "1")
 #: Compounds a config writes, read by the table.
-COMPOUNDS = [("1.8e6 N/m", "N/m"), ("1500 N*s/m", "N*s/m"), ("0.31 kg*m^2", "kg*m^2"), ("3 kN/m", "N/m"),
-             ("2 m/s^2", "m/s^2"), ("2 m/s**2", "m/s^2"), ("4 mm/ms", "m/s"), ("1000 rpm", "rad/s"),
-             ("16 Hz", "rad/s"), ("30 deg/s", "rad/s"), ("5 deg/s^2", "rad/s^2"), ("7 g*cm^2", "kg*m^2"),
-             ("210 GPa", "N/m^2"), ("1e-3 mm", "m"), ("-3 deg", "rad"), ("0.5 kN*s/m", "N*s/m")]
+COMPOUNDS = [
+    ("1.8e6 N/m", "N/m"),
+    ("1500 N*s/m", "N*s/m"),
+    ("0.31 kg*m^2", "kg*m^2"),
+    ("3 kN/m", "N/m"),
+    ("2 m/s^2", "m/s^2"),
+    ("2 m/s**2", "m/s^2"),
+    ("4 mm/ms", "m/s"),
+    ("1000 rpm", "rad/s"),
+    ("16 Hz", "rad/s"),
+    ("30 deg/s", "rad/s"),
+    ("5 deg/s^2", "rad/s^2"),
+    ("7 g*cm^2", "kg*m^2"),
+    ("210 GPa", "N/m^2"),
+    ("1e-3 mm", "m"),
+    ("-3 deg", "rad"),
+    ("0.5 kN*s/m", "N*s/m"),
+]
 
 
 def _pint_si(text: str, target: str) -> float | None:
@@ -143,17 +157,25 @@ def test_the_example_configs_need_no_pint():
     import sys
     from pathlib import Path
 
-    code = ("import sys, glob\nfrom vsopt.config import load_config\n"
-            "paths = sorted(glob.glob('configs/*.yaml'))\nfor p in paths: load_config(p)\n"
-            "print(len(paths), 'pint' in sys.modules)")
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
-                         cwd=str(Path(__file__).resolve().parents[1]))
+    code = (
+        "import sys, glob\nfrom vsopt.config import load_config\n"
+        "paths = sorted(glob.glob('configs/*.yaml'))\nfor p in paths: load_config(p)\n"
+        "print(len(paths), 'pint' in sys.modules)"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        check=True,
+        cwd=str(Path(__file__).resolve().parents[1]),
+    )
     n, loaded = out.stdout.split()
     assert int(n) >= 5 and loaded == "False"
 
 
-@pytest.mark.parametrize("text, target", [("3 mm", "s"), ("5 blorbs", "m"), ("2 m m", "m"), ("1e308 GPa", "N/m^2"),
-                                          ("2 meter", "m")])
+@pytest.mark.parametrize(
+    "text, target", [("3 mm", "s"), ("5 blorbs", "m"), ("2 m m", "m"), ("1e308 GPa", "N/m^2"), ("2 meter", "m")]
+)
 def test_beyond_the_table_pint_reads_or_refuses(text, target):
     """A wrong dimension, a unit beyond the table, an overflow: pint reads it, or refuses it in its words."""
     number, _, rest = text.partition(" ")

@@ -80,8 +80,14 @@ def stored_cases(db: Path) -> int:
 
 def start_study(path: Path, out: Path, *extra: str) -> subprocess.Popen:
     """``vsopt study`` in a session of its own (a process group the test can signal and clean up)."""
-    return subprocess.Popen([sys.executable, "-m", "vsopt", "study", str(path), "--out", str(out), "--quiet", *extra],
-                            cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    return subprocess.Popen(
+        [sys.executable, "-m", "vsopt", "study", str(path), "--out", str(out), "--quiet", *extra],
+        cwd=ROOT,
+        start_new_session=True,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
 
 
 def wait_until(condition, timeout: float, what: str) -> None:
@@ -126,8 +132,11 @@ def test_no_process_outlives_a_killed_study(tmp_path):
 @LINUX_PROC
 def test_ctrl_c_stores_what_finished_and_stops_at_once(tmp_path):
     """SIGINT to the study's process group (what a terminal's Ctrl-C does) while two long cases run."""
-    cases = [{"parameters.beta": "10 deg"}, {"parameters.beta": "20 deg", **SLOW},
-             {"parameters.beta": "30 deg", **SLOW}]
+    cases = [
+        {"parameters.beta": "10 deg"},
+        {"parameters.beta": "20 deg", **SLOW},
+        {"parameters.beta": "30 deg", **SLOW},
+    ]
     path = study_file(tmp_path, "interrupted", cases=cases)
     out = tmp_path / "out"
     db = out / "study.sqlite"
@@ -145,8 +154,9 @@ def test_ctrl_c_stores_what_finished_and_stops_at_once(tmp_path):
     assert proc.returncode == 130, err
     assert took < 20, f"the study took {took:.1f} s to stop after Ctrl-C"
     lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert lines == [f"vsopt: interrupted: 1 of the 3 cases of this run were stored in {db}; "
-                     "a rerun resumes with the other 2"], err
+    assert lines == [
+        f"vsopt: interrupted: 1 of the 3 cases of this run were stored in {db}; a rerun resumes with the other 2"
+    ], err
     assert query(db, "SELECT status FROM cases") == [("ok",)]
     wait_until(lambda: not any(alive(p, s) for p, s in below.items()), 5, "the workers to end")
 
@@ -165,8 +175,14 @@ class _Lossy(Executor):
 
     def run(self, fn, payloads):
         for i, p in enumerate(payloads):
-            done = {"id": p["id"], "status": "ok", "error": None, "result": {"metrics": {"along_mean": 1.0e-3}},
-                    "seconds": 0.0, "build_seconds": 0.0}
+            done = {
+                "id": p["id"],
+                "status": "ok",
+                "error": None,
+                "result": {"metrics": {"along_mean": 1.0e-3}},
+                "seconds": 0.0,
+                "build_seconds": 0.0,
+            }
             yield p, (lost(p, "FutureCancelledError: scheduler-connection-lost") if i < self.lose else done)
 
 
@@ -195,14 +211,18 @@ def dask_processes(folder: Path):
     file = folder / "scheduler.json"
     dask = [sys.executable, "-m", "dask"]
     quiet = {"start_new_session": True, "env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL}
-    scheduler = subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-                                  "--scheduler-file", str(file)], **quiet)
+    scheduler = subprocess.Popen(
+        [*dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file", str(file)],
+        **quiet,
+    )
     worker = None
     try:
         wait_until(lambda: file.exists() and file.stat().st_size > 0, 60, "the scheduler")
         address = json.loads(file.read_text())["address"]
-        worker = subprocess.Popen([*dask, "worker", address, "--no-nanny", "--nthreads", "1", "--host", "127.0.0.1",
-                                   "--no-dashboard"], **quiet)
+        worker = subprocess.Popen(
+            [*dask, "worker", address, "--no-nanny", "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
+            **quiet,
+        )
         yield scheduler, worker, address
     finally:
         for proc in (scheduler, worker):
@@ -246,8 +266,14 @@ def test_a_cluster_without_workers_loses_its_cases_instead_of_waiting(tmp_path):
     """The only worker killed mid-study: Dask would wait for a worker forever; the cases are lost instead."""
     with dask_processes(tmp_path) as (_, worker, address):
         env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(TESTS), os.environ.get("PYTHONPATH", "")])}
-        child = subprocess.Popen([sys.executable, "-c", LOSE_THE_WORKERS, address, json.dumps(PAYLOADS)], env=env,
-                                 stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True, start_new_session=True)
+        child = subprocess.Popen(
+            [sys.executable, "-c", LOSE_THE_WORKERS, address, json.dumps(PAYLOADS)],
+            env=env,
+            stdout=subprocess.PIPE,
+            stderr=subprocess.DEVNULL,
+            text=True,
+            start_new_session=True,
+        )
         try:
             first = json.loads(child.stdout.readline() or "null")
             os.kill(worker.pid, signal.SIGKILL)
@@ -296,8 +322,9 @@ def _execute(path: Path, *statements: str) -> None:
 
 
 def _other_app(path: Path) -> None:
-    _execute(path, "CREATE TABLE photos (id INTEGER PRIMARY KEY, name TEXT)",
-             "INSERT INTO photos (name) VALUES ('a.jpg')")
+    _execute(
+        path, "CREATE TABLE photos (id INTEGER PRIMARY KEY, name TEXT)", "INSERT INTO photos (name) VALUES ('a.jpg')"
+    )
 
 
 def _wrong_schema(path: Path) -> None:
@@ -325,8 +352,11 @@ def _read_only(path: Path) -> None:
 
 def _snapshot(folder: Path) -> dict:
     """Every entry but the marker (which each study run stamps anew) and its content."""
-    return {str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
-            for p in sorted(folder.rglob("*")) if p.name != MARKER}
+    return {
+        str(p.relative_to(folder)): p.read_bytes() if p.is_file() else None
+        for p in sorted(folder.rglob("*"))
+        if p.name != MARKER
+    }
 
 
 def _study_folder(out: Path, path: Path) -> None:
@@ -345,8 +375,14 @@ def _study_folder(out: Path, path: Path) -> None:
         (_missing_table, 2, "has no 'cases' table (tables: none)"),
         (_directory, 2, "is a directory, not a study store"),
         (_zero_length, 2, "is empty (0 bytes), not a study store"),
-        pytest.param(_read_only, 1, "is read-only", marks=pytest.mark.skipif(
-            hasattr(os, "geteuid") and os.geteuid() == 0, reason="root writes read-only files")),
+        pytest.param(
+            _read_only,
+            1,
+            "is read-only",
+            marks=pytest.mark.skipif(
+                hasattr(os, "geteuid") and os.geteuid() == 0, reason="root writes read-only files"
+            ),
+        ),
     ],
     ids=["garbage", "truncated", "other-app", "wrong-schema", "missing-table", "directory", "zero-length", "read-only"],
 )
@@ -437,13 +473,30 @@ def test_a_silent_scheduler_gives_one_line_within_its_timeout(tmp_path, silent_l
     path = study_file(tmp_path, "silent", grid={"parameters.beta": ["0 deg"]})
     t0 = time.time()
     try:
-        done = subprocess.run([sys.executable, "-m", "vsopt", "study", str(path), "--out", str(tmp_path / "out"),
-                               "--scheduler", silent_listener, "--quiet"], cwd=ROOT, capture_output=True, text=True,
-                              timeout=60)
+        done = subprocess.run(
+            [
+                sys.executable,
+                "-m",
+                "vsopt",
+                "study",
+                str(path),
+                "--out",
+                str(tmp_path / "out"),
+                "--scheduler",
+                silent_listener,
+                "--quiet",
+            ],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=60,
+        )
     except subprocess.TimeoutExpired:
         pytest.fail(f"vsopt study --scheduler {silent_listener} hung past 60 s (its timeout is 10 s)")
     assert done.returncode == 1, done.stderr
-    assert done.stderr == (f"vsopt: error: cannot reach the Dask scheduler {silent_listener}: it accepted the "
-                           "connection but gave no answer within 11 s (not a Dask scheduler, or a hung one)\n")
+    assert done.stderr == (
+        f"vsopt: error: cannot reach the Dask scheduler {silent_listener}: it accepted the "
+        "connection but gave no answer within 11 s (not a Dask scheduler, or a hung one)\n"
+    )
     assert time.time() - t0 < 45
     assert not (tmp_path / "out").exists()

@@ -38,7 +38,9 @@ def test_single_mass_transmissibility_is_the_closed_form(model, params, r, zeta)
 
 
 @pytest.mark.parametrize("beta_deg", [0.0, 30.0, 70.0])
-@pytest.mark.parametrize("variant", [("small_angle", "corrected"), ("exact", "paper")], ids=["small-corrected", "exact-paper"])
+@pytest.mark.parametrize(
+    "variant", [("small_angle", "corrected"), ("exact", "paper")], ids=["small-corrected", "exact-paper"]
+)
 def test_momentum_balance(models, params, beta_deg, variant):
     """M ddq = f sin(wt) - (element forces on the frame): resultant = -i f + w^2 M X (translations)."""
     from vsopt.analysis.harmonic import build_harmonic_function
@@ -71,10 +73,14 @@ def test_support_forces_are_the_gradient_of_the_potential(models, params):
     for variant, model in models.items():
         _T, Pi, _Phi = model.energy(xs, P)
         _d, elastic, _dm = build_support_function(model.variant)(xs, P)
-        g = sum(ca.jacobian(model.displacement_point(xs[:6], P, r), xs[:6]).T @ elastic[:, j] for j, r in enumerate(points))
+        g = sum(
+            ca.jacobian(model.displacement_point(xs[:6], P, r), xs[:6]).T @ elastic[:, j] for j, r in enumerate(points)
+        )
         f = ca.Function("check", [xs], [g, ca.gradient(Pi, xs)[:6]])
         got, want = (np.array(v).ravel() for v in f(x))
-        assert np.allclose(got, want, rtol=1e-10, atol=1e-12 * np.abs(want).max()), f"{variant}: support forces vs dPi/dq"
+        assert np.allclose(got, want, rtol=1e-10, atol=1e-12 * np.abs(want).max()), (
+            f"{variant}: support forces vs dPi/dq"
+        )
 
 
 def test_simulated_support_forces_agree_with_harmonic(baseline_result, params):

@@ -38,7 +38,9 @@ CHILD_BYTES = 1_500_000_000
 
 def with_line(text: str, key: str, value: str) -> str:
     """``text`` with the first line ``  key: ...`` replaced by ``  key: value`` (the YAML as a person writes it)."""
-    new, n = re.subn(rf"^(\s+{re.escape(key)}:)[^\n]*", lambda m: f"{m.group(1)} {value}", text, count=1, flags=re.MULTILINE)
+    new, n = re.subn(
+        rf"^(\s+{re.escape(key)}:)[^\n]*", lambda m: f"{m.group(1)} {value}", text, count=1, flags=re.MULTILINE
+    )
     if n != 1:
         raise KeyError(key)
     return new
@@ -82,8 +84,14 @@ _CHILD = textwrap.dedent(
 def read_bounded(kind: str, path: Path) -> subprocess.CompletedProcess:
     env = dict(os.environ, OPENBLAS_NUM_THREADS="1", OMP_NUM_THREADS="1")
     try:
-        return subprocess.run([sys.executable, "-c", _CHILD, kind, str(path), str(CHILD_BYTES)],
-                              capture_output=True, text=True, timeout=CHILD_SECONDS, env=env, cwd=path.parent)
+        return subprocess.run(
+            [sys.executable, "-c", _CHILD, kind, str(path), str(CHILD_BYTES)],
+            capture_output=True,
+            text=True,
+            timeout=CHILD_SECONDS,
+            env=env,
+            cwd=path.parent,
+        )
     except subprocess.TimeoutExpired:
         pytest.fail(f"reading {path.name} took more than {CHILD_SECONDS} s")
 
@@ -121,18 +129,33 @@ BOUNDED = [
     ("unit-power-tower-2", "config", _config(lambda: _with("M", '"2**2**2**2**2**2 kg"')), "no arithmetic"),
     ("unit-power-overflow", "config", _config(lambda: _with("M", '"10**400 kg"')), "no arithmetic"),
     ("alias-bomb-in-a-value", "config", _config(lambda: alias_bomb() + _with("M", "*b8")), "more than 100,000 values"),
-    ("alias-bomb-in-sieve-points", "config",
-     _config(lambda: alias_bomb(8, "[0, 0.1, 0.1]") + _with("grid", "null\n  points: *b7")),
-     "more than 100,000 values"),
-    ("alias-bomb-in-a-study-override", "study", lambda d: _study(d, alias_bomb() + _BOMB_OVERRIDE),
-     "more than 100,000 values"),
-    ("file-of-5-MB", "config", _config(lambda: BASE_TEXT + "extra: [" + ", ".join(["1"] * 1_700_000) + "]\n"),
-     "larger than 1,000,000 bytes"),
+    (
+        "alias-bomb-in-sieve-points",
+        "config",
+        _config(lambda: alias_bomb(8, "[0, 0.1, 0.1]") + _with("grid", "null\n  points: *b7")),
+        "more than 100,000 values",
+    ),
+    (
+        "alias-bomb-in-a-study-override",
+        "study",
+        lambda d: _study(d, alias_bomb() + _BOMB_OVERRIDE),
+        "more than 100,000 values",
+    ),
+    (
+        "file-of-5-MB",
+        "config",
+        _config(lambda: BASE_TEXT + "extra: [" + ", ".join(["1"] * 1_700_000) + "]\n"),
+        "larger than 1,000,000 bytes",
+    ),
     ("dev-zero", "config", lambda d: Path("/dev/zero"), "not a regular file"),
     ("fifo", "config", _fifo, "not a regular file"),
     ("grid-of-a-million-cases", "study", lambda d: _study(d, _GRID), "1,000,000 cases"),
-    ("20000-samples", "study", lambda d: _study(d, "samples:\n  count: 20000\n  ranges: {parameters.M: [60, 70]}\n"),
-     "less than or equal to 10000"),
+    (
+        "20000-samples",
+        "study",
+        lambda d: _study(d, "samples:\n  count: 20000\n  ranges: {parameters.M: [60, 70]}\n"),
+        "less than or equal to 10000",
+    ),
     ("20000-sieve-points", "config", _config(lambda: _points(20000)), "20,000 points"),
 ]
 
@@ -148,6 +171,7 @@ def test_hostile_input_is_refused_within_bounds(tmp_path, kind, build, needle):
 
 # -- inputs that gave a traceback or a wrong acceptance: read in-process --------------------------------
 
+
 def _design(variables: str, sieve: str | None = None) -> str:
     beta = "    beta: {lower: 0 deg, upper: 90 deg}\n"
     text = OPT_TEXT.replace(beta, beta + variables)
@@ -161,43 +185,73 @@ _RANGE = "is outside the plausible range"
 
 REFUSED = [
     # (id, the file's content (None: a directory), expected in the one problem line)
-    ("nesting-1000-levels", BASE_TEXT + "extra: " + "[" * 1000 + "]" * 1000 + "\n",
-     f"nested more than {MAX_DEPTH} levels"),
+    (
+        "nesting-1000-levels",
+        BASE_TEXT + "extra: " + "[" * 1000 + "]" * 1000 + "\n",
+        f"nested more than {MAX_DEPTH} levels",
+    ),
     ("nesting-100-block-levels", BASE_TEXT + _BLOCKS, f"nested more than {MAX_DEPTH} levels"),
     ("kx-1e308", _with("kx", "1.0e+308"), f"parameters.kx: 1e+308 N/m {_RANGE}"),
     ("M-1e-308", _with("M", "1.0e-308"), f"parameters.M: 1e-308 kg {_RANGE}"),
     ("omega-1e9-rpm", _with("omega", "1e9 rpm"), f"drive.omega: 1.0472e+08 rad/s {_RANGE}"),
     ("a-directory", None, "is a directory; expected a YAML file"),
     ("a-binary-file", bytes(range(256)) * 16, "a binary file"),
-    ("latin-1-text", BASE_TEXT.replace("paper's", "p\u00e4per's").encode("latin-1"),
-     "is not UTF-8 text: byte 0xe4 on line 1"),
+    (
+        "latin-1-text",
+        BASE_TEXT.replace("paper's", "p\u00e4per's").encode("latin-1"),
+        "is not UTF-8 text: byte 0xe4 on line 1",
+    ),
     ("control-character", BASE_TEXT.replace("name: baseline", "name: base\x01line"), "unacceptable character #x0001"),
     ("integer-of-5000-digits", _with("M", "1" + "0" * 5000), "an integer of 5001 digits"),
     ("integer-of-400-digits", _with("M", "1" + "0" * 400), "an integer of 401 digits"),
     ("list-as-a-key", BASE_TEXT + "? [1, 2]\n: 3\n", "a mapping key must be a plain value"),
     ("tagged-float-not-a-number", _with("M", "!!float heavy"), "'heavy' is not a number"),
     ("recursive-alias", BASE_TEXT + "extra: &x [1, *x]\n", "refers to a value that contains it"),
-    ("output-step-1-ns", BASE_TEXT.replace("output_step: 1 ms", "output_step: 1 ns"),
-     "free.duration / simulation.output_step = 10 s / 1e-09 s = 1e+10 samples, more than the 1,000,000 allowed"),
-    ("duration-1e9-s", BASE_TEXT.replace("duration: 10 s\n\nforced", "duration: 1e9 s\n\nforced"),
-     "1e+12 samples, more than the 1,000,000 allowed"),
-    ("duration-not-whole-steps", BASE_TEXT.replace(_FORCED, _FORCED.replace("10 s", "10.0005 s")),
-     "forced.duration (10.0005 s) must be a whole number (>= 2) of output steps (0.001 s)"),
+    (
+        "output-step-1-ns",
+        BASE_TEXT.replace("output_step: 1 ms", "output_step: 1 ns"),
+        "free.duration / simulation.output_step = 10 s / 1e-09 s = 1e+10 samples, more than the 1,000,000 allowed",
+    ),
+    (
+        "duration-1e9-s",
+        BASE_TEXT.replace("duration: 10 s\n\nforced", "duration: 1e9 s\n\nforced"),
+        "1e+12 samples, more than the 1,000,000 allowed",
+    ),
+    (
+        "duration-not-whole-steps",
+        BASE_TEXT.replace(_FORCED, _FORCED.replace("10 s", "10.0005 s")),
+        "forced.duration (10.0005 s) must be a whole number (>= 2) of output steps (0.001 s)",
+    ),
     ("2501-sieve-points", _points(MAX_SIEVE_POINTS + 1), "2,501 points, more than the 2,500 allowed"),
     ("quantity-of-200-characters", _with("M", "1" + " " * 200 + "kg"), "more than the 80 a quantity may have"),
-    ("design-ky-negative", OPT_TEXT.replace(_KY, "ky: {lower: -20000 N/m, upper: -1000 N/m}"),
-     "optimize.variables: ky.lower: must be >= 0 N/m"),
-    ("design-beta-to-180-deg", OPT_TEXT.replace("upper: 90 deg}", "upper: 180 deg}"),
-     f"beta.upper: 3.14159 rad {_RANGE} 0 to 1.5708 rad (0 to 90 deg)"),
-    ("design-initial-negative", OPT_TEXT.replace(_KY, "ky: {lower: 0 N/m, upper: 19204.0 N/m, initial: -5 N/m}"),
-     "optimize.variables: ky.initial: must be >= 0 N/m"),
+    (
+        "design-ky-negative",
+        OPT_TEXT.replace(_KY, "ky: {lower: -20000 N/m, upper: -1000 N/m}"),
+        "optimize.variables: ky.lower: must be >= 0 N/m",
+    ),
+    (
+        "design-beta-to-180-deg",
+        OPT_TEXT.replace("upper: 90 deg}", "upper: 180 deg}"),
+        f"beta.upper: 3.14159 rad {_RANGE} 0 to 1.5708 rad (0 to 90 deg)",
+    ),
+    (
+        "design-initial-negative",
+        OPT_TEXT.replace(_KY, "ky: {lower: 0 N/m, upper: 19204.0 N/m, initial: -5 N/m}"),
+        "optimize.variables: ky.initial: must be >= 0 N/m",
+    ),
     ("design-M-from-zero", _design("    M: {lower: 0 kg, upper: 100 kg}\n"), "M.lower: must be > 0 kg"),
     ("design-kx-to-1e308", _design("    kx: {lower: 1e5, upper: 1e308}\n"), f"kx.upper: 1e+308 N/m {_RANGE}"),
-    ("design-y1-on-the-grid", _design("    y1: {lower: 200 mm, upper: 300 mm}\n"),
-     "the sieve grid spans |y| <= y1, |z| <= z1 at the config's values and would not move with y1"),
+    (
+        "design-y1-on-the-grid",
+        _design("    y1: {lower: 200 mm, upper: 300 mm}\n"),
+        "the sieve grid spans |y| <= y1, |z| <= z1 at the config's values and would not move with y1",
+    ),
     ("design-z1-on-the-grid", _design("    z1: {lower: 250 mm, upper: 350 mm}\n"), "would not move with z1"),
-    ("sensitivity-range-beyond-90-deg", BASE_TEXT + "sensitivity:\n  ranges: {beta: [0 deg, 120 deg]}\n",
-     f"beta.high: 2.0944 rad {_RANGE}"),
+    (
+        "sensitivity-range-beyond-90-deg",
+        BASE_TEXT + "sensitivity:\n  ranges: {beta: [0 deg, 120 deg]}\n",
+        f"beta.high: 2.0944 rad {_RANGE}",
+    ),
 ]
 
 
@@ -247,8 +301,12 @@ _PURE_PYTHON = textwrap.dedent(
 def test_the_pure_python_parser_is_bounded_too():
     docs = ["a: " + "[" * 1000 + "]" * 1000, alias_bomb(), "a: x\x01", "kx: 1.8e6"]
     try:
-        proc = subprocess.run([sys.executable, "-c", _PURE_PYTHON, str(CHILD_BYTES), *docs], capture_output=True,
-                              text=True, timeout=CHILD_SECONDS)
+        proc = subprocess.run(
+            [sys.executable, "-c", _PURE_PYTHON, str(CHILD_BYTES), *docs],
+            capture_output=True,
+            text=True,
+            timeout=CHILD_SECONDS,
+        )
     except subprocess.TimeoutExpired:
         pytest.fail(f"the pure-Python parser took more than {CHILD_SECONDS} s")
     lines = proc.stdout.splitlines()
@@ -259,11 +317,19 @@ def test_the_pure_python_parser_is_bounded_too():
 
 # -- what a person writes is accepted -------------------------------------------------------------------
 
+
 def test_numbers_a_person_writes_are_si(tmp_path):
     """YAML 1.1 reads 1.8e6 as a string (its floats need a dot and a signed exponent); vsopt reads YAML 1.2."""
     text = BASE_TEXT
-    for key, value in {"kx": "1.8e6", "ky": "4.801e3", "kz": "1.894603E+5", "y1": '"0.235"', "z1": "290e-3",
-                       "M": "'67.1'", "bx": "2_73.5"}.items():
+    for key, value in {
+        "kx": "1.8e6",
+        "ky": "4.801e3",
+        "kz": "1.894603E+5",
+        "y1": '"0.235"',
+        "z1": "290e-3",
+        "M": "'67.1'",
+        "bx": "2_73.5",
+    }.items():
         text = with_line(text, key, value)
     p = load_config(write(tmp_path, "c.yaml", text)).parameters()
     assert (p.kx, p.ky, p.kz, p.y1, p.z1, p.M, p.bx) == (1.8e6, 4801.0, 189460.3, 0.235, 0.29, 67.1, 273.5)
@@ -271,11 +337,25 @@ def test_numbers_a_person_writes_are_si(tmp_path):
 
 @pytest.mark.parametrize(
     "value,unit,expected",
-    [("1.8e6", "N/m", 1.8e6), ("0.5", "m", 0.5), ("1.5 kg m^2", "kg*m^2", 1.5), ("1.5 kg*m**2", "kg*m^2", 1.5),
-     ("1.5 kg m²", "kg*m^2", 1.5), ("3 N*s/m", "N*s/m", 3.0), ("3 N s/m", "N*s/m", 3.0), ("5 1/s", "Hz", 5.0),
-     ("100 /s", "Hz", 100.0), ("1000 rpm", "rad/s", 1000 * 2 * 3.141592653589793 / 60), ("1e6 N m^-1", "N/m", 1e6),
-     ("-320 mm", "m", -0.32), (".5 m", "m", 0.5), ("235mm", "m", 0.235), ("30°", "rad", 0.5235987755982988),
-     ("2 kN/m", "N/m", 2000.0), ("5 %", "1", 0.05)],
+    [
+        ("1.8e6", "N/m", 1.8e6),
+        ("0.5", "m", 0.5),
+        ("1.5 kg m^2", "kg*m^2", 1.5),
+        ("1.5 kg*m**2", "kg*m^2", 1.5),
+        ("1.5 kg m²", "kg*m^2", 1.5),
+        ("3 N*s/m", "N*s/m", 3.0),
+        ("3 N s/m", "N*s/m", 3.0),
+        ("5 1/s", "Hz", 5.0),
+        ("100 /s", "Hz", 100.0),
+        ("1000 rpm", "rad/s", 1000 * 2 * 3.141592653589793 / 60),
+        ("1e6 N m^-1", "N/m", 1e6),
+        ("-320 mm", "m", -0.32),
+        (".5 m", "m", 0.5),
+        ("235mm", "m", 0.235),
+        ("30°", "rad", 0.5235987755982988),
+        ("2 kN/m", "N/m", 2000.0),
+        ("5 %", "1", 0.05),
+    ],
     ids=lambda v: str(v) if isinstance(v, str) else None,
 )
 def test_units_people_write_are_read(value, unit, expected):
@@ -322,8 +402,11 @@ CLI = [
     ("dev-zero", lambda d: Path("/dev/zero"), "not a regular file"),
     ("kx-1e308", _config(lambda: _with("kx", "1.0e+308")), "plausible range"),
     ("unit-power-tower", _config(lambda: _with("M", '"9**9**9 kg"')), "no arithmetic"),
-    ("design-ky-negative", _config(lambda: OPT_TEXT.replace(_KY, "ky: {lower: -20000 N/m, upper: -1000 N/m}")),
-     "ky.lower"),
+    (
+        "design-ky-negative",
+        _config(lambda: OPT_TEXT.replace(_KY, "ky: {lower: -20000 N/m, upper: -1000 N/m}")),
+        "ky.lower",
+    ),
 ]
 
 

@@ -18,14 +18,34 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 
 #: Packages a command loads only when it uses them.
-HEAVY = ("matplotlib", "plotly", "jinja2", "dask", "distributed", "SALib", "pandas", "pint", "scipy", "scipy.stats",
-         "scipy.signal", "scipy.integrate", "scipy.optimize", "casadi", "numpy", "pydantic", "yaml", "tqdm")
+HEAVY = (
+    "matplotlib",
+    "plotly",
+    "jinja2",
+    "dask",
+    "distributed",
+    "SALib",
+    "pandas",
+    "pint",
+    "scipy",
+    "scipy.stats",
+    "scipy.signal",
+    "scipy.integrate",
+    "scipy.optimize",
+    "casadi",
+    "numpy",
+    "pydantic",
+    "yaml",
+    "tqdm",
+)
 
 
 def loaded_after(code: str) -> set[str]:
     """The HEAVY packages in sys.modules after running ``code`` in a fresh interpreter (from the repository)."""
     probe = f"{code}\nimport json, sys\nprint(json.dumps([m for m in {HEAVY!r} if m in sys.modules]))"
-    out = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
+    out = subprocess.run(
+        [sys.executable, "-c", probe], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False
+    )
     assert out.returncode == 0, out.stderr
     return set(json.loads(out.stdout.strip().splitlines()[-1]))
 
@@ -56,5 +76,17 @@ def test_a_run_imports_what_it_draws_and_no_more(tmp_path, figures):
     assert (tmp_path / "out" / "summary.json").is_file()
     assert {"casadi", "numpy"} <= loaded, "it did compute"
     assert ("plotly" in loaded) == ("html" in figures)
-    assert loaded.isdisjoint({"matplotlib", "SALib", "dask", "distributed", "pandas", "pint", "scipy.stats",
-                              "scipy.signal", "scipy.integrate", "scipy.optimize"})
+    assert loaded.isdisjoint(
+        {
+            "matplotlib",
+            "SALib",
+            "dask",
+            "distributed",
+            "pandas",
+            "pint",
+            "scipy.stats",
+            "scipy.signal",
+            "scipy.integrate",
+            "scipy.optimize",
+        }
+    )

@@ -17,8 +17,9 @@ FAST = {"free": None, "forced": None}  # harmonic steady state only
 
 
 def test_import_is_lazy():
-    code = ("import sys, vsopt; "
-            "print(sorted(m for m in ('casadi', 'pydantic', 'numpy', 'vsopt.api') if m in sys.modules))")
+    code = (
+        "import sys, vsopt; print(sorted(m for m in ('casadi', 'pydantic', 'numpy', 'vsopt.api') if m in sys.modules))"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "[]"
     assert {"load", "analyse", "optimize", "run_study", "sensitivity"} <= set(dir(vsopt))
@@ -200,8 +201,11 @@ def test_analyse_reuses_a_model_of_the_same_variant():
     changed = vsopt.load(case, overrides={"parameters.beta": "30 deg"})
     again, fresh = vsopt.analyse(changed, model=model), vsopt.analyse(changed)
     assert again.params.beta == pytest.approx(math.radians(30), rel=1e-15)
-    for a, b in ((again.modal.natural_frequencies_hz, fresh.modal.natural_frequencies_hz),
-                 (again.harmonic.X, fresh.harmonic.X), (again.frf.amplitude, fresh.frf.amplitude)):
+    for a, b in (
+        (again.modal.natural_frequencies_hz, fresh.modal.natural_frequencies_hz),
+        (again.harmonic.X, fresh.harmonic.X),
+        (again.frf.amplitude, fresh.frf.amplitude),
+    ):
         np.testing.assert_allclose(a, b, rtol=1e-12, atol=0)
     with pytest.raises(ValueError, match="kinematics='small_angle'.*the case needs.*kinematics='exact'"):
         vsopt.analyse(vsopt.load(case, overrides={"model.kinematics": "exact"}), model=model)

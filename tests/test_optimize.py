@@ -16,7 +16,11 @@ from vsopt.optimize.run import run_optimization
 
 def _reduced(tmp_path, optimize_variables, names, **optimize):
     variables = {k: optimize_variables[k] for k in names}
-    path = write_config(tmp_path, "reduced_" + "_".join(names), optimize={"variables": variables, "solver": {"multistart": 0}, **optimize})
+    path = write_config(
+        tmp_path,
+        "reduced_" + "_".join(names),
+        optimize={"variables": variables, "solver": {"multistart": 0}, **optimize},
+    )
     return load_config(path)
 
 
@@ -61,8 +65,12 @@ def test_side_choices_put_the_modes_in_the_band_on_each_side():
     mu = np.array([0.1, 0.9, 1.1, 3.0])  # modes 1 and 2 inside the band (lo 0.615, hi 1.385)
     choices = side_choices(mu, 0.2)
     above = [np.isfinite(lb) for lb, _ub in choices]
-    assert [tuple(a) for a in above] == [(False, False, True, True), (False, False, False, True),
-                                         (False, True, True, True), (False, True, False, True)]
+    assert [tuple(a) for a in above] == [
+        (False, False, True, True),
+        (False, False, False, True),
+        (False, True, True, True),
+        (False, True, False, True),
+    ]
     for (lb, ub), a in zip(choices, above):
         np.testing.assert_array_equal(lb, np.where(a, hi, -np.inf))
         np.testing.assert_array_equal(ub, np.where(a, np.inf, lo))
@@ -87,8 +95,12 @@ def test_one_variable_optimum_matches_a_fine_scan(tmp_path, optimize_variables, 
         f = np.asarray(modal_analysis(model, p).natural_frequencies_hz)
         fe = p.omega / (2 * np.pi)
         s = sieve_from_harmonic(model, harmonic_response(hf, p), p, points).aggregates
-        feasible = (np.all(np.abs(f - fe) >= 0.2 * fe) and s["transverse_ratio_max"] <= 0.05
-                    and s["ellipticity_max"] <= 0.05 and s["along_spread"] <= 0.10)
+        feasible = (
+            np.all(np.abs(f - fe) >= 0.2 * fe)
+            and s["transverse_ratio_max"] <= 0.05
+            and s["ellipticity_max"] <= 0.05
+            and s["along_spread"] <= 0.10
+        )
         if feasible and s["along_mean"] > best:
             best, best_kz = s["along_mean"], kz
     step = grid[1] - grid[0]
@@ -167,8 +179,9 @@ def test_infeasible_bounds_are_a_result_confirmed_by_20_starts(tmp_path, optimiz
     assert fm["excess"] == pytest.approx(1 - rel / 0.2, rel=1e-9)
     from vsopt.analysis.harmonic import build_harmonic_function
 
-    s = sieve_from_harmonic(model, harmonic_response(build_harmonic_function(model), p), p,
-                            surface_points(p, (5, 5))).aggregates
+    s = sieve_from_harmonic(
+        model, harmonic_response(build_harmonic_function(model), p), p, surface_points(p, (5, 5))
+    ).aggregates
     tr = sol.misses["transverse_ratio"]
     assert tr["value"] == pytest.approx(s["transverse_ratio_max"], rel=1e-9)
     assert tr["missed"] == (s["transverse_ratio_max"] > 0.05)
@@ -176,8 +189,14 @@ def test_infeasible_bounds_are_a_result_confirmed_by_20_starts(tmp_path, optimiz
     from vsopt.optimize.limits import limit_misses, worst_excess
 
     points = surface_points(p, (5, 5))
-    worst = [worst_excess(limit_misses(model, a.design.parameters(a.design.from_scaled(a.x[:1])),
-                                       points, loaded.config.optimize.limits)) for a in sol.attempts]
+    worst = [
+        worst_excess(
+            limit_misses(
+                model, a.design.parameters(a.design.from_scaled(a.x[:1])), points, loaded.config.optimize.limits
+            )
+        )
+        for a in sol.attempts
+    ]
     assert worst_excess(sol.misses) == pytest.approx(min(worst), rel=1e-12)
 
 
@@ -188,14 +207,20 @@ def test_a_single_infeasible_start_is_not_a_verdict(tmp_path):
     it concludes anything, and the result is the verified optimum. (With the Cholesky form of the
     margin this start stopped at Maximum_Iterations_Exceeded, an OptimizationError.)"""
     cfg = write_config(
-        tmp_path, "one_start",
+        tmp_path,
+        "one_start",
         parameters={"M": "69.3659 kg", "ky": "4043.99 N/m", "z5": "-0.334884 m", "beta": "82.2109 deg"},
         drive={"omega": "89.7203 rad/s"},
-        optimize={"variables": {"kz": {"lower": "68084.1 N/m", "upper": "622093 N/m"},
-                                "ky5": {"lower": "5287.95 N/m", "upper": "38722.3 N/m"},
-                                "kz5": {"lower": "50396.2 N/m", "upper": "171466 N/m"},
-                                "beta": {"lower": "0.323875 rad", "upper": "1.34181 rad"}},
-                  "path": "harmonic", "solver": {"multistart": 0}},
+        optimize={
+            "variables": {
+                "kz": {"lower": "68084.1 N/m", "upper": "622093 N/m"},
+                "ky5": {"lower": "5287.95 N/m", "upper": "38722.3 N/m"},
+                "kz5": {"lower": "50396.2 N/m", "upper": "171466 N/m"},
+                "beta": {"lower": "0.323875 rad", "upper": "1.34181 rad"},
+            },
+            "path": "harmonic",
+            "solver": {"multistart": 0},
+        },
     )
     r = run_optimization(load_config(cfg), baseline=False)
     attempts = r.final.attempts
@@ -205,8 +230,12 @@ def test_a_single_infeasible_start_is_not_a_verdict(tmp_path):
 
 
 def test_iteration_limit_is_a_failure_with_the_last_iterate(tmp_path, optimize_variables):
-    loaded = _reduced(tmp_path, optimize_variables, list(optimize_variables), path="harmonic", solver={"max_iter": 3, "multistart": 0})
-    with pytest.raises(OptimizationError, match=r"did not converge.*Maximum_Iterations_Exceeded.*last iterate \(SI\): ky = "):
+    loaded = _reduced(
+        tmp_path, optimize_variables, list(optimize_variables), path="harmonic", solver={"max_iter": 3, "multistart": 0}
+    )
+    with pytest.raises(
+        OptimizationError, match=r"did not converge.*Maximum_Iterations_Exceeded.*last iterate \(SI\): ky = "
+    ):
         run_optimization(loaded)
 
 
@@ -242,7 +271,9 @@ def test_amplitude_and_foundation_force_limits_bind(tmp_path, optimize_variables
     force = np.linalg.norm(np.real(np.outer(np.exp(1j * t), Fc)), axis=1).max()  # peak of the resultant
     y_amp = abs(X[1])
     limits = {"foundation_force": f"{0.9 * force} N", "amplitude": {"y": f"{0.95 * y_amp * 1e3} mm"}}
-    bound = run_optimization(_reduced(tmp_path, optimize_variables, ["ky", "kz", "ky5"], path="harmonic", limits=limits))
+    bound = run_optimization(
+        _reduced(tmp_path, optimize_variables, ["ky", "kz", "ky5"], path="harmonic", limits=limits)
+    )
     q = bound.final.parameters()
     M, C, K, _f = model.linearize(q)
     X = harmonic_response(harmonic_fn, q).X

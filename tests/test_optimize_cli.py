@@ -24,7 +24,14 @@ def summary(run_dir):
 
 
 def test_outputs(run_dir, summary):
-    for f in ("optimized.yaml", "report.md", "convergence.png", "natural_frequencies.png", "sieve_baseline.png", "sieve_optimized.png"):
+    for f in (
+        "optimized.yaml",
+        "report.md",
+        "convergence.png",
+        "natural_frequencies.png",
+        "sieve_baseline.png",
+        "sieve_optimized.png",
+    ):
         assert (run_dir / f).stat().st_size > 0, f
     assert ANALYSIS_KEYS <= set(summary["baseline"]) and set(summary["baseline"]) == set(summary["optimized"])
     assert {"design", "solver", "verification", "meta", "paths_difference"} <= set(summary)
@@ -58,7 +65,9 @@ def test_optimized_config_round_trips_through_vsopt_run(run_dir, summary, tmp_pa
     out = tmp_path / "again"
     assert main(["run", str(run_dir / "optimized.yaml"), "--out", str(out), "--quiet"]) == 0
     again = json.loads((out / "summary.json").read_text())
-    np.testing.assert_allclose(again["natural_frequencies_hz"], summary["optimized"]["natural_frequencies_hz"], rtol=1e-10)
+    np.testing.assert_allclose(
+        again["natural_frequencies_hz"], summary["optimized"]["natural_frequencies_hz"], rtol=1e-10
+    )
     for k, d in summary["design"].items():  # optimized.yaml writes the design to 6 significant digits (issue 11)
         assert again["parameters"][k] == pytest.approx(d["value"], rel=5e-6), k
     assert again["sieve"]["along_mean"] == pytest.approx(summary["optimized"]["sieve"]["along_mean"], rel=1e-9)
@@ -67,8 +76,15 @@ def test_optimized_config_round_trips_through_vsopt_run(run_dir, summary, tmp_pa
 def test_infeasible_run_reports_the_closest_design_and_exits_1(tmp_path, capsys):
     """No design meets the limits: a report that says so, with the closest design and the limits it misses
     (by name, by how much), nothing exported as optimized, exit code 1, no traceback."""
-    cfg = write_config(tmp_path, "infeasible", optimize={"variables": {"kz": {"lower": "180 kN/m", "upper": "200 kN/m"}},
-                                                          "path": "harmonic", "solver": {"multistart": 0}})
+    cfg = write_config(
+        tmp_path,
+        "infeasible",
+        optimize={
+            "variables": {"kz": {"lower": "180 kN/m", "upper": "200 kN/m"}},
+            "path": "harmonic",
+            "solver": {"multistart": 0},
+        },
+    )
     out = tmp_path / "out"
     assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 1
     err = capsys.readouterr().err
@@ -82,7 +98,9 @@ def test_infeasible_run_reports_the_closest_design_and_exits_1(tmp_path, capsys)
     assert "frequency_margin" in s["missed"] and set(s["missed"]) <= set(s["limits"])
     for name, m in s["limits"].items():
         upper = m["kind"] == "max"
-        assert m["excess"] == pytest.approx(m["value"] / m["limit"] - 1 if upper else 1 - m["value"] / m["limit"], abs=1e-12)
+        assert m["excess"] == pytest.approx(
+            m["value"] / m["limit"] - 1 if upper else 1 - m["value"] / m["limit"], abs=1e-12
+        )
         assert m["missed"] == (name in s["missed"])
     report = (out / "report.md").read_text()
     assert "INFEASIBLE" in report and "No design within the bounds meets every limit" in report
@@ -93,8 +111,15 @@ def test_infeasible_run_reports_the_closest_design_and_exits_1(tmp_path, capsys)
 
 def test_failed_verification_is_flagged(tmp_path, capsys):
     """Harmonic path alone vs the nonlinear simulation differ by ~1e-8: a 1e-12 tolerance must flag it."""
-    cfg = write_config(tmp_path, "strict", optimize={"path": "harmonic", "solver": {"multistart": 0},
-                                                      "verification": {"along_rtol": 1e-12, "ratio_atol": 1e-12}})
+    cfg = write_config(
+        tmp_path,
+        "strict",
+        optimize={
+            "path": "harmonic",
+            "solver": {"multistart": 0},
+            "verification": {"along_rtol": 1e-12, "ratio_atol": 1e-12},
+        },
+    )
     out = tmp_path / "out"
     assert main(["run", str(cfg), "--out", str(out), "--quiet"]) == 1
     assert "failed its verification" in capsys.readouterr().err
@@ -106,8 +131,14 @@ def test_failed_verification_is_flagged(tmp_path, capsys):
 @pytest.mark.parametrize(
     "optimize, expected",
     [
-        ({"variables": {"kyy": {"lower": 1, "upper": 2}}}, ["optimize.variables", "unknown parameter 'kyy'", "did you mean 'ky'"]),
-        ({"variables": {"ky": {"lower": "20 kN/m", "upper": "2 kN/m"}}}, ["optimize.variables.ky", "must be below upper"]),
+        (
+            {"variables": {"kyy": {"lower": 1, "upper": 2}}},
+            ["optimize.variables", "unknown parameter 'kyy'", "did you mean 'ky'"],
+        ),
+        (
+            {"variables": {"ky": {"lower": "20 kN/m", "upper": "2 kN/m"}}},
+            ["optimize.variables.ky", "must be below upper"],
+        ),
         ({"variables": {"z5": {"lower": "-400 mm", "upper": "-250 mm", "initial": "1 m"}}}, ["initial", "within"]),
         ({"variables": {"z5": {"lower": "-400 kg", "upper": "-250 mm"}}}, ["z5.lower", "expected a length"]),
         ({"path": "fast"}, ["optimize.path", "harmonic"]),
@@ -134,7 +165,6 @@ def test_optimize_needs_a_forced_section(tmp_path, capsys):
     assert "needs a forced: section" in capsys.readouterr().err
 
 
-
 def test_the_committed_optimized_design_is_the_optimizers_result(summary, tmp_path):
     """configs/optimized.yaml (base of the tolerance study) must stay what the optimizer finds."""
     from conftest import ROOT
@@ -144,5 +174,7 @@ def test_the_committed_optimized_design_is_the_optimizers_result(summary, tmp_pa
     s = json.loads((out / "summary.json").read_text())
     # kz5 is a flat direction (1.8 % for 7e-8 in the objective): compare what the design does
     assert s["sieve"]["along_mean"] == pytest.approx(summary["optimized"]["sieve"]["along_mean"], rel=1e-6)
-    assert s["sieve"]["transverse_ratio_max"] == pytest.approx(summary["optimized"]["sieve"]["transverse_ratio_max"], abs=1e-4)
+    assert s["sieve"]["transverse_ratio_max"] == pytest.approx(
+        summary["optimized"]["sieve"]["transverse_ratio_max"], abs=1e-4
+    )
     np.testing.assert_allclose(s["natural_frequencies_hz"], summary["optimized"]["natural_frequencies_hz"], rtol=1e-4)

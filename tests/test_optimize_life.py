@@ -106,8 +106,9 @@ def _unbalance_peak(p, quantity):
 @pytest.mark.parametrize("quantity, limit", [("passage_amplitude", 6e-3), ("passage_force", 300.0)])
 @pytest.mark.parametrize("method", ["resonance", "grid"])
 def test_passage_bound_binds_and_matches_the_single_mass_closed_form(tmp_path, quantity, limit, method):
-    problem, model, loaded = _problem(tmp_path, quantity, {quantity: limit, "passage_method": method},
-                                      variables=KY, parameters=SINGLE)
+    problem, model, loaded = _problem(
+        tmp_path, quantity, {quantity: limit, "passage_method": method}, variables=KY, parameters=SINGLE
+    )
     sol, p = _solve(problem)
     nlp = sol.passage[quantity]
     assert nlp["value"] == pytest.approx(limit, rel=ACTIVE_RTOL), f"{quantity} bound not active: {nlp}"
@@ -134,7 +135,9 @@ def test_passage_bound_binds_and_matches_the_single_mass_closed_form(tmp_path, q
     sweep = fine_sweep(model, p, quantity)
     assert sweep["value"] == pytest.approx(peak, rel=1e-6)
     assert sweep["speed_rad_s"] == pytest.approx(where, rel=2e-4)  # the sweep's spacing near wn: 1e-4 wn
-    assert limit_misses(model, p, problem.path.points, loaded.config.optimize.limits)[quantity]["value"] == sweep["value"]
+    assert (
+        limit_misses(model, p, problem.path.points, loaded.config.optimize.limits)[quantity]["value"] == sweep["value"]
+    )
 
 
 def test_passage_method_must_be_known(tmp_path):
@@ -170,8 +173,12 @@ def test_default_problem_converges_and_meets_every_limit(tmp_path):
     res = run_optimization(loaded, baseline=False)
     assert res.status == "optimal" and res.verified, res.verification
     lim = loaded.config.optimize.limits
-    m = limit_misses(build_model(loaded), res.final.parameters(), surface_points(
-        res.final.parameters(), loaded.config.sieve.grid, loaded.config.sieve.points), lim)
+    m = limit_misses(
+        build_model(loaded),
+        res.final.parameters(),
+        surface_points(res.final.parameters(), loaded.config.sieve.grid, loaded.config.sieve.points),
+        lim,
+    )
     assert not missed(m), missed(m)
     for name in ("along_mean", "foundation_force", "isolation_ratio", "passage_force", "passage_amplitude"):
         assert name in m, f"the default problem has no {name} limit"

@@ -44,9 +44,15 @@ def _config(tmp_path, limits, path="harmonic", springs=True, name="stress"):
 def test_fixed_guided_stress_from_the_deflection_closed_form():
     """sigma = 3 E t delta / L^2 along either bending direction; the corners add both (numpy and CasADi alike)."""
     dy, dz = 1.3e-3, 0.2e-3
-    assert corner_stress_amplitude(dy, 0.0, h, b, E, L, "fixed-guided") == pytest.approx(3 * E * h * dy / L**2, rel=1e-14)
-    assert corner_stress_amplitude(0.0, dz, h, b, E, L, "fixed-guided") == pytest.approx(3 * E * b * dz / L**2, rel=1e-14)
-    assert corner_stress_amplitude(dy, dz, h, b, E, L, "fixed-guided") == pytest.approx(3 * E * (h * dy + b * dz) / L**2, rel=1e-14)
+    assert corner_stress_amplitude(dy, 0.0, h, b, E, L, "fixed-guided") == pytest.approx(
+        3 * E * h * dy / L**2, rel=1e-14
+    )
+    assert corner_stress_amplitude(0.0, dz, h, b, E, L, "fixed-guided") == pytest.approx(
+        3 * E * b * dz / L**2, rel=1e-14
+    )
+    assert corner_stress_amplitude(dy, dz, h, b, E, L, "fixed-guided") == pytest.approx(
+        3 * E * (h * dy + b * dz) / L**2, rel=1e-14
+    )
     # complex amplitudes in quadrature: |h dy + b dz| is the modulus of the sum
     z = 3 * E / L**2 * abs(h * dy + 1j * b * dz)
     assert corner_stress_amplitude(dy, 1j * dz, h, b, E, L, "fixed-guided") == pytest.approx(z, rel=1e-14)
@@ -78,18 +84,26 @@ def test_spring_limit_binds_and_matches_the_analysis_of_the_optimum(tmp_path, li
     # the infeasible case's evaluation (limits.limit_misses, of the unrounded optimum) reports the same value,
     # to the export's rounding (rep is the analysis of the written design)
     loaded = res.loaded
-    m = limit_misses(build_model(loaded), res.final.parameters(), np.zeros((1, 3)), loaded.config.optimize.limits,
-                     springs=loaded.config.springs)
+    m = limit_misses(
+        build_model(loaded),
+        res.final.parameters(),
+        np.zeros((1, 3)),
+        loaded.config.optimize.limits,
+        springs=loaded.config.springs,
+    )
     key = next(iter(limit))
-    assert m[key]["value"] == pytest.approx(rep.stress_amplitude if key == "spring_stress" else rep.goodman_safety, rel=5e-6)
+    assert m[key]["value"] == pytest.approx(
+        rep.stress_amplitude if key == "spring_stress" else rep.goodman_safety, rel=5e-6
+    )
     assert not m[key]["missed"]
 
 
 def test_periodic_refinement_keeps_the_stress_limit(tmp_path):
     """The periodic path bounds the orbit's first-harmonic deflections; the exported design's harmonic analysis
     meets the limit (the two differ by ~7e-10 relative on this design)."""
-    res = run_optimization(load_config(_config(tmp_path, {"spring_stress": "60 MPa"}, path="harmonic+periodic")),
-                           baseline=False)
+    res = run_optimization(
+        load_config(_config(tmp_path, {"spring_stress": "60 MPa"}, path="harmonic+periodic")), baseline=False
+    )
     assert res.status == "optimal" and res.verified, res.verification
     v = res.verification["spring_stress"]
     assert "periodic path" in v["nlp"]["method"]
@@ -103,8 +117,9 @@ def test_stress_of_the_paper_design_against_the_support_deflections(model, param
 
     F = foundation_harmonic(model, params)
     rep = spring_report(LeafSprings.model_validate(SPRINGS), params, F)
-    by_hand = max(3 * E / L**2 * max(abs(h * F.deflection[1, j] + s * b * F.deflection[2, j]) for s in (1, -1))
-                  for j in range(4))
+    by_hand = max(
+        3 * E / L**2 * max(abs(h * F.deflection[1, j] + s * b * F.deflection[2, j]) for s in (1, -1)) for j in range(4)
+    )
     assert rep.stress_amplitude == pytest.approx(by_hand, rel=1e-13)
     assert rep.goodman_safety == pytest.approx(goodman(by_hand, 0.0, 500e6, 1500e6), rel=1e-13)
 

@@ -44,8 +44,11 @@ def write(target, text, who=None, keep=None, force=False, files=("a.txt", "b.txt
 
 def debris(parent: Path) -> list[str]:
     """vsopt's temporaries left beside or inside a folder (the lock file is meant to stay)."""
-    return sorted(str(p.relative_to(parent)) for p in parent.rglob(".*")
-                  if "vsopt-" in p.name and p.name != ".vsopt-output" and not p.name.endswith("vsopt-lock"))
+    return sorted(
+        str(p.relative_to(parent))
+        for p in parent.rglob(".*")
+        if "vsopt-" in p.name and p.name != ".vsopt-output" and not p.name.endswith("vsopt-lock")
+    )
 
 
 def config_named(tmp_path: Path, name, filename="c.yaml", **replace) -> Path:
@@ -60,6 +63,7 @@ def config_named(tmp_path: Path, name, filename="c.yaml", **replace) -> Path:
 
 
 # -- names ---------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("name", ["..", ".", "a/b", "../x", ".hidden", "-x", "x" * 101, "", "a\\b"])
 def test_a_name_must_be_one_plain_folder_name(tmp_path, name, capsys, monkeypatch):
@@ -107,6 +111,7 @@ def test_a_file_stem_that_is_not_a_plain_name_is_refused_by_the_writer(tmp_path,
 
 
 # -- folders vsopt did not write ---------------------------------------------
+
 
 def test_an_existing_folder_vsopt_did_not_write_is_refused(tmp_path, capsys, monkeypatch):
     import vsopt.analysis.pipeline
@@ -306,8 +311,10 @@ WRITER = textwrap.dedent("""
 
 def test_two_concurrent_writers_take_turns(tmp_path):
     out = tmp_path / "res"
-    procs = [subprocess.Popen([sys.executable, "-c", WRITER, str(out), who, "15"], stderr=subprocess.PIPE, text=True)
-             for who in ("A", "B")]
+    procs = [
+        subprocess.Popen([sys.executable, "-c", WRITER, str(out), who, "15"], stderr=subprocess.PIPE, text=True)
+        for who in ("A", "B")
+    ]
     errs = [p.communicate(timeout=180)[1] for p in procs]
     assert [p.returncode for p in procs] == [0, 0], errs
     assert whole(out) in ("A", "B") and debris(tmp_path) == []
@@ -375,6 +382,7 @@ def test_a_study_removes_partial_files_of_a_killed_report(tmp_path):
 
 # -- full disks and OS errors -----------------------------------------------------
 
+
 @pytest.fixture
 def tiny_disk(tmp_path):
     """A 200 kB tmpfs (root only; skipped elsewhere)."""
@@ -416,6 +424,7 @@ def test_a_full_disk_during_a_real_run_leaves_nothing(tiny_disk, baseline_result
 
 def test_an_os_error_is_one_line(tmp_path, capsys, monkeypatch):
     """Without a tmpfs: the figure writer's rename fails with ENOSPC, then the CLI reports it."""
+
     def no_space(src, dst):
         raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(dst))
 
@@ -444,6 +453,7 @@ def test_the_cli_turns_any_os_error_into_one_line(tmp_path, capsys, monkeypatch)
 
 
 # -- the umask (issue 9) -------------------------------------------------------------
+
 
 @pytest.mark.parametrize("umask", [0o022, 0o002, 0o077])
 def test_files_and_folders_follow_the_umask(tmp_path, umask):

@@ -27,7 +27,9 @@ def half_unit(text: str) -> float:
 @pytest.mark.parametrize("text,index", REFERENCE_HZ, ids=[t for t, _ in REFERENCE_HZ])
 def test_natural_frequencies_of_the_paper(model, params, text, index):
     f = modal_analysis(model, params).natural_frequencies_hz[index]
-    assert abs(f - float(text)) <= half_unit(text), f"natural frequency {index + 1}: {f:.5f} Hz vs {text} Hz (paper parameters)"
+    assert abs(f - float(text)) <= half_unit(text), (
+        f"natural frequency {index + 1}: {f:.5f} Hz vs {text} Hz (paper parameters)"
+    )
 
 
 STEADY = [(c, text, 1e-3) for c, (text, _unit) in STEADY_AMPLITUDE.items()]  # mm and mrad
@@ -36,7 +38,9 @@ STEADY = [(c, text, 1e-3) for c, (text, _unit) in STEADY_AMPLITUDE.items()]  # m
 @pytest.mark.parametrize("coord,text,scale", STEADY, ids=[c for c, _, _ in STEADY])
 def test_steady_amplitudes_of_the_paper_drive(baseline_result, coord, text, scale):
     amp = baseline_result.steady_amplitude[coord]
-    assert abs(amp / scale - float(text)) <= half_unit(text), f"steady amplitude of {coord}: {amp:.4g} vs {text}e-3 (section 6.2)"
+    assert abs(amp / scale - float(text)) <= half_unit(text), (
+        f"steady amplitude of {coord}: {amp:.4g} vs {text}e-3 (section 6.2)"
+    )
 
 
 def test_coupling_point_reads_sin_beta(model, params):
@@ -82,7 +86,30 @@ def audit_setup(models):
     lhs = residual(V[0:6], V[6:12], V[12:18], 0.0, p)  # sin(omega*0) = 0: Q vanishes, the left side stays
     env = {n: V[i] for i, n in enumerate(VNAMES)}
     env.update(M=pv["M"], Jx=pv["Jx1"], Jy=pv["Jy1"], Jz=pv["Jz1"], c=np.cos(pv["beta"]), s=np.sin(pv["beta"]))
-    env.update({k: pv[k] for k in ("kx", "ky", "kz", "bx", "by", "bz", "kx5", "ky5", "kz5", "bx5", "by5", "bz5", "y1", "z1", "x5", "y5", "z5")})
+    env.update(
+        {
+            k: pv[k]
+            for k in (
+                "kx",
+                "ky",
+                "kz",
+                "bx",
+                "by",
+                "bz",
+                "kx5",
+                "ky5",
+                "kz5",
+                "bx5",
+                "by5",
+                "bz5",
+                "y1",
+                "z1",
+                "x5",
+                "y5",
+                "z5",
+            )
+        }
+    )
     return V, lhs, env
 
 

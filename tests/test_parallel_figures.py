@@ -16,6 +16,7 @@ forks = pytest.mark.skipif(worker_count(2) < 2, reason="parallel drawing needs L
 
 def _job(folder, name, text, parent, in_child=None):
     """Write ``text`` to ``name``; ``in_child`` (if given) runs instead when in a forked child."""
+
     def run():
         if in_child is not None and os.getpid() != parent:
             return in_child()
@@ -23,6 +24,7 @@ def _job(folder, name, text, parent, in_child=None):
             time.sleep(1.0)  # the parent holds its job while the child takes the other
         (folder / name).write_text(text)
         return name
+
     return run
 
 
@@ -63,8 +65,10 @@ def test_a_full_disk_in_a_child_is_an_oserror(tmp_path):
 @forks
 def test_a_killed_child_is_reported_with_the_figure_it_did_not_draw(tmp_path):
     parent = os.getpid()
-    jobs = {"a": _job(tmp_path, "a", "", parent, lambda: os._exit(3)),
-            "b": _job(tmp_path, "b", "", parent, lambda: os._exit(3))}
+    jobs = {
+        "a": _job(tmp_path, "a", "", parent, lambda: os._exit(3)),
+        "b": _job(tmp_path, "b", "", parent, lambda: os._exit(3)),
+    }
     with pytest.raises(RuntimeError, match=r"drawing [ab]: a drawing process ended without it \(exit codes 3\)"):
         render(jobs, workers=2)
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 import casadi as ca
 import numpy as np
 import pytest
-
 from conftest import unit_problems
+
 from vsopt.analysis.material.bed import describing_function, loaded_machine, relative_velocity_harmonic
 from vsopt.analysis.material.deck import KV_ONE_PERIOD, Deck, PointMotion, classify, stick_margin, throw_index
 from vsopt.analysis.material.particle import simulate_particle
@@ -38,6 +38,7 @@ def straight(beta, kv, deck, phase=0.3, omega=OMEGA, z_share=0.0):
 
 
 # -- closed forms -------------------------------------------------------------------------
+
 
 def test_one_period_flight_and_transport_closed_form_by_both_methods():
     deck = Deck.inclined(0.0, G, friction=0.5)
@@ -125,6 +126,7 @@ def test_slip_before_lift_off_vanishes_as_one_over_mu():
 
 # -- regimes ------------------------------------------------------------------------------
 
+
 def test_regimes_below_lift_off():
     beta = np.radians(60)
     slides = straight(beta, 0.8, Deck.inclined(0.0, G, 0.5))
@@ -157,6 +159,7 @@ def test_paper_machine_at_beta_zero(model, params, harmonic_fn):
 
 
 # -- the bed ------------------------------------------------------------------------------
+
 
 def test_bed_riding_with_the_deck_is_exactly_its_mass():
     m = straight(np.radians(60), 0.7, Deck.inclined(0.0, G, 5.0))
@@ -207,6 +210,7 @@ def test_bed_below_lift_off_scales_translational_frequencies(model, params):
 
 
 # -- config -------------------------------------------------------------------------------
+
 
 @pytest.mark.parametrize(
     "process,needle",
@@ -323,8 +327,9 @@ def test_surface_aggregates_of_an_uneven_throw():
     deck = Deck.inclined(np.radians(5), G, 0.5)
     beta = np.radians(45)
     ms = [straight(beta, 0.9, deck), straight(beta, 1.2, deck)]
-    s = surface_process(np.zeros((2, 3)), [m.a for m in ms], [m.b for m in ms], OMEGA, beta, deck,
-                        (ms[0].a, ms[0].b), "harmonic")
+    s = surface_process(
+        np.zeros((2, 3)), [m.a for m in ms], [m.b for m in ms], OMEGA, beta, deck, (ms[0].a, ms[0].b), "harmonic"
+    )
     g = s.aggregates()
     assert g["regime"] == "mixed" and g["regime_counts"] == {"sliding": 1, "throw": 1}
     speeds = [p.speed for p in s.points]
@@ -332,4 +337,6 @@ def test_surface_aggregates_of_an_uneven_throw():
     assert g["throw_solution_vs_simulation"]["points"] == 1
     d = s.as_dict()
     assert d["per_point"][0].get("throw_solution") is None and "throw_solution" in d["per_point"][1]
-    assert d["machine_factor"] == pytest.approx(ms[0].along_amplitude(np.array([np.sin(beta), np.cos(beta), 0])) * OMEGA**2 / G)
+    assert d["machine_factor"] == pytest.approx(
+        ms[0].along_amplitude(np.array([np.sin(beta), np.cos(beta), 0])) * OMEGA**2 / G
+    )

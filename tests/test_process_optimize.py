@@ -25,9 +25,9 @@ import vsopt
 from vsopt.analysis.material.deck import KV_ONE_PERIOD, Deck, PointMotion
 from vsopt.analysis.material.particle import simulate_particle
 from vsopt.analysis.pipeline import model_variant
-from vsopt.config.units import to_si
 from vsopt.analysis.sieve import surface_points
 from vsopt.config import schema
+from vsopt.config.units import to_si
 from vsopt.errors import ConfigError
 from vsopt.optimize.design import DesignSpace
 from vsopt.optimize.material_check import NLP_RTOL, verify_transport
@@ -40,13 +40,22 @@ THROW = ROOT / "configs" / "optimize_throw.yaml"
 G = 9.81
 OMEGA = 104.72
 
+
 def translational(objective: dict):
     """A machine whose O1 moves along the force: isotropic in x-y, coupling at O1, springs symmetric about it,
     undamped; one sieve point at O1, a horizontal deck, beta = 45 deg, e the only design variable."""
     data = yaml.safe_load(THROW.read_text())
     par = data["parameters"]
-    par.update(kx="4801 N/m", ky="4801 N/m", kx5="9996.7 N/m", ky5="9996.7 N/m", r_c="0 m", z5="0 m", beta="45 deg",
-               **{b: 0.0 for b in ("bx", "by", "bz", "bx5", "by5", "bz5")})
+    par.update(
+        kx="4801 N/m",
+        ky="4801 N/m",
+        kx5="9996.7 N/m",
+        ky5="9996.7 N/m",
+        r_c="0 m",
+        z5="0 m",
+        beta="45 deg",
+        **{b: 0.0 for b in ("bx", "by", "bz", "bx5", "by5", "bz5")},
+    )
     data["process"]["inclination"] = "0 deg"
     data["sieve"] = {"grid": None, "points": [[0.0, 0.0, 0.0]]}
     opt = data["optimize"]
@@ -75,10 +84,13 @@ def test_schema_keeps_the_one_period_throw_index():
     assert schema.KV_ONE_PERIOD == KV_ONE_PERIOD
 
 
-@pytest.mark.parametrize("objective", [
-    {"kind": "max_transport"},
-    {"kind": "target_transport", "transport_target": float(np.pi * G / OMEGA)},  # cot(45 deg) = 1
-])
+@pytest.mark.parametrize(
+    "objective",
+    [
+        {"kind": "max_transport"},
+        {"kind": "target_transport", "transport_target": float(np.pi * G / OMEGA)},  # cot(45 deg) = 1
+    ],
+)
 def test_translational_deck_lands_on_the_closed_form(objective, workspace):
     loaded = translational(objective)
     pr, design = problem(loaded, workspace)
@@ -140,16 +152,25 @@ def test_nlp_transport_is_a_evaluated_separately_and_b_on_a_rocking_surface(work
     assert real["slide_fraction_max_b"] > 0 and real["ample_friction_rel_max"] <= 1e-4
     # (b) by itself at one point, as the check ran it
     p = check["per_point"][4]
-    pb = simulate_particle(PointMotion(np.asarray(th["a"][4]), np.asarray(th["b"][4]), th["omega"]),
-                           Deck(tuple(th["gravity"]), 0.5), loaded.config.process.particle)
+    pb = simulate_particle(
+        PointMotion(np.asarray(th["a"][4]), np.asarray(th["b"][4]), th["omega"]),
+        Deck(tuple(th["gravity"]), 0.5),
+        loaded.config.process.particle,
+    )
     assert real["per_point"][4]["speed_b"] == pytest.approx(pb.speed, rel=1e-12)
     assert p["speed_a"] == pytest.approx(float(np.linalg.norm(v[4])), rel=1e-9)
 
 
 def test_kv_band_out_of_reach_is_infeasible_confirmed_by_restarts(workspace):
     """At beta = 10 deg even e = 30 mm gives Kv about 0.9: no design reaches the band [2, 3.29]."""
-    loaded = vsopt.load(THROW, overrides={"optimize.variables.beta": None, "parameters.beta": "10 deg",
-                                          "optimize.solver.confirm_infeasible": 4})
+    loaded = vsopt.load(
+        THROW,
+        overrides={
+            "optimize.variables.beta": None,
+            "parameters.beta": "10 deg",
+            "optimize.solver.confirm_infeasible": 4,
+        },
+    )
     pr, design = problem(loaded, workspace)
     sol = pr.run(design)
     assert sol.status == "infeasible"
@@ -174,12 +195,18 @@ BAD = [
     ({"optimize.limits.throw_index": [2.0, 3.4]}, "throw_index", "sqrt(1 + pi^2)"),
     ({"optimize.objective": {"kind": "target_transport", "transport_target": "-0.2 m/s"}}, "transport_target", "> 0"),
     ({"optimize.objective": {"kind": "target_transport"}}, "objective", "needs transport_target"),
-    ({"optimize.variables.inclination": {"lower": "-10 deg", "upper": "95 deg"}}, "inclination.upper",
-     "strictly between -90 and 90 deg"),
+    (
+        {"optimize.variables.inclination": {"lower": "-10 deg", "upper": "95 deg"}},
+        "inclination.upper",
+        "strictly between -90 and 90 deg",
+    ),
     ({"optimize.limits.throw_index": None}, "throw_index", "need limits.throw_index"),
     ({"process.restitution": 0.3}, "restitution", "plastic impact"),
-    ({"process.inclination": None, "process.gravity_direction": [-1, 0.1, 0]}, "gravity_direction",
-     "give process.inclination"),
+    (
+        {"process.inclination": None, "process.gravity_direction": [-1, 0.1, 0]},
+        "gravity_direction",
+        "give process.inclination",
+    ),
 ]
 
 
@@ -198,8 +225,14 @@ def test_bad_material_setting_on_the_command_line_exits_2_writing_nothing(tmp_pa
     cfg.write_text(yaml.safe_dump(data))
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    r = subprocess.run([sys.executable, "-m", "vsopt", "run", str(cfg), "-o", str(out)], capture_output=True, text=True,
-                       env=env, timeout=120, check=False)
+    r = subprocess.run(
+        [sys.executable, "-m", "vsopt", "run", str(cfg), "-o", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=120,
+        check=False,
+    )
     assert r.returncode == 2
     assert "throw_index" in r.stderr and "min (3) must be below max (2.5)" in r.stderr
     assert "Traceback" not in r.stderr
@@ -216,8 +249,14 @@ def test_optimize_throw_run_writes_the_verification_with_its_methods(tmp_path):
     cfg.write_text(yaml.safe_dump(data))
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
-    r = subprocess.run([sys.executable, "-m", "vsopt", "run", str(cfg), "-o", str(out), "--figures", "png"],
-                       capture_output=True, text=True, env=env, timeout=600, check=False)
+    r = subprocess.run(
+        [sys.executable, "-m", "vsopt", "run", str(cfg), "-o", str(out), "--figures", "png"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=600,
+        check=False,
+    )
     s = json.loads((out / "summary.json").read_text())
     t = s["verification"]["transport"]
     assert s["methods"]["predicted_material"]["transport_velocity"] == "throw solution"
@@ -241,8 +280,9 @@ def test_throw_angle_study_reduced(tmp_path):
     """Two cases of configs/studies/throw_angle.yaml: beta = 0 (no normal motion: infeasible) and 60 deg."""
     study = yaml.safe_load((ROOT / "configs" / "studies" / "throw_angle.yaml").read_text())
     study["base"] = str(THROW)
-    study["overrides"].update({"optimize.solver.confirm_infeasible": 2, "sieve.grid": [2, 2],
-                               "optimize.solver.multistart": 0})
+    study["overrides"].update(
+        {"optimize.solver.confirm_infeasible": 2, "sieve.grid": [2, 2], "optimize.solver.multistart": 0}
+    )
     study["grid"] = {"parameters.beta": ["0 deg", "60 deg"], "process.inclination": ["5 deg"]}
     path = tmp_path / "throw_angle_small.yaml"
     path.write_text(yaml.safe_dump(study))

@@ -191,8 +191,15 @@ def test_same_machine_written_with_x5_y5_is_the_paper_machine(baseline):
 
 # -- reports of other machines -----------------------------------------------------
 
-FIGURE_KEYS = ("mode_shapes", "free_time", "free_spectrum", "forced_time", "forced_spectrum", "sieve_trajectories",
-               "frequency_response")
+FIGURE_KEYS = (
+    "mode_shapes",
+    "free_time",
+    "free_spectrum",
+    "forced_time",
+    "forced_spectrum",
+    "sieve_trajectories",
+    "frequency_response",
+)
 
 
 def _config(tmp_path, name, **sections):
@@ -277,8 +284,14 @@ def test_small_angle_release_beyond_5_deg_warns(tmp_path, models):
 
 
 def test_exact_model_release_beyond_5_deg_does_not_warn(tmp_path, models):
-    s, _ = _analyse(tmp_path, models, "psi10exact", forced=None, model={"kinematics": "exact"},
-                    free={"initial": {"psi": "10 deg"}, "duration": "1 s"})
+    s, _ = _analyse(
+        tmp_path,
+        models,
+        "psi10exact",
+        forced=None,
+        model={"kinematics": "exact"},
+        free={"initial": {"psi": "10 deg"}, "duration": "1 s"},
+    )
     assert not [w for w in s["warnings"] if "small-angle" in w]
 
 

@@ -94,13 +94,17 @@ def test_sobol_finds_that_damping_does_not_move_natural_frequencies(outputs, til
     again = sobol_indices(outputs, tilted[1], ranges, s)["indices"]
     assert again == sob
 
+
 def test_optimum_sensitivity_matches_the_band_edge_closed_form(tmp_path, model, optimize_variables):
     """kz alone: the optimum puts a mode exactly on the 20 % band edge, so kz* moves with M such that
     that frequency stays put: dkz*/dM = -(df/dM)/(df/dkz), from the eigenvalue derivatives."""
     from vsopt.sensitivity.optimum import optimum_sensitivity
 
-    cfg = write_config(tmp_path, "kz_only", optimize={"variables": {"kz": optimize_variables["kz"]}, "path": "harmonic",
-                                                      "solver": {"multistart": 0}})
+    cfg = write_config(
+        tmp_path,
+        "kz_only",
+        optimize={"variables": {"kz": optimize_variables["kz"]}, "path": "harmonic", "solver": {"multistart": 0}},
+    )
     loaded = load_config(cfg)
     sens = optimum_sensitivity(loaded, model)
     params = sens.solution.parameters()
@@ -142,10 +146,23 @@ def test_optimum_objective_sensitivity_matches_reoptimization(model):
     from vsopt.optimize.paths import HarmonicPath
     from vsopt.optimize.problem import DesignProblem
 
-    pr = DesignProblem(model, sol.design, loaded.config.optimize, HarmonicPath(model, surface_points(sol.design.fixed, (5, 5))))
-    warm = ca.nlpsol("warm", "ipopt", pr.nlp_dict, {
-        **pr.options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-9, "ipopt.warm_start_bound_push": 1e-9,
-        "ipopt.warm_start_mult_bound_push": 1e-9, "ipopt.bound_mult_init_method": "constant", "ipopt.tol": 1e-12})
+    pr = DesignProblem(
+        model, sol.design, loaded.config.optimize, HarmonicPath(model, surface_points(sol.design.fixed, (5, 5)))
+    )
+    warm = ca.nlpsol(
+        "warm",
+        "ipopt",
+        pr.nlp_dict,
+        {
+            **pr.options,
+            "ipopt.warm_start_init_point": "yes",
+            "ipopt.mu_init": 1e-9,
+            "ipopt.warm_start_bound_push": 1e-9,
+            "ipopt.warm_start_mult_bound_push": 1e-9,
+            "ipopt.bound_mult_init_method": "constant",
+            "ipopt.tol": 1e-12,
+        },
+    )
     a = sol.best
     for name in ("M", "m_d", "by", "omega"):
         k = PARAMETER_INDEX[name]
@@ -165,8 +182,20 @@ def test_optimum_objective_sensitivity_matches_reoptimization(model):
 def test_cli_writes_a_self_contained_report(tmp_path):
     out = tmp_path / "sens"
     assert main(["sensitivity", str(OPTIMIZE), "--samples", "64", "--out", str(out), "--quiet"]) == 0
-    for f in ("report.md", "report.html", "sensitivity.json", "elasticities.csv", "sobol.csv", "morris.csv",
-              "tornado.csv", "optimum.csv", "elasticities.png", "sobol.png", "optimum.png", "tornado_along_mean.png"):
+    for f in (
+        "report.md",
+        "report.html",
+        "sensitivity.json",
+        "elasticities.csv",
+        "sobol.csv",
+        "morris.csv",
+        "tornado.csv",
+        "optimum.csv",
+        "elasticities.png",
+        "sobol.png",
+        "optimum.png",
+        "tornado_along_mean.png",
+    ):
         assert (out / f).stat().st_size > 0, f
     page = (out / "report.html").read_text()
     # self-contained: images embedded, nothing loaded from outside (plotly.js is embedded and names URLs in its

@@ -101,8 +101,15 @@ def test_goodman_line():
 )
 def test_bad_springs_sections(tmp_path, change, message):
     data = yaml.safe_load(BASELINE.read_text())
-    data["springs"] = {"length": "163 mm", "width": "12.6 mm", "thickness": "2 mm", "youngs_modulus": "206 GPa",
-                       "ultimate_strength": "1500 MPa", "endurance_limit": "500 MPa", **change}
+    data["springs"] = {
+        "length": "163 mm",
+        "width": "12.6 mm",
+        "thickness": "2 mm",
+        "youngs_modulus": "206 GPa",
+        "ultimate_strength": "1500 MPa",
+        "endurance_limit": "500 MPa",
+        **change,
+    }
     path = tmp_path / "s.yaml"
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError) as info:

@@ -56,7 +56,13 @@ def test_case_ids_are_stable_and_follow_the_content(tmp_path):
 
 
 def test_samples_are_reproducible_and_within_their_ranges(tmp_path):
-    spec = {"method": "lhs", "count": 20, "seed": 4, "relative": {"parameters.ky": 0.1}, "ranges": {"parameters.z5": [-0.35, -0.3]}}
+    spec = {
+        "method": "lhs",
+        "count": 20,
+        "seed": 4,
+        "relative": {"parameters.ky": 0.1},
+        "ranges": {"parameters.z5": [-0.35, -0.3]},
+    }
     a = load_study(study_file(tmp_path, "s", samples=spec))
     b = load_study(study_file(tmp_path, "s", samples=spec))
     assert [c.id for c in a.cases] == [c.id for c in b.cases] and len(a.cases) == 21  # + nominal
@@ -80,7 +86,10 @@ def test_process_pool_dask_and_one_by_one_agree(small, tmp_path):
     assert all(o["status"] == "ok" for o in one_by_one.values()), one_by_one
     with ProcessPool(2) as pool:
         r_pool = run_study(small, pool, tmp_path / "pool")
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None) as cluster,
+        Client(cluster) as client,
+    ):
         with DaskCluster(client=client) as dask:
             r_dask = run_study(small, dask, tmp_path / "dask")
     assert r_pool.success and r_dask.success
@@ -101,8 +110,13 @@ def test_a_killed_study_resumes_with_every_case_exactly_once(tmp_path):
     path = study_file(tmp_path, "killed", grid=grid)
     out = tmp_path / "out"
     db = out / "study.sqlite"
-    proc = subprocess.Popen([sys.executable, "-m", "vsopt", "study", str(path), "--out", str(out), "--workers", "1", "--quiet"],
-                            cwd=ROOT, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vsopt", "study", str(path), "--out", str(out), "--workers", "1", "--quiet"],
+        cwd=ROOT,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.time() + 120
     first = 0
     while time.time() < deadline and proc.poll() is None:
@@ -164,8 +178,12 @@ def test_a_failing_case_is_isolated_and_retried_only_on_request(tmp_path, capsys
 def test_a_study_of_ok_and_infeasible_cases_succeeds(tmp_path, capsys):
     """An infeasible case (no design meets the limits, every start infeasible) is recorded apart from
     failures, shown in cases.csv and report.md, and does not fail the study (exit 0)."""
-    path = study_file(tmp_path, "mixed", grid={"optimize.variables.kz.upper": ["200 kN/m", "757841.2 N/m"]},
-                      overrides={**FAST, "optimize.variables": {"kz": {"lower": "180 kN/m", "upper": "200 kN/m"}}})
+    path = study_file(
+        tmp_path,
+        "mixed",
+        grid={"optimize.variables.kz.upper": ["200 kN/m", "757841.2 N/m"]},
+        overrides={**FAST, "optimize.variables": {"kz": {"lower": "180 kN/m", "upper": "200 kN/m"}}},
+    )
     out = tmp_path / "out"
     assert main(["study", str(path), "--out", str(out), "--workers", "1"]) == 0
     printed = capsys.readouterr()
@@ -174,8 +192,15 @@ def test_a_study_of_ok_and_infeasible_cases_succeeds(tmp_path, capsys):
     assert s["counts"]["ok"] == 1 and s["counts"]["infeasible"] == 1 and s["counts"]["failed"] == 0
     assert unit_problems(s) == []  # the cases' metrics, designs, limits missed, timing: each number has its unit
     header = next(csv.reader(io.StringIO((out / "cases.csv").read_text())))
-    assert {"along_mean [m]", "direction_error_max [rad]", "nearest_mode_relative [1]", "f1_hz [Hz]", "seconds [s]",
-            "optimize.variables.kz.upper [N/m]", "design.kz [N/m]"} <= set(header), header
+    assert {
+        "along_mean [m]",
+        "direction_error_max [rad]",
+        "nearest_mode_relative [1]",
+        "f1_hz [Hz]",
+        "seconds [s]",
+        "optimize.variables.kz.upper [N/m]",
+        "design.kz [N/m]",
+    } <= set(header), header
     bare = [h for h in header if not h.endswith("]")]
     assert bare == ["id", "status", "overrides", "verified", "session", "missed", "error"]  # text and flags only
     rows = {r["status"]: r for r in csv.DictReader(io.StringIO((out / "cases.csv").read_text()))}
@@ -193,12 +218,16 @@ def test_a_store_from_before_the_infeasible_status_admits_it(tmp_path):
     path = tmp_path / "study.sqlite"
     old = sqlite3.connect(path)
     old.execute(SCHEMA.replace("('ok', 'infeasible', 'failed')", "('ok', 'failed')"))
-    old.execute("INSERT INTO cases (id, study, mode, overrides, status, session, finished_at) VALUES "
-                "('a', 's', 'optimize', '{}', 'ok', 'x', 1.0)")
+    old.execute(
+        "INSERT INTO cases (id, study, mode, overrides, status, session, finished_at) VALUES "
+        "('a', 's', 'optimize', '{}', 'ok', 'x', 1.0)"
+    )
     old.commit()
     with pytest.raises(sqlite3.IntegrityError):
-        old.execute("INSERT INTO cases (id, study, mode, overrides, status, session, finished_at) VALUES "
-                    "('b', 's', 'optimize', '{}', 'infeasible', 'x', 2.0)")
+        old.execute(
+            "INSERT INTO cases (id, study, mode, overrides, status, session, finished_at) VALUES "
+            "('b', 's', 'optimize', '{}', 'infeasible', 'x', 2.0)"
+        )
     old.close()
     with Store(path) as store:
         store.record("b", "s", "optimize", {}, {"status": "infeasible", "result": {"missed": {}}}, "y")
@@ -240,7 +269,10 @@ def test_a_crashed_worker_fails_only_its_case():
         ({"grid": {"parameters.beta": []}}, ["grid.parameters.beta: empty list"]),
         ({"base": "missing.yaml", "grid": {"parameters.beta": [0]}}, ["base: missing.yaml", "file not found"]),
         ({"grid": {"parameters beta": [0]}}, ["grid.parameters beta"]),
-        ({"samples": {"count": 5, "relative": {"parameters.kyy": 0.1}}}, ["samples.relative.parameters.kyy", "no numeric value"]),
+        (
+            {"samples": {"count": 5, "relative": {"parameters.kyy": 0.1}}},
+            ["samples.relative.parameters.kyy", "no numeric value"],
+        ),
         ({"samples": {"count": 5, "relative": {"parameters.ky": 1.5}}}, ["samples.relative.parameters.ky"]),
         ({"mode": "fast", "grid": {"parameters.beta": [0]}}, ["mode"]),
     ],
@@ -268,6 +300,19 @@ def test_cli_runs_on_a_dask_scheduler_address(tmp_path):
 
     path = study_file(tmp_path, "viadask", grid={"parameters.beta": ["0 deg", "10 deg"]})
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=True, dashboard_address=None) as cluster:
-        assert main(["study", str(path), "--out", str(tmp_path / "out"), "--scheduler", cluster.scheduler_address, "--quiet"]) == 0
+        assert (
+            main(
+                [
+                    "study",
+                    str(path),
+                    "--out",
+                    str(tmp_path / "out"),
+                    "--scheduler",
+                    cluster.scheduler_address,
+                    "--quiet",
+                ]
+            )
+            == 0
+        )
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["executor"]["kind"] == "dask" and s["counts"]["ok"] == 2

@@ -26,8 +26,11 @@ def brute_force_front(values, senses):
     v = [[x if s == "min" else -x for x, s in zip(row, senses)] for row in values]
     out = []
     for i, a in enumerate(v):
-        dominated = any(all(bj <= aj for aj, bj in zip(a, b)) and any(bj < aj for aj, bj in zip(a, b))
-                        for j, b in enumerate(v) if j != i)
+        dominated = any(
+            all(bj <= aj for aj, bj in zip(a, b)) and any(bj < aj for aj, bj in zip(a, b))
+            for j, b in enumerate(v)
+            if j != i
+        )
         out.append(not dominated)
     return out
 
@@ -63,10 +66,14 @@ def test_analysis_study_marks_the_dominated_designs(tmp_path):
     and a straighter motion (beta 0: 1.2904, 1.3036, 1.3353 mm at transverse 0.112, 0.106, 0.095), beta 30 deg
     less of both at every ky; so only ky 9000 N/m at beta 0 is non-dominated (what the foundation force would
     charge for it is left out here on purpose). A 3 x 2 grid in analysis mode (harmonic, no simulation)."""
-    data = {"name": "trade", "base": str(ROOT / "configs" / "baseline.yaml"), "mode": "analysis",
-            "overrides": {"forced": None, "free": None, "frequency_response.points": 20},
-            "grid": {"parameters.ky": [3000.0, 4801.0, 9000.0], "parameters.beta": ["0 deg", "30 deg"]},
-            "pareto": {"along_mean": "max", "transverse_ratio_max": "min"}}
+    data = {
+        "name": "trade",
+        "base": str(ROOT / "configs" / "baseline.yaml"),
+        "mode": "analysis",
+        "overrides": {"forced": None, "free": None, "frequency_response.points": 20},
+        "grid": {"parameters.ky": [3000.0, 4801.0, 9000.0], "parameters.beta": ["0 deg", "30 deg"]},
+        "pareto": {"along_mean": "max", "transverse_ratio_max": "min"},
+    }
     path = tmp_path / "trade.yaml"
     path.write_text(yaml.safe_dump(data))
     out = tmp_path / "out"
@@ -87,8 +94,10 @@ def test_isolation_study_reduced(tmp_path):
     data = yaml.safe_load((ROOT / "configs" / "studies" / "isolation.yaml").read_text())
     data["base"] = str(ROOT / "configs" / "optimize.yaml")
     data["grid"] = {}
-    data["cases"] = [{"optimize.limits.foundation_force": "61.86 N", "optimize.limits.passage_force": "141.4 N"},
-                     {"optimize.limits.foundation_force": "130 N", "optimize.limits.passage_force": "400 N"}]
+    data["cases"] = [
+        {"optimize.limits.foundation_force": "61.86 N", "optimize.limits.passage_force": "141.4 N"},
+        {"optimize.limits.foundation_force": "130 N", "optimize.limits.passage_force": "400 N"},
+    ]
     path = tmp_path / "isolation.yaml"
     path.write_text(yaml.safe_dump(data))
     out = tmp_path / "out"
@@ -105,12 +114,21 @@ def test_isolation_study_reduced(tmp_path):
     assert (out / "pareto.png").exists()
 
 
-@pytest.mark.parametrize("pareto, message", [({"along_mean": "max", "weight": "min"}, "unknown metric 'weight'"),
-                                             ({"along_mean": "max"}, "at least two criteria"),
-                                             ({"along_mean": "most", "foundation_force_N": "min"}, "min")])
+@pytest.mark.parametrize(
+    "pareto, message",
+    [
+        ({"along_mean": "max", "weight": "min"}, "unknown metric 'weight'"),
+        ({"along_mean": "max"}, "at least two criteria"),
+        ({"along_mean": "most", "foundation_force_N": "min"}, "min"),
+    ],
+)
 def test_bad_pareto_entries_are_refused(tmp_path, pareto, message):
-    data = {"name": "bad", "base": str(ROOT / "configs" / "baseline.yaml"), "grid": {"parameters.ky": [3000.0, 4801.0]},
-            "pareto": pareto}
+    data = {
+        "name": "bad",
+        "base": str(ROOT / "configs" / "baseline.yaml"),
+        "grid": {"parameters.ky": [3000.0, 4801.0]},
+        "pareto": pareto,
+    }
     path = tmp_path / "bad.yaml"
     path.write_text(yaml.safe_dump(data))
     with pytest.raises(ConfigError) as info:
@@ -119,9 +137,13 @@ def test_bad_pareto_entries_are_refused(tmp_path, pareto, message):
 
 
 def test_case_table_without_pareto_has_no_pareto_column(tmp_path):
-    data = {"name": "plain", "base": str(ROOT / "configs" / "baseline.yaml"), "mode": "analysis",
-            "overrides": {"forced": None, "free": None, "frequency_response.points": 20},
-            "grid": {"parameters.ky": [4801.0]}}
+    data = {
+        "name": "plain",
+        "base": str(ROOT / "configs" / "baseline.yaml"),
+        "mode": "analysis",
+        "overrides": {"forced": None, "free": None, "frequency_response.points": 20},
+        "grid": {"parameters.ky": [4801.0]},
+    }
     path = tmp_path / "plain.yaml"
     path.write_text(yaml.safe_dump(data))
     with ProcessPool(1) as pool:

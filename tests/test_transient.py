@@ -33,8 +33,9 @@ def test_lewis_passage_through_resonance(model, params, eta):
     alpha = eta * wn**2
     T = 1.6 * wn / alpha  # from rest to 1.6 omega_n: the peak (just past resonance) lies inside
     p = base.replace(omega=wn)  # constant amplitude m_d e omega_n^2
-    run = simulate_transient(model, p, SpeedProfile((0.0, T), (0.0, alpha * T)), T, 2e-3, SETTINGS, np.zeros(NXT),
-                             excitation="constant")
+    run = simulate_transient(
+        model, p, SpeedProfile((0.0, T), (0.0, alpha * T)), T, 2e-3, SETTINGS, np.zeros(NXT), excitation="constant"
+    )
     ratio = np.abs(run.q[:, 1]).max() / (p.force_amplitude / k)
     expected = 1.467 / np.sqrt(eta)
     assert ratio == pytest.approx(expected, rel=0.03), f"peak/static at eta={eta}: {ratio:.2f} vs Lewis {expected:.2f}"
@@ -46,8 +47,9 @@ def test_lewis_passage_through_resonance(model, params, eta):
 def test_constant_speed_reproduces_the_steady_state(models, params, kinematics):
     """A constant profile is eq. (14) exactly: the same motion as today's forced simulation, 1.3025 mm, 0.5287 mrad."""
     model = models[(kinematics, "corrected")]
-    run = simulate_transient(model, params, SpeedProfile((0.0, 10.0), (params.omega, params.omega)), 10.0, 1e-3,
-                             SETTINGS, np.zeros(NXT))
+    run = simulate_transient(
+        model, params, SpeedProfile((0.0, 10.0), (params.omega, params.omega)), 10.0, 1e-3, SETTINGS, np.zeros(NXT)
+    )
     forced = Simulator(model, SETTINGS).run(params, 10.0, 1e-3, accelerations=False)
     err = np.abs(run.q - forced.q).max() / np.abs(forced.q[:, 1]).max()
     assert err < 1e-6, f"{kinematics}: constant-speed transient vs forced simulation differ by {err:.1e} of |y|"
@@ -128,23 +130,31 @@ def test_motor_power_balance(model, params, kind):
 def _motor(kind, **kw):
     from vsopt.config.schema import MotorSettings
 
-    base = {"dc": dict(stall_torque=1.0, idle_speed=110.0), "induction": dict(breakdown_torque=1.0, synchronous_speed=110.0,
-                                                                              breakdown_slip=0.2)}[kind]
-    return MotorSettings(kind=kind, **{"inertia": 0.05, "friction_torque": 0.05, "viscous_friction": 1e-3, **base, **kw})
+    base = {
+        "dc": dict(stall_torque=1.0, idle_speed=110.0),
+        "induction": dict(breakdown_torque=1.0, synchronous_speed=110.0, breakdown_slip=0.2),
+    }[kind]
+    return MotorSettings(
+        kind=kind, **{"inertia": 0.05, "friction_torque": 0.05, "viscous_friction": 1e-3, **base, **kw}
+    )
 
 
 def test_torque_curves():
     d_dc = ca.DM(drive_vector(_motor("dc")))
     assert float(motor_torque("dc", 0.0, d_dc)) == 1.0 and float(motor_torque("dc", 110.0, d_dc)) == 0.0
     d_im = ca.DM(drive_vector(_motor("induction")))
-    assert float(motor_torque("induction", 110.0 * (1 - 0.2), d_im)) == pytest.approx(1.0), "Kloss: breakdown torque at s_k"
+    assert float(motor_torque("induction", 110.0 * (1 - 0.2), d_im)) == pytest.approx(1.0), (
+        "Kloss: breakdown torque at s_k"
+    )
     assert float(motor_torque("induction", 110.0, d_im)) == 0.0, "Kloss: no torque at synchronous speed"
     s = np.linspace(0.01, 1, 500)
     L = [float(motor_torque("induction", 110.0 * (1 - si), d_im)) for si in s]
     assert max(L) == pytest.approx(1.0, rel=1e-4), "Kloss: the breakdown torque is the maximum"
 
 
-@pytest.mark.parametrize("stall, inertia, captured", [(0.4, 0.2, True), (1.5, 0.05, False)], ids=["weak-captured", "strong-passes"])
+@pytest.mark.parametrize(
+    "stall, inertia, captured", [(0.4, 0.2, True), (1.5, 0.05, False)], ids=["weak-captured", "strong-passes"]
+)
 def test_sommerfeld_capture(model, params, stall, inertia, captured):
     """A weak, slowly accelerating DC motor stays at the resonance although a faster stable speed exists;
     a strong one passes (the passage must also be slow enough for the vibration to build up)."""
@@ -155,7 +165,9 @@ def test_sommerfeld_capture(model, params, stall, inertia, captured):
     final = run.speed[run.t >= 27.0].mean()
     res = steady_branches(model, base.replace(omega=final), motor, d, [wn / (2 * np.pi)], final, 0.05)
     stable = [b["speed_rad_s"] for b in res["branches"] if b["stable"]]
-    assert res["captured_at_resonance"] is captured, f"capture with L0 = {stall} N m: final {final:.2f}, branches {res['branches']}"
+    assert res["captured_at_resonance"] is captured, (
+        f"capture with L0 = {stall} N m: final {final:.2f}, branches {res['branches']}"
+    )
     # the run ends on a stable branch of the energy balance, whichever it is
     assert min(abs(final - w) for w in stable) < 0.02 * final, f"final speed {final:.2f} vs stable branches {stable}"
     if captured:
@@ -177,7 +189,10 @@ def _transient_config(tmp_path, section):
     [
         ({"duration": "5 s"}, "exactly one of profile"),
         ({"duration": "5 s", "profile": {"kind": "ramp_up"}}, "needs ramp"),
-        ({"duration": "5 s", "profile": {"kind": "piecewise", "points": [[0, 10], [0, 20]]}}, "start at 0 s and increase"),
+        (
+            {"duration": "5 s", "profile": {"kind": "piecewise", "points": [[0, 10], [0, 20]]}},
+            "start at 0 s and increase",
+        ),
         ({"duration": "5 s", "motor": {"kind": "dc", "inertia": 0.05}}, "needs stall_torque, idle_speed"),
         ({"duration": "5 s", "motor": {"kind": "none", "inertia": 0.05}}, "set start: steady"),
         ({"duration": "5 s", "profile": {"kind": "ramp_down", "ramp": "3 kg"}}, "ramp"),
@@ -234,8 +249,9 @@ def test_rundown_matches_an_independent_numpy_model(model, params):
     x0 = steady_start(harmonic_response(build_harmonic_function(model), p))
     run = simulate_transient(model, p, SpeedProfile((0.0, ramp), (p.omega, 0.0)), ramp, 1e-3, SETTINGS, x0)
     _M, C, K, _f = model.linearize(p)
-    sol = solve_ivp(bench.numpy_rhs(p, K, C, p.omega, ramp), (0, ramp), x0, method="LSODA", t_eval=run.t,
-                    rtol=1e-10, atol=1e-12)
+    sol = solve_ivp(
+        bench.numpy_rhs(p, K, C, p.omega, ramp), (0, ramp), x0, method="LSODA", t_eval=run.t, rtol=1e-10, atol=1e-12
+    )
     scale = np.abs(run.q[:, 1]).max()
     for i in range(6):
         err = np.abs(sol.y[i] - run.q[:, i]).max() / scale
@@ -263,7 +279,9 @@ def test_mean_reaction_torque_matches_the_simulated_orbit(model, params):
     X = harmonic_response(build_harmonic_function(model), p).X
     S = -0.5 * p.m_d * p.e * w**2 * (n @ X[:3].real)
     nonlinear = np.abs(X[3:]).max()  # relative size of the terms the harmonic solution neglects (largest angle)
-    assert simulated == pytest.approx(S, rel=nonlinear), f"mean reaction torque: simulation {simulated:.5g}, harmonic {S:.5g} N m"
+    assert simulated == pytest.approx(S, rel=nonlinear), (
+        f"mean reaction torque: simulation {simulated:.5g}, harmonic {S:.5g} N m"
+    )
 
 
 def test_piecewise_profile_speed_and_acceleration():
@@ -275,7 +293,11 @@ def test_piecewise_profile_speed_and_acceleration():
         w, a = (float(v) for v in f(tv))
         assert w == pytest.approx(np.interp(tv, prof.times, prof.speeds), abs=1e-12), f"speed at t = {tv}"
         k = np.searchsorted(prof.times, tv, side="right") - 1
-        slope = 0.0 if k >= len(prof.times) - 1 else (prof.speeds[k + 1] - prof.speeds[k]) / (prof.times[k + 1] - prof.times[k])
+        slope = (
+            0.0
+            if k >= len(prof.times) - 1
+            else (prof.speeds[k + 1] - prof.speeds[k]) / (prof.times[k + 1] - prof.times[k])
+        )
         assert a == pytest.approx(slope, abs=1e-12), f"acceleration at t = {tv}"
     with pytest.raises(ValueError, match="increase"):
         SpeedProfile((0.0, 2.0, 2.0), (1.0, 2.0, 3.0))

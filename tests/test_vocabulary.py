@@ -23,8 +23,9 @@ def test_parameter_fields_vector_and_symbolic_index_follow_the_table():
     assert Parameters.from_vector(v) == p and list(p.as_dict()) == list(PARAMETER_NAMES)
     # a symbolic column indexed by name gives what the numeric object computes from its fields
     sym = ca.SX.sym("p", len(PARAMETERS))
-    force = ca.Function("F", [sym], [sym[PARAMETER_INDEX["m_d"]] * sym[PARAMETER_INDEX["e"]]
-                                     * sym[PARAMETER_INDEX["omega"]] ** 2])
+    force = ca.Function(
+        "F", [sym], [sym[PARAMETER_INDEX["m_d"]] * sym[PARAMETER_INDEX["e"]] * sym[PARAMETER_INDEX["omega"]] ** 2]
+    )
     assert float(force(v)) == p.force_amplitude
 
 

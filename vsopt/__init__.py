@@ -28,14 +28,36 @@ __version__ = "0.1.0"
 #: Facade functions that are plain functions of :mod:`vsopt.api`.
 _FUNCTIONS = ("analyse", "build_model", "load", "run_study")
 #: The figures of :mod:`vsopt.plotting` (matplotlib imported by the first call).
-_PLOTS = ("plot_convergence", "plot_frequencies", "plot_modes", "plot_response", "plot_sieve", "plot_spectrum",
-          "plot_time", "plot_transient")
+_PLOTS = (
+    "plot_convergence",
+    "plot_frequencies",
+    "plot_modes",
+    "plot_response",
+    "plot_sieve",
+    "plot_spectrum",
+    "plot_time",
+    "plot_transient",
+)
 #: Facade functions that share their name with a subpackage: the package is made callable.
 _PACKAGES = ("optimize", "sensitivity")
 
-__all__ = ["__version__", "analyse", "build_model", "load", "optimize", "plot_convergence", "plot_frequencies",
-           "plot_modes", "plot_response", "plot_sieve", "plot_spectrum", "plot_time", "plot_transient", "run_study",
-           "sensitivity"]
+__all__ = [
+    "__version__",
+    "analyse",
+    "build_model",
+    "load",
+    "optimize",
+    "plot_convergence",
+    "plot_frequencies",
+    "plot_modes",
+    "plot_response",
+    "plot_sieve",
+    "plot_spectrum",
+    "plot_time",
+    "plot_transient",
+    "run_study",
+    "sensitivity",
+]
 
 
 class _CallablePackage(types.ModuleType):

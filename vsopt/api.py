@@ -7,8 +7,9 @@ fast). Each returns the existing result objects; the writers (``vsopt.report``) 
 from __future__ import annotations
 
 import re
+from collections.abc import Callable, Mapping
 from pathlib import Path
-from typing import Any, Callable, Mapping
+from typing import Any
 
 from .config.loader import LoadedConfig, load_data, load_text, read_file
 from .errors import ConfigError
@@ -18,8 +19,10 @@ __all__ = ["analyse", "build_model", "load", "optimize", "run_study", "sensitivi
 #: A one-line string that is YAML text, not a path: it starts with ``key: ``.
 _YAML_MAPPING = re.compile(r"^\s*\{|^\s*[A-Za-z_]\w*\s*:\s")
 
-def load(source: LoadedConfig | str | Path | Mapping, overrides: Mapping[str, Any] | None = None,
-         name: str | None = None) -> LoadedConfig:
+
+def load(
+    source: LoadedConfig | str | Path | Mapping, overrides: Mapping[str, Any] | None = None, name: str | None = None
+) -> LoadedConfig:
     """A validated config (the case every run takes) from a file, YAML text, a dict or a loaded config.
 
     Parameters
@@ -49,8 +52,9 @@ def load(source: LoadedConfig | str | Path | Mapping, overrides: Mapping[str, An
     if isinstance(source, (str, Path)):
         path = Path(source)
         return load_text(read_file(path), str(path), name or path.stem, overrides)
-    raise ConfigError(type(source).__name__, ["expected a path, YAML text, a dict or a loaded config, "
-                                              f"got {type(source).__name__}"])
+    raise ConfigError(
+        type(source).__name__, [f"expected a path, YAML text, a dict or a loaded config, got {type(source).__name__}"]
+    )
 
 
 def _case(case) -> LoadedConfig:
@@ -73,8 +77,10 @@ def analyse(case, progress: Callable[[str], None] | None = None, model=None):
 
     loaded = _case(case)
     if model is not None and model.variant != model_variant(loaded):
-        raise ValueError(f"analyse: the model is {model.variant}, the case needs {model_variant(loaded)}: "
-                         "build it with vsopt.build_model(case)")
+        raise ValueError(
+            f"analyse: the model is {model.variant}, the case needs {model_variant(loaded)}: "
+            "build it with vsopt.build_model(case)"
+        )
     return run_analysis(loaded, progress, model)
 
 
@@ -109,8 +115,13 @@ def optimize(case, progress: Callable[[str], None] | None = None):
 
     loaded = _case(case)
     if loaded.config.optimize is None:
-        raise ConfigError(loaded.source, ["optimize: missing section; vsopt.optimize needs design variables "
-                                          "(see the example optimize.yaml, `vsopt init x.yaml --from optimize`)"])
+        raise ConfigError(
+            loaded.source,
+            [
+                "optimize: missing section; vsopt.optimize needs design variables "
+                "(see the example optimize.yaml, `vsopt init x.yaml --from optimize`)"
+            ],
+        )
     return run_optimization(loaded, progress)
 
 
@@ -122,8 +133,15 @@ def sensitivity(case, settings=None, progress: Callable[[str], None] | None = No
     return run_sensitivity(_case(case), progress, settings)
 
 
-def run_study(study, executor=None, out: str | Path | None = None, *, retry_failed: bool = False,
-              force: bool = False, progress: Callable[[int, int, int], None] | None = None):
+def run_study(
+    study,
+    executor=None,
+    out: str | Path | None = None,
+    *,
+    retry_failed: bool = False,
+    force: bool = False,
+    progress: Callable[[int, int, int], None] | None = None,
+):
     """Run a study file's cases and write its outputs (``results/<study name>/`` unless ``out``);
     the :class:`~vsopt.study.runner.StudyRun`. ``study`` is a study file's path or a loaded study
     (:func:`vsopt.study.cases.load_study`).

@@ -210,16 +210,19 @@ class CompiledCache:
             raise RuntimeError("no C compiler found")
         size, limit = Path(c_file).stat().st_size, max_c_bytes()
         if size > limit:
-            raise RuntimeError(f"the generated C ({size / 2**20:.1f} MB) exceeds the {limit / 2**20:.0f} MB the cache "
-                               "compiles (compile time and memory; raise VSOPT_CACHE_MAX_MB)")
+            raise RuntimeError(
+                f"the generated C ({size / 2**20:.1f} MB) exceeds the {limit / 2**20:.0f} MB the cache "
+                "compiles (compile time and memory; raise VSOPT_CACHE_MAX_MB)"
+            )
         self.folder.mkdir(parents=True, exist_ok=True)
         so, manifest = self._paths(key)
         fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=f".{key}.", suffix=".so.tmp")
         os.close(fd)
         t0 = time.perf_counter()
         try:
-            run = subprocess.run([self.compiler, *FLAGS, str(c_file), "-o", tmp, "-lm"], capture_output=True, text=True,
-                                 check=False)
+            run = subprocess.run(
+                [self.compiler, *FLAGS, str(c_file), "-o", tmp, "-lm"], capture_output=True, text=True, check=False
+            )
             if run.returncode != 0:
                 raise RuntimeError(f"{Path(self.compiler).name} failed: {run.stderr.strip()[-2000:]}")
             digest = file_sha256(Path(tmp))
@@ -230,8 +233,16 @@ class CompiledCache:
         seconds = time.perf_counter() - t0
         import casadi as ca
 
-        meta = {"format": FORMAT, "key": key, "sha256": digest, "casadi": ca.__version__, "compiler": self.compiler,
-                "flags": list(FLAGS), "compile_seconds": round(seconds, 3), "created": time.strftime("%Y-%m-%dT%H:%M:%S")}
+        meta = {
+            "format": FORMAT,
+            "key": key,
+            "sha256": digest,
+            "casadi": ca.__version__,
+            "compiler": self.compiler,
+            "flags": list(FLAGS),
+            "compile_seconds": round(seconds, 3),
+            "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
+        }
         _atomic_write(manifest, json.dumps(meta, indent=1).encode())
         return seconds
 
@@ -273,8 +284,15 @@ class CompiledCache:
             (jobdir / "job.json").write_text(json.dumps({**job, "key": key}))
             env = {**os.environ, "VSOPT_CACHE_DIR": str(self.folder), "VSOPT_CACHE": "on"}
             with open(self.folder / f"{key}.log", "wb") as log:  # the child keeps its own descriptor
-                subprocess.Popen([sys.executable, "-m", "vsopt.cache", str(jobdir)], stdin=subprocess.DEVNULL, stdout=log,
-                                 stderr=subprocess.STDOUT, start_new_session=True, env=env, close_fds=True)
+                subprocess.Popen(
+                    [sys.executable, "-m", "vsopt.cache", str(jobdir)],
+                    stdin=subprocess.DEVNULL,
+                    stdout=log,
+                    stderr=subprocess.STDOUT,
+                    start_new_session=True,
+                    env=env,
+                    close_fds=True,
+                )
         except BaseException:
             self.unlock(key)
             raise
@@ -300,8 +318,9 @@ def generate_c(function, folder: Path, solver=None, jacobian: bool = False, extr
     return Path(gen.generate(f"{folder}{os.sep}"))
 
 
-def _generated_here(cache: CompiledCache, key: str, function, solver=None, jacobian: bool = False,
-                    extra=()) -> tuple[Path, float]:
+def _generated_here(
+    cache: CompiledCache, key: str, function, solver=None, jacobian: bool = False, extra=()
+) -> tuple[Path, float]:
     """Generate and compile the entry now, in a scratch folder inside the cache; (library, seconds)."""
     cache.folder.mkdir(parents=True, exist_ok=True)
     scratch = Path(tempfile.mkdtemp(dir=cache.folder, prefix=f".build-{key[:16]}-"))
@@ -369,8 +388,9 @@ def cached_nlpsol(name: str, oracle, options: dict, cache: CompiledCache | None 
         return solver, Lookup("interpreted", key, note=f"compiling failed: {str(exc).splitlines()[0][:200]}")
 
 
-def cached_function(function, cache: CompiledCache | None = None, environment: bool = True, jacobian: bool = False,
-                    extra=()):
+def cached_function(
+    function, cache: CompiledCache | None = None, environment: bool = True, jacobian: bool = False, extra=()
+):
     """``function`` compiled (now, unless the compile mode is "never") and cached, with its Jacobian if
     ``jacobian`` (for an integrator's Newton iterations) and the ``extra`` Functions in the same library
     (e.g. a mapped copy for :class:`CompiledBatch`); the interpreted ``function`` where there is no
@@ -397,7 +417,9 @@ def cached_function(function, cache: CompiledCache | None = None, environment: b
     try:
         return ca.external(function.name(), str(library)), Lookup(state, key, library, seconds=seconds)
     except RuntimeError as exc:
-        return function, Lookup("interpreted", key, note=f"the cached library did not load: {str(exc).splitlines()[0][:200]}")
+        return function, Lookup(
+            "interpreted", key, note=f"the cached library did not load: {str(exc).splitlines()[0][:200]}"
+        )
 
 
 class CompiledBatch:
@@ -455,8 +477,13 @@ def compiled_batch(lookup: Lookup, mapped) -> CompiledBatch | None:
     or None where nothing was compiled (then map the Function itself)."""
     if not lookup.compiled:
         return None
-    return CompiledBatch(lookup.library, mapped.name(), mapped.nnz_in(0) // mapped.size2_in(0),
-                         mapped.nnz_out(0) // mapped.size2_out(0), mapped.size2_in(0))
+    return CompiledBatch(
+        lookup.library,
+        mapped.name(),
+        mapped.nnz_in(0) // mapped.size2_in(0),
+        mapped.nnz_out(0) // mapped.size2_out(0),
+        mapped.size2_in(0),
+    )
 
 
 def run_job(jobdir: Path) -> int:

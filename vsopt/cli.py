@@ -27,76 +27,127 @@ exit codes:
   130  interrupted (Ctrl-C)
 """
 
-SET_HELP = ("override a config value by its dotted key (repeatable), validated like the file: "
-            "--set parameters.beta=\"45 deg\"")
+SET_HELP = (
+    'override a config value by its dotted key (repeatable), validated like the file: --set parameters.beta="45 deg"'
+)
 
 
 def _parser() -> argparse.ArgumentParser:
     from . import __version__
 
-    ap = argparse.ArgumentParser(prog="vsopt", description="Design tool for vibration separators (CasADi).",
-                                 epilog=EXAMPLES, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        prog="vsopt",
+        description="Design tool for vibration separators (CasADi).",
+        epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
     ap.add_argument("-V", "--version", action="version", version=f"vsopt {__version__}")
     ap.add_argument("-q", "--quiet", action="store_true", help="no progress or summary output (errors still shown)")
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def command(name: str, help: str, description: str) -> argparse.ArgumentParser:
-        p = sub.add_parser(name, help=help, description=description, epilog=EXAMPLES,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        p = sub.add_parser(
+            name,
+            help=help,
+            description=description,
+            epilog=EXAMPLES,
+            formatter_class=argparse.RawDescriptionHelpFormatter,
+        )
         # SUPPRESS: a -q before the subcommand is not reset by the subcommand's default
         p.add_argument("-q", "--quiet", action="store_true", default=argparse.SUPPRESS, help="no progress output")
         return p
 
-    run = command("run", "analyse (with an optimize: section, optimize) the separator of a config",
-                  "Run the analyses of CONFIG; a config with an optimize: section is optimized, then verified.")
+    run = command(
+        "run",
+        "analyse (with an optimize: section, optimize) the separator of a config",
+        "Run the analyses of CONFIG; a config with an optimize: section is optimized, then verified.",
+    )
     run.add_argument("config", help="YAML config file, e.g. configs/baseline.yaml")
     run.add_argument("-o", "--out", metavar="DIR", help="output folder (default: results/<config name>)")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
-    run.add_argument("--force", action="store_true",
-                     help="replace an output folder that vsopt did not write or that holds another config's results")
+    run.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an output folder that vsopt did not write or that holds another config's results",
+    )
     drawn = run.add_mutually_exclusive_group()
-    drawn.add_argument("--figures", type=_figure_kinds, default=FIGURE_KINDS, metavar="KINDS",
-                       help="what to draw: png (static figures), html (interactive report.html) or png,html (default)")
+    drawn.add_argument(
+        "--figures",
+        type=_figure_kinds,
+        default=FIGURE_KINDS,
+        metavar="KINDS",
+        help="what to draw: png (static figures), html (interactive report.html) or png,html (default)",
+    )
     drawn.add_argument("--no-figures", dest="figures", action="store_const", const=(), help="draw nothing")
 
-    st = command("study", "run a batch study (many analyses or optimizations)",
-                 "Run the cases of STUDY; finished cases are kept and skipped on a rerun.")
+    st = command(
+        "study",
+        "run a batch study (many analyses or optimizations)",
+        "Run the cases of STUDY; finished cases are kept and skipped on a rerun.",
+    )
     st.add_argument("study", help="YAML study file, e.g. configs/studies/beta_sweep.yaml")
     st.add_argument("-o", "--out", metavar="DIR", help="output folder (default: results/<study name>)")
     st.add_argument("--workers", type=_positive_int, metavar="N", help="local worker processes (default: the cores)")
-    st.add_argument("--scheduler", metavar="ADDRESS",
-                    help="run on this Dask scheduler (tcp://host:port) instead; needs vsopt[dask]")
+    st.add_argument(
+        "--scheduler", metavar="ADDRESS", help="run on this Dask scheduler (tcp://host:port) instead; needs vsopt[dask]"
+    )
     st.add_argument("--retry-failed", action="store_true", help="run again the cases that failed before")
-    st.add_argument("--force", action="store_true",
-                    help="write into an output folder that vsopt did not write or that holds other output")
+    st.add_argument(
+        "--force",
+        action="store_true",
+        help="write into an output folder that vsopt did not write or that holds other output",
+    )
 
-    se = command("sensitivity", "local, global and optimum sensitivities of a config (needs vsopt[sensitivity])",
-                 "Sensitivity report of CONFIG in results/<config name>/sensitivity/.")
+    se = command(
+        "sensitivity",
+        "local, global and optimum sensitivities of a config (needs vsopt[sensitivity])",
+        "Sensitivity report of CONFIG in results/<config name>/sensitivity/.",
+    )
     se.add_argument("config", help="YAML config file")
     se.add_argument("-o", "--out", metavar="DIR", help="output folder (default: results/<config name>/sensitivity)")
-    se.add_argument("--samples", type=_positive_int, metavar="N", help="Sobol' base samples (a power of 2; overrides the config)")
+    se.add_argument(
+        "--samples", type=_positive_int, metavar="N", help="Sobol' base samples (a power of 2; overrides the config)"
+    )
     se.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
-    se.add_argument("--force", action="store_true",
-                    help="replace an output folder that vsopt did not write or that holds another config's results")
+    se.add_argument(
+        "--force",
+        action="store_true",
+        help="replace an output folder that vsopt did not write or that holds another config's results",
+    )
 
-    ch = command("check", "validate a config and print it resolved, without running",
-                 "Validate CONFIG (with any --set) and print the resolved config: every value in SI with its unit, "
-                 "defaults filled in. Nothing is computed or written.")
+    ch = command(
+        "check",
+        "validate a config and print it resolved, without running",
+        "Validate CONFIG (with any --set) and print the resolved config: every value in SI with its unit, "
+        "defaults filled in. Nothing is computed or written.",
+    )
     ch.add_argument("config", help="YAML config file")
     ch.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help=SET_HELP)
 
     from .config.starter import STARTERS
 
-    it = command("init", "write a commented starter config",
-                 "Write NAME.yaml, a commented starter config named NAME, from an example shipped with vsopt. "
-                 "An existing file is never overwritten.")
+    it = command(
+        "init",
+        "write a commented starter config",
+        "Write NAME.yaml, a commented starter config named NAME, from an example shipped with vsopt. "
+        "An existing file is never overwritten.",
+    )
     it.add_argument("path", metavar="NAME.yaml", help="the file to write (its stem becomes the config's name:)")
-    it.add_argument("--from", dest="starter", choices=list(STARTERS), default="baseline",
-                    help="the example to start from: the paper's machine, a design optimization, or a batch study "
-                         "(with its base config beside it); default baseline")
+    it.add_argument(
+        "--from",
+        dest="starter",
+        choices=list(STARTERS),
+        default="baseline",
+        help="the example to start from: the paper's machine, a design optimization, or a batch study "
+        "(with its base config beside it); default baseline",
+    )
 
-    command("schema", "print the JSON Schema of a config", "Print the JSON Schema of a config file (for editors: "
-            "completion and checks). A quantity is a number in SI or a string with a unit.")
+    command(
+        "schema",
+        "print the JSON Schema of a config",
+        "Print the JSON Schema of a config file (for editors: "
+        "completion and checks). A quantity is a number in SI or a string with a unit.",
+    )
     return ap
 
 
@@ -139,8 +190,9 @@ def _overrides(assignments: list[str]) -> dict:
     for text in assignments:
         key, value = parse_assignment(text)
         if key in out:
-            raise ConfigError("--set argument",
-                              [f"{key}: given twice ({out[key]!r} and {value!r}); give each key once"])
+            raise ConfigError(
+                "--set argument", [f"{key}: given twice ({out[key]!r} and {value!r}); give each key once"]
+            )
         out[key] = value
     return out
 
@@ -165,7 +217,14 @@ class _Progress:
     def __init__(self, total: int, quiet: bool):
         from tqdm import tqdm
 
-        self.bar = tqdm(total=total, disable=_no_bar(quiet), unit="step", file=sys.stderr, leave=False, bar_format="{l_bar}{bar}| {n}/{total} [{elapsed}]")
+        self.bar = tqdm(
+            total=total,
+            disable=_no_bar(quiet),
+            unit="step",
+            file=sys.stderr,
+            leave=False,
+            bar_format="{l_bar}{bar}| {n}/{total} [{elapsed}]",
+        )
         self.started = False
 
     def __call__(self, message: str) -> None:
@@ -204,8 +263,10 @@ def _run(args) -> int:
         fn = ", ".join(f"{f:.3f}" for f in result.modal.natural_frequencies_hz)
         print(f"natural frequencies [Hz]: {fn}")
         a = result.steady()[0]
-        print(f"steady amplitude ({result.steady_method}): "
-              + ", ".join(f"{c} = {a[c] * SCALE:.4f} {DISPLAY_UNIT[c]}" for c in result.dominant_coordinates()))
+        print(
+            f"steady amplitude ({result.steady_method}): "
+            + ", ".join(f"{c} = {a[c] * SCALE:.4f} {DISPLAY_UNIT[c]}" for c in result.dominant_coordinates())
+        )
         print(f"results written to {out}/")
     return 0
 
@@ -231,28 +292,42 @@ def _optimize(loaded, out: Path, quiet: bool, force: bool, figures: tuple[str, .
         if not quiet:
             print("closest design: " + ", ".join(f"{k} = {val:.6g}" for k, val in sol.design_dict().items()))
             print(f"results written to {out}/")
-        print(f"vsopt: error: no design within the bounds meets every limit ({len(sol.attempts)} starts, all infeasible); "
-              f"the closest design misses {misses} (see {out}/report.md)", file=sys.stderr)
+        print(
+            f"vsopt: error: no design within the bounds meets every limit ({len(sol.attempts)} starts, all infeasible); "
+            f"the closest design misses {misses} (see {out}/report.md)",
+            file=sys.stderr,
+        )
         return 1
     v = result.verification
     if not quiet:
         g0, g1 = result.baseline.sieve.as_dict(), result.optimized.sieve.as_dict()
         for name, s in result.solutions.items():
-            print(f"{name} path: {s.best.status}, {s.best.iterations} iterations, {s.best.seconds:.2f} s, objective {s.best.objective:.6g}")
+            print(
+                f"{name} path: {s.best.status}, {s.best.iterations} iterations, {s.best.seconds:.2f} s, objective {s.best.objective:.6g}"
+            )
         print("design: " + ", ".join(f"{k} = {val:.6g}" for k, val in result.final.design_dict().items()))
-        print(f"along amplitude {g0['along_mean'] * 1e3:.4f} -> {g1['along_mean'] * 1e3:.4f} mm, "
-              f"transverse ratio {g0['transverse_ratio_max']:.4f} -> {g1['transverse_ratio_max']:.4f}")
-        print(f"verification by simulation: {'passed' if v['passed'] else 'FAILED'} "
-              f"(along amplitude differs by {v['differences']['along_mean_rel']:.2e})")
+        print(
+            f"along amplitude {g0['along_mean'] * 1e3:.4f} -> {g1['along_mean'] * 1e3:.4f} mm, "
+            f"transverse ratio {g0['transverse_ratio_max']:.4f} -> {g1['transverse_ratio_max']:.4f}"
+        )
+        print(
+            f"verification by simulation: {'passed' if v['passed'] else 'FAILED'} "
+            f"(along amplitude differs by {v['differences']['along_mean_rel']:.2e})"
+        )
         if "transport" in v:
             t = result.final.throw
             spread = "none" if t["spread"] is None else f"{t['spread']:.4f}"
-            print(f"transport (throw solution (a)): mean {t['mean'] * 1e3:.2f} mm/s, spread {spread}, "
-                  f"Kv {t['throw_index'].min():.4f} to {t['throw_index'].max():.4f}; particle simulation (b): {v['transport']['verdict']}")
+            print(
+                f"transport (throw solution (a)): mean {t['mean'] * 1e3:.2f} mm/s, spread {spread}, "
+                f"Kv {t['throw_index'].min():.4f} to {t['throw_index'].max():.4f}; particle simulation (b): {v['transport']['verdict']}"
+            )
         print(f"results written to {out}/")
     if not v["passed"]:
         why = f": {v['transport']['verdict']}" if "transport" in v and not v["transport"]["passed"] else ""
-        print(f"vsopt: error: the optimum failed its verification{why} (see {out}/summary.json, 'verification')", file=sys.stderr)
+        print(
+            f"vsopt: error: the optimum failed its verification{why} (see {out}/summary.json, 'verification')",
+            file=sys.stderr,
+        )
         return 1
     return 0
 
@@ -268,7 +343,10 @@ def _study(args) -> int:
 
     ls = load_study(args.study)
     if args.scheduler and args.workers:
-        print("vsopt: error: --workers and --scheduler exclude each other (the cluster has its own workers)", file=sys.stderr)
+        print(
+            "vsopt: error: --workers and --scheduler exclude each other (the cluster has its own workers)",
+            file=sys.stderr,
+        )
         return 2
     out = Path(args.out) if args.out else results_folder("results", ls.name)
     if args.scheduler:
@@ -298,20 +376,28 @@ def _study(args) -> int:
     finally:
         bar.close()
     if not args.quiet:
-        print(f"{len(ls.cases)} cases: {len(run.rows) - len(run.failed) - len(run.infeasible)} ok, "
-              f"{len(run.infeasible)} infeasible, {len(run.failed)} failed; "
-              f"this run: {run.ran} run, {run.skipped} skipped as finished ({run.seconds:.1f} s, {executor.name}, "
-              f"{executor.workers} workers)")
+        print(
+            f"{len(ls.cases)} cases: {len(run.rows) - len(run.failed) - len(run.infeasible)} ok, "
+            f"{len(run.infeasible)} infeasible, {len(run.failed)} failed; "
+            f"this run: {run.ran} run, {run.skipped} skipped as finished ({run.seconds:.1f} s, {executor.name}, "
+            f"{executor.workers} workers)"
+        )
         if run.stale:
             print(f"{len(run.stale)} stored cases no longer belong to the study (see report.md)")
         print(f"results written to {out}/")
     if run.lost:
         reason = run.lost[0][1].splitlines()[0]
-        print(f"vsopt: error: {len(run.lost)} cases were lost to the {executor.name} ({reason}); "
-              "they were not stored, so a rerun runs them", file=sys.stderr)
+        print(
+            f"vsopt: error: {len(run.lost)} cases were lost to the {executor.name} ({reason}); "
+            "they were not stored, so a rerun runs them",
+            file=sys.stderr,
+        )
     if run.failed:
-        print(f"vsopt: error: {len(run.failed)} of {len(ls.cases)} cases failed (see {out}/report.md); "
-              "a rerun skips them unless --retry-failed", file=sys.stderr)
+        print(
+            f"vsopt: error: {len(run.failed)} of {len(ls.cases)} cases failed (see {out}/report.md); "
+            "a rerun skips them unless --retry-failed",
+            file=sys.stderr,
+        )
     return 1 if run.lost or run.failed else 0
 
 
@@ -327,7 +413,10 @@ def _sensitivity(args) -> int:
     settings = loaded.config.sensitivity or SensitivitySettings()
     if args.samples is not None:
         if args.samples & (args.samples - 1) or not 64 <= args.samples <= 65536:
-            print(f"vsopt: error: --samples: expected a power of 2 between 64 and 65536, got {args.samples}", file=sys.stderr)
+            print(
+                f"vsopt: error: --samples: expected a power of 2 between 64 and 65536, got {args.samples}",
+                file=sys.stderr,
+            )
             return 2
         settings = settings.model_copy(update={"samples": args.samples})
     out = Path(args.out) if args.out else results_folder("results", loaded.name) / "sensitivity"
@@ -383,8 +472,14 @@ def main(argv: list[str] | None = None) -> int:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version (0) and bad arguments (2): returned, as every exit code
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
-    commands = {"run": _run, "study": _study, "sensitivity": _sensitivity, "check": _check, "init": _init,
-                "schema": _schema}  # looked up per call, so that a test may replace one
+    commands = {
+        "run": _run,
+        "study": _study,
+        "sensitivity": _sensitivity,
+        "check": _check,
+        "init": _init,
+        "schema": _schema,
+    }  # looked up per call, so that a test may replace one
     try:
         return commands[args.command](args)
     except VsoptError as exc:

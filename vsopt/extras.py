@@ -23,6 +23,8 @@ def require_extra(extra: str) -> None:
     try:
         importlib.import_module(module)
     except ImportError:
-        raise MissingExtraError(f"{used_for} needs the package {module}, which is not installed: "
-                                f"install vsopt[{extra}] (pip install \"vsopt[{extra}]\"; in a checkout of vsopt: "
-                                f"pip install -e \".[{extra}]\")") from None
+        raise MissingExtraError(
+            f"{used_for} needs the package {module}, which is not installed: "
+            f'install vsopt[{extra}] (pip install "vsopt[{extra}]"; in a checkout of vsopt: '
+            f'pip install -e ".[{extra}]")'
+        ) from None

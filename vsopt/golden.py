@@ -41,6 +41,7 @@ def tolerance(method: str, unit: str) -> dict:
     rtol = TOLERANCE[method]
     return {"rtol": rtol, "atol": rtol if unit in ("1", "rad") else 0.0}
 
+
 #: The golden keys (dotted paths into summary.json; a list's items all compared) and their method.
 KEYS = (
     ("natural_frequencies_hz", "modal"),
@@ -49,12 +50,16 @@ KEYS = (
     ("resonance_margin.relative", "modal"),
     ("steady_amplitude_harmonic.y", "harmonic"),
     ("steady_amplitude_harmonic.psi", "harmonic"),
-    *((f"sieve_harmonic.{k}", "harmonic") for k in ("along_mean", "along_spread", "transverse_ratio_max",
-                                                   "ellipticity_max", "direction_error_max")),
+    *(
+        (f"sieve_harmonic.{k}", "harmonic")
+        for k in ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max")
+    ),
     ("steady_amplitude.y", "simulated"),
     ("steady_amplitude.psi", "simulated"),
-    *((f"sieve.{k}", "simulated") for k in ("along_mean", "along_spread", "transverse_ratio_max",
-                                           "ellipticity_max", "direction_error_max")),
+    *(
+        (f"sieve.{k}", "simulated")
+        for k in ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max")
+    ),
     ("spectrum_drive_amplitude.y", "fft"),
     ("spectrum_drive_amplitude.psi", "fft"),
     ("free_decay_modes.frequency_hz", "matrix pencil"),
@@ -102,16 +107,22 @@ def golden_summary(summary: dict) -> dict:
     units = summary["units"]
     values = {}
     for key, method in KEYS:
-        values[key] = {"value": lookup(summary, key), "unit": units[key], "method": method,
-                       **tolerance(method, units[key])}
+        values[key] = {
+            "value": lookup(summary, key),
+            "unit": units[key],
+            "method": method,
+            **tolerance(method, units[key]),
+        }
     return {
         "about": "the baseline's summary.json figures the README quotes; regenerate: python -m vsopt.golden --write",
         "config": "configs/baseline.yaml",
         "tolerances": "modal, harmonic: rounding of double-precision linear algebra; simulated, matrix pencil, fft: "
-                      "100 x simulation.reltol (see vsopt/golden.py)",
+        "100 x simulation.reltol (see vsopt/golden.py)",
         "values": values,
-        "printed": [{"key": k, "scale": s, "format": f, "after": a, "text": printed(lookup(summary, k), s, f, a)}
-                    for k, s, f, a in PRINTED],
+        "printed": [
+            {"key": k, "scale": s, "format": f, "after": a, "text": printed(lookup(summary, k), s, f, a)}
+            for k, s, f, a in PRINTED
+        ],
     }
 
 
@@ -137,8 +148,10 @@ def compare(summary: dict, golden: dict) -> list[str]:
         for i, (a, b) in enumerate(zip(got, want)):
             if not _close(float(a), float(b), g["rtol"], g["atol"]):
                 where = f"{key}[{i}]" if len(want) > 1 else key
-                problems.append(f"{where} ({g['method']}): {a!r} {g['unit']}, golden {b!r}: differs by "
-                                f"{abs(a - b):.3g} (tolerance {g['atol']:g} + {g['rtol']:g} x |golden|)")
+                problems.append(
+                    f"{where} ({g['method']}): {a!r} {g['unit']}, golden {b!r}: differs by "
+                    f"{abs(a - b):.3g} (tolerance {g['atol']:g} + {g['rtol']:g} x |golden|)"
+                )
         if summary.get("units", {}).get(key, g["unit"]) != g["unit"]:
             problems.append(f"{key}: unit {summary['units'][key]}, golden {g['unit']}")
     for p in golden["printed"]:
@@ -159,9 +172,11 @@ def _prints_as(fresh, p: dict, rtol: float, atol: float) -> bool:
     if len(shown) != len(values):
         return False
     digits = int(p["format"].strip(".f"))
-    half = 0.5 * 10.0 ** -digits
-    return all(abs(v * p["scale"] - x) <= half + (atol + rtol * abs(v)) * abs(p["scale"]) * (1 + 1e-9)
-               for v, x in zip(values, shown))
+    half = 0.5 * 10.0**-digits
+    return all(
+        abs(v * p["scale"] - x) <= half + (atol + rtol * abs(v)) * abs(p["scale"]) * (1 + 1e-9)
+        for v, x in zip(values, shown)
+    )
 
 
 def printed_figures(golden: dict) -> list[str]:
@@ -186,8 +201,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--write", action="store_true", help=f"write {GOLDEN.relative_to(ROOT)} from a fresh run")
     args = parser.parse_args(argv)
     if not CONFIG.is_file() or not (args.write or GOLDEN.is_file()):
-        print(f"python -m vsopt.golden: error: needs a checkout of vsopt ({CONFIG.relative_to(ROOT)} and "
-              f"{GOLDEN.relative_to(ROOT)} under {ROOT}); an installed package has neither", file=sys.stderr)
+        print(
+            f"python -m vsopt.golden: error: needs a checkout of vsopt ({CONFIG.relative_to(ROOT)} and "
+            f"{GOLDEN.relative_to(ROOT)} under {ROOT}); an installed package has neither",
+            file=sys.stderr,
+        )
         return 2
     summary = _fresh_summary()
     if args.write:

@@ -8,7 +8,7 @@ beside a run of the paper's machine (:func:`reference_applies`).
 from __future__ import annotations
 
 import math
-from typing import Mapping
+from collections.abc import Mapping
 
 #: Undamped natural frequencies, Hz, ascending.
 NATURAL_FREQUENCIES_HZ = ("3.307", "17.51", "19.48", "36.55", "41.33", "65.30")
@@ -20,10 +20,28 @@ STEADY_AMPLITUDE = {"y": ("1.30", "mm"), "psi": ("0.53", "mrad")}
 #: The coupling point is the effective one, (x5 - r_c cos beta, y5 + r_c sin beta, z5)
 #: with r_c = 50 mm, so that a config giving x5, y5 directly describes the same machine.
 PAPER_MACHINE = {
-    "M": 67.1, "Jx1": 2.97, "Jy1": 1.77, "Jz1": 2.89,
-    "kx": 882143.2, "ky": 4801.0, "kz": 189460.3, "bx": 273.5, "by": 63.5, "bz": 77.0,
-    "kx5": 9996.7, "ky5": 9996.7, "kz5": 54699.9, "bx5": 126.4, "by5": 126.4, "bz5": 87.4,
-    "y1": 0.235, "z1": 0.290, "coupling_x": -0.050, "coupling_y": 0.0, "coupling_z": -0.320, "beta": 0.0,
+    "M": 67.1,
+    "Jx1": 2.97,
+    "Jy1": 1.77,
+    "Jz1": 2.89,
+    "kx": 882143.2,
+    "ky": 4801.0,
+    "kz": 189460.3,
+    "bx": 273.5,
+    "by": 63.5,
+    "bz": 77.0,
+    "kx5": 9996.7,
+    "ky5": 9996.7,
+    "kz5": 54699.9,
+    "bx5": 126.4,
+    "by5": 126.4,
+    "bz5": 87.4,
+    "y1": 0.235,
+    "z1": 0.290,
+    "coupling_x": -0.050,
+    "coupling_y": 0.0,
+    "coupling_z": -0.320,
+    "beta": 0.0,
 }
 
 #: The drive of section 6.2 (m_d = 9.14 kg, e = 9.2 mm, omega = 104.72 rad/s), SI.

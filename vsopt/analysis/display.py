@@ -28,8 +28,10 @@ def analysis_rows(result) -> list[tuple[str, str]]:
     amplitude, sieve = result.steady()
     rows = [
         ("model", f"{m.kinematics}, spring frame {m.spring_frame}"),
-        ("natural frequencies [Hz] (eigen-analysis)",
-         ", ".join(f"{f:.5g}" for f in result.modal.natural_frequencies_hz)),
+        (
+            "natural frequencies [Hz] (eigen-analysis)",
+            ", ".join(f"{f:.5g}" for f in result.modal.natural_frequencies_hz),
+        ),
         (f"steady amplitude ({result.steady_method})", amplitude_text(amplitude, result.dominant_coordinates())),
         (f"sieve ({result.steady_method})", sieve_text(sieve.as_dict())),
     ]
@@ -45,6 +47,8 @@ def rows_text(title: str, rows: list[tuple[str, str]]) -> str:
 
 def rows_html(title: str, rows: list[tuple[str, str]]) -> str:
     """A small HTML table (escaped) for a notebook."""
-    body = "".join(f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>"
-                   f"{html.escape(v)}</td></tr>" for k, v in rows)
+    body = "".join(
+        f"<tr><th style='text-align:left'>{html.escape(k)}</th><td style='text-align:left'>{html.escape(v)}</td></tr>"
+        for k, v in rows
+    )
     return f"<div><strong>{html.escape(title)}</strong><table>{body}</table></div>"

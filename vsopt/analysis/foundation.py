@@ -62,8 +62,10 @@ def support_phasors(model: SeparatorModel, p, Xr, Xi) -> dict:
     Gr = Gq @ Xr - w * (Gdq @ Xi)
     Gi = Gq @ Xi + w * (Gdq @ Xr)
     n = 3 * N_SUPPORTS
-    return {name: (ca.reshape(Gr[k * n : (k + 1) * n], 3, N_SUPPORTS), ca.reshape(Gi[k * n : (k + 1) * n], 3, N_SUPPORTS))
-            for k, name in enumerate(("deflection", "elastic", "damping"))}
+    return {
+        name: (ca.reshape(Gr[k * n : (k + 1) * n], 3, N_SUPPORTS), ca.reshape(Gi[k * n : (k + 1) * n], 3, N_SUPPORTS))
+        for k, name in enumerate(("deflection", "elastic", "damping"))
+    }
 
 
 def foundation_expressions(model: SeparatorModel, p):
@@ -174,8 +176,12 @@ def foundation_harmonic(model: SeparatorModel, params: Parameters) -> Foundation
     c = [np.array(o) for o in out]
     cplx = lambda re, im: re + 1j * im
     return FoundationForces(
-        omega=params.omega, force_amplitude=params.force_amplitude, deflection=cplx(c[0], c[1]),
-        elastic=cplx(c[2], c[3]), damping=cplx(c[4], c[5]), method="harmonic",
+        omega=params.omega,
+        force_amplitude=params.force_amplitude,
+        deflection=cplx(c[0], c[1]),
+        elastic=cplx(c[2], c[3]),
+        damping=cplx(c[4], c[5]),
+        method="harmonic",
     )
 
 
@@ -199,8 +205,12 @@ def foundation_from_timeseries(model: SeparatorModel, steady: TimeSeries, params
         # a cos + b sin = Re((a - i b) e^{iwt})
         comps.append((fit["a"][0] - 1j * fit["b"][0]).reshape(3, N_SUPPORTS))
     return FoundationForces(
-        omega=params.omega, force_amplitude=params.force_amplitude, deflection=comps[0], elastic=comps[1],
-        damping=comps[2], method="simulation (nonlinear support forces, first harmonic)",
+        omega=params.omega,
+        force_amplitude=params.force_amplitude,
+        deflection=comps[0],
+        elastic=comps[1],
+        damping=comps[2],
+        method="simulation (nonlinear support forces, first harmonic)",
     )
 
 
@@ -223,7 +233,9 @@ def foundation_summary(harmonic: FoundationForces, natural_hz, simulated: Founda
             "resultant_N": simulated.resultant,
             "resultant_rel_diff": abs(simulated.resultant / harmonic.resultant - 1) if harmonic.resultant > 0 else None,
             "per_support_rel_diff": {
-                name: abs(simulated.support_peak(j) / harmonic.support_peak(j) - 1) if harmonic.support_peak(j) > 0 else None
+                name: abs(simulated.support_peak(j) / harmonic.support_peak(j) - 1)
+                if harmonic.support_peak(j) > 0
+                else None
                 for j, name in enumerate(SUPPORTS)
             },
         }

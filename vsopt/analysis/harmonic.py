@@ -88,7 +88,9 @@ def phase_lag(X: np.ndarray) -> np.ndarray:
     return np.degrees(np.unwrap(-np.angle(1j * X), axis=0))
 
 
-def frequency_response(harmonic: ca.Function, params: Parameters, f_min: float, f_max: float, n: int) -> FrequencyResponse:
+def frequency_response(
+    harmonic: ca.Function, params: Parameters, f_min: float, f_max: float, n: int
+) -> FrequencyResponse:
     """Sweep omega over [f_min, f_max] Hz in one mapped CasADi evaluation."""
     f = np.linspace(f_min, f_max, n)
     P = np.repeat(params.vector()[:, None], n, axis=1)

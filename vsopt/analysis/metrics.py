@@ -60,36 +60,58 @@ class Metric:
 
 _DEG = 180.0 / math.pi
 
-METRICS: dict[str, Metric] = {m.name: m for m in (
-    # the sieve surface, per point (vsopt.analysis.sieve.point_metrics)
-    Metric("along", "m", "along amplitude", "mm", 1e3, ".4f"),
-    Metric("transverse_ratio", "1", "transverse ratio", fmt=".3g"),
-    Metric("ellipticity", "1", "ellipticity", fmt=".3g"),
-    Metric("direction_error", "rad", "direction error", "deg", _DEG, ".3g"),
-    # ... and over the surface (vsopt.analysis.sieve.surface_metrics)
-    Metric("along_mean", "m", "mean along amplitude", "mm", 1e3, ".4f", "along"),
-    Metric("along_spread", "1", "along spread (max - min) / mean", fmt=".3g", short="spread"),
-    Metric("transverse_ratio_max", "1", "largest transverse ratio", fmt=".3g", short="transverse ratio max"),
-    Metric("ellipticity_max", "1", "largest ellipticity", fmt=".3g", short="ellipticity max"),
-    Metric("direction_error_max", "rad", "largest direction error", "deg", _DEG, ".3g", "direction error max", ".3f"),
-    # the design's distance from resonance and its objective
-    Metric("nearest_mode_relative", "1", "nearest mode from the drive", "%", 100.0, ".1f"),
-    Metric("objective", "1", "objective", fmt=".6g"),
-    # the machine's life (issue 12), as the study records them per case (the key carries the SI unit)
-    Metric("foundation_force_N", "N", "force on the foundation at the drive", fmt=".4g", short="foundation force"),
-    Metric("transmissibility", "1", "transmissibility", fmt=".4g"),
-    Metric("isolation_ratio_min", "1", "isolation ratio f_drive / f_1", fmt=".3g", short="isolation ratio"),
-    Metric("passage_force_N", "N", "passage peak: force on the foundation below the drive", fmt=".4g",
-           short="passage force"),
-    Metric("passage_amplitude_m", "m", "passage peak: O1 along the excitation below the drive", "mm", 1e3, ".4f",
-           "passage amplitude"),
-)}
+METRICS: dict[str, Metric] = {
+    m.name: m
+    for m in (
+        # the sieve surface, per point (vsopt.analysis.sieve.point_metrics)
+        Metric("along", "m", "along amplitude", "mm", 1e3, ".4f"),
+        Metric("transverse_ratio", "1", "transverse ratio", fmt=".3g"),
+        Metric("ellipticity", "1", "ellipticity", fmt=".3g"),
+        Metric("direction_error", "rad", "direction error", "deg", _DEG, ".3g"),
+        # ... and over the surface (vsopt.analysis.sieve.surface_metrics)
+        Metric("along_mean", "m", "mean along amplitude", "mm", 1e3, ".4f", "along"),
+        Metric("along_spread", "1", "along spread (max - min) / mean", fmt=".3g", short="spread"),
+        Metric("transverse_ratio_max", "1", "largest transverse ratio", fmt=".3g", short="transverse ratio max"),
+        Metric("ellipticity_max", "1", "largest ellipticity", fmt=".3g", short="ellipticity max"),
+        Metric(
+            "direction_error_max", "rad", "largest direction error", "deg", _DEG, ".3g", "direction error max", ".3f"
+        ),
+        # the design's distance from resonance and its objective
+        Metric("nearest_mode_relative", "1", "nearest mode from the drive", "%", 100.0, ".1f"),
+        Metric("objective", "1", "objective", fmt=".6g"),
+        # the machine's life (issue 12), as the study records them per case (the key carries the SI unit)
+        Metric("foundation_force_N", "N", "force on the foundation at the drive", fmt=".4g", short="foundation force"),
+        Metric("transmissibility", "1", "transmissibility", fmt=".4g"),
+        Metric("isolation_ratio_min", "1", "isolation ratio f_drive / f_1", fmt=".3g", short="isolation ratio"),
+        Metric(
+            "passage_force_N",
+            "N",
+            "passage peak: force on the foundation below the drive",
+            fmt=".4g",
+            short="passage force",
+        ),
+        Metric(
+            "passage_amplitude_m",
+            "m",
+            "passage peak: O1 along the excitation below the drive",
+            "mm",
+            1e3,
+            ".4f",
+            "passage amplitude",
+        ),
+    )
+}
 
 #: The per-point sieve metrics, in the order of the metrics Function's outputs.
 PER_POINT: tuple[str, ...] = ("along", "transverse_ratio", "ellipticity", "direction_error")
 #: The sieve aggregates over the surface, in the order of the metrics Function's outputs.
-AGGREGATES: tuple[str, ...] = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max",
-                               "direction_error_max")
+AGGREGATES: tuple[str, ...] = (
+    "along_mean",
+    "along_spread",
+    "transverse_ratio_max",
+    "ellipticity_max",
+    "direction_error_max",
+)
 
 #: The coordinates as the reports show them: SI (m, rad) x 1e3 -> (mm, mrad).
 COORDINATE_DISPLAY: dict[str, Metric] = {

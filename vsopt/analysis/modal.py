@@ -102,7 +102,10 @@ def modal_analysis(model: SeparatorModel, params: Parameters) -> ModalResult:
     for j in range(len(w)):
         v = V[:, j]
         mac = np.array(
-            [abs(np.vdot(v, M @ Z[:, i])) ** 2 / (np.real(np.vdot(Z[:, i], M @ Z[:, i])) + 1e-300) for i in range(Z.shape[1])]
+            [
+                abs(np.vdot(v, M @ Z[:, i])) ** 2 / (np.real(np.vdot(Z[:, i], M @ Z[:, i])) + 1e-300)
+                for i in range(Z.shape[1])
+            ]
         )
         mac[list(used)] = -1
         i = int(np.argmax(mac))

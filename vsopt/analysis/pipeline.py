@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Callable
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -102,7 +103,10 @@ class Spectrum:
 
 
 def spectrum_of(
-    ts: TimeSeries, length: float, window: str = "rectangular", record: str | None = None,
+    ts: TimeSeries,
+    length: float,
+    window: str = "rectangular",
+    record: str | None = None,
     rel_prominence: float = PEAK_PROMINENCE,
 ) -> Spectrum:
     """Spectra of all six coordinates; ``length`` (m) turns rotations into displacements for the noise floor."""
@@ -138,8 +142,10 @@ def steady_spectrum(steady: TimeSeries, omega: float, length: float) -> Spectrum
         t_new = steady.t[-1] - periods * period + np.arange(periods * per_period) * (period / per_period)
         q = hermite_resample(steady.t, steady.q, steady.dq, steady.ddq, t_new)
         nan = np.full_like(q, np.nan)
-        record = (f"{periods} whole drive periods, {t_new[0]:.4g}-{steady.t[-1]:.4g} s, "
-                  f"{per_period} samples a period (quintic Hermite resampling of q, dq, ddq)")
+        record = (
+            f"{periods} whole drive periods, {t_new[0]:.4g}-{steady.t[-1]:.4g} s, "
+            f"{per_period} samples a period (quintic Hermite resampling of q, dq, ddq)"
+        )
         return spectrum_of(TimeSeries(t_new, q, nan, nan), length, "rectangular", record)
     if periods < 1:
         why = "under one drive period"
@@ -183,16 +189,23 @@ def match_peaks(
     damped mode of the free decay's matrix-pencil fit (``decay``, from :func:`free_decay_modes`)."""
     rows = []
     for mode, exc in zip(modal.modes, excited):
-        row = {"mode_hz": mode.frequency_hz, "damped_hz": mode.damped_frequency_hz, "damping_ratio": mode.damping_ratio,
-               "excited": bool(exc)}
+        row = {
+            "mode_hz": mode.frequency_hz,
+            "damped_hz": mode.damped_frequency_hz,
+            "damping_ratio": mode.damping_ratio,
+            "excited": bool(exc),
+        }
         cands = [(f, c) for c in mode.dominant for f, _ in spectrum.peaks[c]]
         if exc and cands:
             f, c = min(cands, key=lambda fc: abs(fc[0] - mode.damped_frequency_hz))
             row.update(peak_hz=f, coordinate=c, difference_hz=f - mode.damped_frequency_hz)
         if exc and decay:
             d = min(decay, key=lambda m: abs(m["frequency_hz"] - mode.damped_frequency_hz))
-            row.update(pencil_hz=d["frequency_hz"], pencil_damping_ratio=d["damping_ratio"],
-                       pencil_difference_hz=d["frequency_hz"] - mode.damped_frequency_hz)
+            row.update(
+                pencil_hz=d["frequency_hz"],
+                pencil_damping_ratio=d["damping_ratio"],
+                pencil_difference_hz=d["frequency_hz"] - mode.damped_frequency_hz,
+            )
         rows.append(row)
     return rows
 
@@ -247,7 +260,7 @@ class AnalysisResult:
 
     @property
     def steady_method(self) -> str:
-        """"simulated" with a forced simulation, else "harmonic" (see :data:`METHODS`)."""
+        """ "simulated" with a forced simulation, else "harmonic" (see :data:`METHODS`)."""
         return "simulated" if self.steady_amplitude is not None else "harmonic"
 
     def steady(self) -> tuple[dict[str, float], SieveMetrics]:
@@ -272,10 +285,12 @@ class AnalysisResult:
             return None
         harm = self.harmonic.amplitude_dict()
         return {
-            "steady_amplitude_rel_diff": {k: abs(self.steady_amplitude[k] - v) / v if v > 0 else None
-                                          for k, v in harm.items()},
-            "sieve_along_mean_rel_diff": abs(self.sieve.aggregates["along_mean"]
-                                             / self.sieve_harmonic.aggregates["along_mean"] - 1),
+            "steady_amplitude_rel_diff": {
+                k: abs(self.steady_amplitude[k] - v) / v if v > 0 else None for k, v in harm.items()
+            },
+            "sieve_along_mean_rel_diff": abs(
+                self.sieve.aggregates["along_mean"] / self.sieve_harmonic.aggregates["along_mean"] - 1
+            ),
         }
 
     def drive_line(self) -> dict[str, float] | None:
@@ -297,7 +312,11 @@ def build_model(loaded: LoadedConfig) -> SeparatorModel:
 def integrator_settings(loaded: LoadedConfig) -> IntegratorSettings:
     s = loaded.config.simulation
     return IntegratorSettings(
-        plugin=s.integrator, abstol=s.abstol, reltol=s.reltol, max_num_steps=s.max_num_steps, max_angle=s.max_angle,
+        plugin=s.integrator,
+        abstol=s.abstol,
+        reltol=s.reltol,
+        max_num_steps=s.max_num_steps,
+        max_angle=s.max_angle,
         multistep=s.multistep,
     )
 
@@ -319,11 +338,18 @@ def frequency_margin(config) -> float:
 
 def stage_count(config) -> int:
     """How many progress messages :func:`run_analysis` sends for ``config``."""
-    return (3 + (config.free is not None) + (config.forced is not None) + (config.transient is not None)
-            + (config.process is not None))
+    return (
+        3
+        + (config.free is not None)
+        + (config.forced is not None)
+        + (config.transient is not None)
+        + (config.process is not None)
+    )
 
 
-def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: SeparatorModel | None = None) -> AnalysisResult:
+def run_analysis(
+    loaded: LoadedConfig, progress: Progress | None = None, model: SeparatorModel | None = None
+) -> AnalysisResult:
     """Run every analysis the config asks for.
 
     Examples
@@ -364,8 +390,12 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
         free = sim.run(params.replace(e=0.0), cfg.free.duration, dt, x0)
         spec = spectrum_of(free, length)
         decay = free_decay_modes(free, length, max(modal.natural_frequencies_hz))
-        out.update(free=free, free_spectrum=spec, free_decay=decay,
-                   free_peaks_vs_modal=match_peaks(modal, spec, excited_modes(modal, x0), decay))
+        out.update(
+            free=free,
+            free_spectrum=spec,
+            free_decay=decay,
+            free_peaks_vs_modal=match_peaks(modal, spec, excited_modes(modal, x0), decay),
+        )
         angles["the free vibration"] = (free.t, free.q[:, 3:])
     if cfg.forced is not None:
         step("forced vibration")
@@ -383,8 +413,9 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
         angles["the harmonic steady state"] = (np.array([np.nan]), harm.amplitude[None, 3:])
     if cfg.transient is not None:
         step("transient")
-        out["transient"] = run_transient(model, params, cfg.transient, sim.settings, dt, points,
-                                         modal.natural_frequencies_hz, out["foundation"])
+        out["transient"] = run_transient(
+            model, params, cfg.transient, sim.settings, dt, points, modal.natural_frequencies_hz, out["foundation"]
+        )
     if cfg.springs is not None:
         out["springs"] = spring_report(cfg.springs, params, out["foundation"], out.get("transient"))
     if cfg.process is not None:
@@ -396,9 +427,19 @@ def run_analysis(loaded: LoadedConfig, progress: Progress | None = None, model: 
             centre, motion, source = sieve_from_timeseries(model, steady, params, origin), out["sieve"], "simulated"
         else:
             centre, motion, source = sieve_from_harmonic(model, harm, params, origin), sieve_h, "harmonic"
-        out["material"] = run_material(cfg.process, model, params, points, motion.a, motion.b,
-                                       (centre.a[0], centre.b[0]), source)
+        out["material"] = run_material(
+            cfg.process, model, params, points, motion.a, motion.b, (centre.a[0], centre.b[0]), source
+        )
     warnings = small_angle_warnings(cfg.model.kinematics, angles) + resonance_warnings(
-        modal, params.omega, model.linearize(params)[3], frequency_margin(cfg))
-    return AnalysisResult(loaded=loaded, params=params, modal=modal, harmonic=harm, sieve_harmonic=sieve_h, frf=frf,
-                          warnings=tuple(warnings), **out)
+        modal, params.omega, model.linearize(params)[3], frequency_margin(cfg)
+    )
+    return AnalysisResult(
+        loaded=loaded,
+        params=params,
+        modal=modal,
+        harmonic=harm,
+        sieve_harmonic=sieve_h,
+        frf=frf,
+        warnings=tuple(warnings),
+        **out,
+    )

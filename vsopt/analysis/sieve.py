@@ -41,8 +41,10 @@ _EPS = 1e-12
 #: from underflowing to zero (a NaN in IPOPT's Hessian) when a motion is exactly zero.
 _TINY = 1e-100
 
-def surface_points(params: Parameters, grid: tuple[int, int] | None = default(SieveGrid, "grid"),
-                   points=None) -> np.ndarray:
+
+def surface_points(
+    params: Parameters, grid: tuple[int, int] | None = default(SieveGrid, "grid"), points=None
+) -> np.ndarray:
     """Body-frame points (n, 3) of the sifting surface.
 
     Default: an ny x nz grid over the rectangle spanned by the leaf-spring

@@ -53,7 +53,7 @@ class TimeSeries:
     dq: np.ndarray
     ddq: np.ndarray
 
-    def last(self, duration: float) -> "TimeSeries":
+    def last(self, duration: float) -> TimeSeries:
         """The samples of the final ``duration`` seconds."""
         keep = self.t >= self.t[-1] - duration - 1e-12
         return TimeSeries(self.t[keep], self.q[keep], self.dq[keep], self.ddq[keep])
@@ -99,11 +99,18 @@ class Simulator:
             x, t = ca.SX.sym("x", NX), ca.SX.sym("t")
             p = ca.SX.sym("p", self.model.ode.size1_in(2))
             none = ca.SX(0, 1)
-            dae = ca.Function("separator_dae", [t, x, none, p, none], [ca.cse(self.model.ode(x, t, p)), none, none, none],
-                              ca.dyn_in(), ca.dyn_out())
+            dae = ca.Function(
+                "separator_dae",
+                [t, x, none, p, none],
+                [ca.cse(self.model.ode(x, t, p)), none, none, none],
+                ca.dyn_in(),
+                ca.dyn_out(),
+            )
             # one row [x, t, p] per sample: the samples' accelerations in one C loop from numpy
             row = ca.SX.sym("row", NX + 1 + p.numel())
-            rows = batched(ca.Function("separator_rhs_rows", [row], [ca.densify(self.model.ode(row[:NX], row[NX], row[NX + 1 :]))]))
+            rows = batched(
+                ca.Function("separator_rhs_rows", [row], [ca.densify(self.model.ode(row[:NX], row[NX], row[NX + 1 :]))])
+            )
             dae, lookup = cached_function(dae, jacobian=True, extra=(rows,))
             self._compiled = (dae, compiled_batch(lookup, rows), lookup.method())
         return self._compiled
@@ -117,7 +124,9 @@ class Simulator:
         grid = _time_grid(duration, step)
         name = f"sim_{self.settings.plugin}"
         if self.settings.plugin == "cvodes":  # the other plugins keep the symbolic DAE (they build on it)
-            return ca.integrator(name, "cvodes", self._compiled_parts()[0], 0.0, list(grid[1:]), self.settings.options())
+            return ca.integrator(
+                name, "cvodes", self._compiled_parts()[0], 0.0, list(grid[1:]), self.settings.options()
+            )
         x = ca.SX.sym("x", NX)
         t = ca.SX.sym("t")
         p = ca.SX.sym("p", self.model.ode.size1_in(2))

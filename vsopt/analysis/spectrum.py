@@ -83,10 +83,10 @@ def prominent_peaks(x: np.ndarray, min_prominence: float) -> np.ndarray:
         candidates = candidates[x[candidates] - x.min() >= min_prominence]
     for k in candidates:
         higher_left = np.flatnonzero(x[:k] > x[k])
-        higher_right = np.flatnonzero(x[k + 1:] > x[k])
+        higher_right = np.flatnonzero(x[k + 1 :] > x[k])
         lo = higher_left[-1] + 1 if higher_left.size else 0
         hi = k + 1 + higher_right[0] if higher_right.size else x.size
-        base = max(x[lo:k + 1].min(), x[k:hi].min())
+        base = max(x[lo : k + 1].min(), x[k:hi].min())
         if x[k] - base >= min_prominence:
             keep.append(k)
     return np.asarray(keep, dtype=np.intp)

@@ -95,15 +95,28 @@ def spring_report(springs, params: Parameters, forces: FoundationForces, transie
     for name, I, configured in (("ky", b * h**3 / 12, params.ky), ("kz", h * b**3 / 12, params.kz)):
         k = beam_stiffness(E, I, L, ends)
         rel = abs(k / configured - 1) if configured > 0 else float("inf")
-        checks[name] = {"configured_N_m": configured, "beam_N_m": k, "relative_difference": rel,
-                        "agrees": bool(rel <= springs.stiffness_rtol)}
+        checks[name] = {
+            "configured_N_m": configured,
+            "beam_N_m": k,
+            "relative_difference": rel,
+            "agrees": bool(rel <= springs.stiffness_rtol),
+        }
     leaves = range(len(LEAF_SPRINGS))
-    sa = max(float(corner_stress_amplitude(forces.deflection[1, j], forces.deflection[2, j], h, b, E, L, ends)) for j in leaves)
+    sa = max(
+        float(corner_stress_amplitude(forces.deflection[1, j], forces.deflection[2, j], h, b, E, L, ends))
+        for j in leaves
+    )
     n = goodman(sa, springs.mean_stress, springs.endurance_limit, springs.ultimate_strength) if sa > 0 else float("inf")
     peak = static = None
     if transient is not None:
         d = transient.deflection  # (n, 3, 5)
         peak = float(corner_stress_amplitude(d[:, 1, :4], d[:, 2, :4], h, b, E, L, ends).max())
         static = springs.ultimate_strength / (springs.mean_stress + peak)
-    return SpringReport(stiffness=checks, stress_amplitude=sa, goodman_safety=n, peak_stress=peak,
-                        peak_static_safety=static, settings=springs.model_dump())
+    return SpringReport(
+        stiffness=checks,
+        stress_amplitude=sa,
+        goodman_safety=n,
+        peak_stress=peak,
+        peak_static_safety=static,
+        settings=springs.model_dump(),
+    )

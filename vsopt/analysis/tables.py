@@ -24,35 +24,46 @@ def _frame(columns: dict, index_name: str | None = None, index=None):
 def timeseries_columns() -> list[str]:
     """Names with units of a time series' columns after ``t [s]``: q, dq, ddq of the six coordinates
     (``y [m]``, ``dpsi [rad/s]``, ``ddz [m/s^2]``)."""
-    return [f"{prefix}{c} [{u}{per}]" for prefix, per in (("", ""), ("d", "/s"), ("dd", "/s^2"))
-            for c, u in zip(COORDINATES, COORDINATE_UNITS)]
+    return [
+        f"{prefix}{c} [{u}{per}]"
+        for prefix, per in (("", ""), ("d", "/s"), ("dd", "/s^2"))
+        for c, u in zip(COORDINATES, COORDINATE_UNITS)
+    ]
 
 
-def timeseries_frame(ts) -> "pd.DataFrame":  # noqa: F821
+def timeseries_frame(ts) -> pd.DataFrame:  # noqa: F821
     """One row per sample, indexed by ``t [s]``: q, dq, ddq of the six coordinates."""
     data = np.hstack([ts.q, ts.dq, ts.ddq])
     cols = {name: data[:, k] for k, name in enumerate(timeseries_columns())}
     return _frame(cols, "t [s]", np.asarray(ts.t))
 
 
-def sieve_frame(metrics) -> "pd.DataFrame":  # noqa: F821
+def sieve_frame(metrics) -> pd.DataFrame:  # noqa: F821
     """One row per sieve point: its position, first-harmonic coefficients a, b and the metrics."""
     cols = {f"point_{k} [m]": metrics.points[:, i] for i, k in enumerate("xyz")}
     cols.update({f"a_{k} [m]": metrics.a[:, i] for i, k in enumerate("xyz")})
     cols.update({f"b_{k} [m]": metrics.b[:, i] for i, k in enumerate("xyz")})
-    cols.update({"along [m]": metrics.along, "transverse_ratio [1]": metrics.transverse_ratio,
-                 "ellipticity [1]": metrics.ellipticity, "direction_error [rad]": metrics.direction_error})
+    cols.update(
+        {
+            "along [m]": metrics.along,
+            "transverse_ratio [1]": metrics.transverse_ratio,
+            "ellipticity [1]": metrics.ellipticity,
+            "direction_error [rad]": metrics.direction_error,
+        }
+    )
     return _frame(cols, "point")
 
 
-def modes_frame(modal) -> "pd.DataFrame":  # noqa: F821
+def modes_frame(modal) -> pd.DataFrame:  # noqa: F821
     """One row per mode (1 = lowest): frequencies, damping ratio, dominant coordinates, mass-normalized
     shape and kinetic-energy share per coordinate."""
     modes = modal.modes
-    cols = {"frequency [Hz]": [m.frequency_hz for m in modes],
-            "damped_frequency [Hz]": [m.damped_frequency_hz for m in modes],
-            "damping_ratio [1]": [m.damping_ratio for m in modes],
-            "dominant": [", ".join(m.dominant) for m in modes]}
+    cols = {
+        "frequency [Hz]": [m.frequency_hz for m in modes],
+        "damped_frequency [Hz]": [m.damped_frequency_hz for m in modes],
+        "damping_ratio [1]": [m.damping_ratio for m in modes],
+        "dominant": [", ".join(m.dominant) for m in modes],
+    }
     for i, c in enumerate(COORDINATES):
         cols[f"shape_{c}"] = [m.shape[i] for m in modes]
     for i, c in enumerate(COORDINATES):

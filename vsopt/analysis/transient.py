@@ -75,8 +75,15 @@ class TransientRun:
         return self.x[:, I_SPEED]
 
 
-def build_transient_integrator(model: SeparatorModel, drive, duration: float, step: float, settings: IntegratorSettings,
-                               d: np.ndarray | None = None, excitation: str = "unbalance"):
+def build_transient_integrator(
+    model: SeparatorModel,
+    drive,
+    duration: float,
+    step: float,
+    settings: IntegratorSettings,
+    d: np.ndarray | None = None,
+    excitation: str = "unbalance",
+):
     """(integrator F(x0, p) -> xf (14 x n), output grid) of the transient equations; the drive column d baked in."""
     f = transient_ode(model, drive, excitation)
     x = ca.SX.sym("x", NXT)
@@ -92,8 +99,16 @@ def build_transient_integrator(model: SeparatorModel, drive, duration: float, st
 
 
 def simulate_transient(
-    model: SeparatorModel, params: Parameters, drive, duration: float, step: float, settings: IntegratorSettings,
-    x0: np.ndarray, d: np.ndarray | None = None, excitation: str = "unbalance", label: str = "",
+    model: SeparatorModel,
+    params: Parameters,
+    drive,
+    duration: float,
+    step: float,
+    settings: IntegratorSettings,
+    x0: np.ndarray,
+    d: np.ndarray | None = None,
+    excitation: str = "unbalance",
+    label: str = "",
 ) -> TransientRun:
     """Integrate the transient equations from ``x0`` (14,) for ``duration`` s, sampled every ``step`` s.
 
@@ -154,7 +169,9 @@ class TransientReport:
             "speed_rad_s": {"start": float(w[0]), "end": float(w[-1]), "max": float(w.max())},
             "peak_amplitude": self.peak_amplitude,
             "peak_ratio": ratio(self.peak_amplitude, self.steady_amplitude),
-            "peak_time_s": {c: float(self.run.t[np.argmax(np.abs(self.run.q[:, i]))]) for i, c in enumerate(COORDINATES)},
+            "peak_time_s": {
+                c: float(self.run.t[np.argmax(np.abs(self.run.q[:, i]))]) for i, c in enumerate(COORDINATES)
+            },
             "peak_sieve_travel_m": self.peak_sieve_travel,
             "peak_sieve_travel_ratio": self.peak_sieve_travel / self.steady_sieve_travel,
             "peak_deflection_m": self.peak_deflection,
@@ -174,12 +191,22 @@ def time_near(t: np.ndarray, speed: np.ndarray, natural_hz, band: float) -> list
     """Time the shaft speed spends within ``band`` (relative) of each natural frequency."""
     f = np.abs(speed) / (2 * np.pi)
     dt = np.gradient(t)
-    return [{"mode": i + 1, "frequency_hz": float(fn), "band": band,
-             "time_s": float(dt[np.abs(f - fn) <= band * fn].sum())} for i, fn in enumerate(natural_hz)]
+    return [
+        {"mode": i + 1, "frequency_hz": float(fn), "band": band, "time_s": float(dt[np.abs(f - fn) <= band * fn].sum())}
+        for i, fn in enumerate(natural_hz)
+    ]
 
 
-def analyse_run(model: SeparatorModel, params: Parameters, run: TransientRun, steady: HarmonicResponse,
-                steady_forces: FoundationForces, points: np.ndarray, natural_hz, band: float) -> TransientReport:
+def analyse_run(
+    model: SeparatorModel,
+    params: Parameters,
+    run: TransientRun,
+    steady: HarmonicResponse,
+    steady_forces: FoundationForces,
+    points: np.ndarray,
+    natural_hz,
+    band: float,
+) -> TransientReport:
     """Peaks over the run against the steady operating values."""
     X = run.x[:, :NX]
     d, el, dm = support_histories(model, params, X)
@@ -206,15 +233,27 @@ def analyse_run(model: SeparatorModel, params: Parameters, run: TransientRun, st
     )
 
 
-def steady_branches(model: SeparatorModel, params: Parameters, motor, d: np.ndarray, natural_hz, final_speed: float,
-                    band: float, n: int = 4000) -> dict:
+def steady_branches(
+    model: SeparatorModel,
+    params: Parameters,
+    motor,
+    d: np.ndarray,
+    natural_hz,
+    final_speed: float,
+    band: float,
+    n: int = 4000,
+) -> dict:
     """Steady speeds from L(Omega) = H(Omega) + S(Omega), their stability, and whether the run is captured.
 
     S(Omega) = -m_d e Omega^2 Re(n . X(Omega)) / 2 from the harmonic solution at each speed (one mapped
     evaluation). A branch is stable where d(L - H - S)/dOmega < 0. The drive is captured at a resonance
     (Sommerfeld effect) when the run ends near a natural frequency while a stable branch lies above it.
     """
-    top = motor.idle_speed if motor.kind == "dc" else (motor.synchronous_speed if motor.kind == "induction" else params.omega)
+    top = (
+        motor.idle_speed
+        if motor.kind == "dc"
+        else (motor.synchronous_speed if motor.kind == "induction" else params.omega)
+    )
     W = np.linspace(top * 1e-3, top * 1.2, n)
     P = np.repeat(params.vector()[:, None], n, axis=1)
     P[PARAMETER_INDEX["omega"], :] = W
@@ -244,8 +283,16 @@ def steady_branches(model: SeparatorModel, params: Parameters, motor, d: np.ndar
     }
 
 
-def run_transient(model: SeparatorModel, params: Parameters, settings, sim: IntegratorSettings, step: float,
-                  points: np.ndarray, natural_hz, steady_forces: FoundationForces) -> TransientReport:
+def run_transient(
+    model: SeparatorModel,
+    params: Parameters,
+    settings,
+    sim: IntegratorSettings,
+    step: float,
+    points: np.ndarray,
+    natural_hz,
+    steady_forces: FoundationForces,
+) -> TransientReport:
     """The transient a ``transient:`` section asks for, analysed against the operating point."""
     steady = harmonic_response(build_harmonic_function(model), params)
     if settings.profile is not None:
@@ -256,7 +303,9 @@ def run_transient(model: SeparatorModel, params: Parameters, settings, sim: Inte
         else:
             x0 = np.zeros(NXT)
         label = settings.profile.kind
-        run = simulate_transient(model, params, profile, settings.duration, step, sim, x0, None, settings.excitation, label)
+        run = simulate_transient(
+            model, params, profile, settings.duration, step, sim, x0, None, settings.excitation, label
+        )
         return analyse_run(model, params, run, steady, steady_forces, points, natural_hz, settings.near_band)
     motor = settings.motor
     d = drive_vector(motor)
@@ -269,4 +318,11 @@ def run_transient(model: SeparatorModel, params: Parameters, settings, sim: Inte
     return dataclasses.replace(rep, branches=branches)
 
 
-__all__ = ["analyse_run", "build_transient_integrator", "profile_of", "run_transient", "simulate_transient", "steady_start"]
+__all__ = [
+    "analyse_run",
+    "build_transient_integrator",
+    "profile_of",
+    "run_transient",
+    "simulate_transient",
+    "steady_start",
+]

@@ -52,7 +52,10 @@ def resonance_warnings(modal: ModalResult, omega: float, force: np.ndarray, marg
             out.append(
                 f"the drive ({fe:.4g} Hz) lies {100 * rel:.1f} % from natural frequency {i + 1} "
                 f"({mode.frequency_hz:.4g} Hz, {', '.join(mode.dominant)}), within the resonance margin of {100 * margin:.0f} %; "
-                + ("the drive does not excite this mode (its modal force vanishes)" if share[i] < NOT_EXCITED else
-                   f"the drive's modal force on this mode is {share[i]:.2g} of the largest")
+                + (
+                    "the drive does not excite this mode (its modal force vanishes)"
+                    if share[i] < NOT_EXCITED
+                    else f"the drive's modal force on this mode is {share[i]:.2g} of the largest"
+                )
             )
     return out

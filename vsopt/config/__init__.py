@@ -9,8 +9,13 @@ import importlib
 __all__ = ["Config", "LoadedConfig", "load_config", "parameters_of", "validate"]
 
 #: Where each public name lives.
-_HOME = {"Config": "schema", "LoadedConfig": "loader", "load_config": "loader", "parameters_of": "loader",
-         "validate": "loader"}
+_HOME = {
+    "Config": "schema",
+    "LoadedConfig": "loader",
+    "load_config": "loader",
+    "parameters_of": "loader",
+    "validate": "loader",
+}
 
 
 def __getattr__(name: str):

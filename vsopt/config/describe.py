@@ -42,7 +42,8 @@ def _with_units(value: Any, node: dict, defs: dict) -> Any:
         if "x-unit" in alt and isinstance(value, (int, float)) and not isinstance(value, bool):
             return _with_units(value, alt, defs)
         if (isinstance(value, dict) and ("properties" in alt or "additionalProperties" in alt)) or (
-                isinstance(value, list) and ("items" in alt or "prefixItems" in alt)):
+            isinstance(value, list) and ("items" in alt or "prefixItems" in alt)
+        ):
             return _with_units(value, alt, defs)
     if isinstance(value, dict):
         props = node.get("properties", {})
@@ -51,8 +52,10 @@ def _with_units(value: Any, node: dict, defs: dict) -> Any:
         return {k: _with_units(v, props.get(k, other), defs) for k, v in value.items()}
     if isinstance(value, list):
         items = node.get("prefixItems")
-        return [_with_units(v, items[i] if items and i < len(items) else node.get("items", {}), defs)
-                for i, v in enumerate(value)]
+        return [
+            _with_units(v, items[i] if items and i < len(items) else node.get("items", {}), defs)
+            for i, v in enumerate(value)
+        ]
     return value
 
 
@@ -67,8 +70,10 @@ def resolved_data(loaded: LoadedConfig) -> dict:
 
 def resolved_text(loaded: LoadedConfig) -> str:
     """:func:`resolved_data` as YAML, with a header naming the source."""
-    header = (f"# {loaded.source}: valid (config hash {loaded.hash}).\n"
-              "# The resolved config: SI values with their units, defaults filled in; vsopt reads it back unchanged.\n")
+    header = (
+        f"# {loaded.source}: valid (config hash {loaded.hash}).\n"
+        "# The resolved config: SI values with their units, defaults filled in; vsopt reads it back unchanged.\n"
+    )
     return header + dump_yaml(resolved_data(loaded))
 
 

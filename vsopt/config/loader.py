@@ -7,9 +7,10 @@ import hashlib
 import json
 import os
 import stat
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any
 
 import yaml
 from pydantic import BaseModel, ValidationError
@@ -21,8 +22,18 @@ from .schema import Config
 from .text import excerpt
 from .yaml_io import NotEditable, dump_yaml, edit_yaml, read_yaml
 
-__all__ = ["LoadedConfig", "dump_yaml", "format_validation_error", "load_config", "load_data", "load_text",
-           "parameters_of", "read_file", "read_yaml", "validate"]
+__all__ = [
+    "LoadedConfig",
+    "dump_yaml",
+    "format_validation_error",
+    "load_config",
+    "load_data",
+    "load_text",
+    "parameters_of",
+    "read_file",
+    "read_yaml",
+    "validate",
+]
 
 
 #: The largest config or study file read (a config is 2-3 kB; 2,500 sieve points are about 90 kB).
@@ -103,8 +114,9 @@ def validate(data: Any, source: str) -> Config:
         raise ConfigError(source, [f"expected a mapping of sections at the top level, got {type(data).__name__}"])
     if "base" in data and not set(data) & (set(Config.model_fields) - {"name"}):
         # a study names its base config; a config has sections
-        raise ConfigError(source, ["this is a study file (a base: and no config sections), not a config: "
-                                   f"use vsopt study {source}"])
+        raise ConfigError(
+            source, [f"this is a study file (a base: and no config sections), not a config: use vsopt study {source}"]
+        )
     try:
         return Config.model_validate(data)
     except ValidationError as exc:
@@ -144,11 +156,16 @@ def read_file(path: Path, what: str = "file") -> str:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:
         line = data.count(b"\n", 0, exc.start) + 1
-        raise ConfigError(str(path), [f"is not UTF-8 text: byte 0x{data[exc.start]:02x} on line {line} "
-                                      f"(offset {exc.start}); save the {what} as UTF-8"]) from None
+        raise ConfigError(
+            str(path),
+            [
+                f"is not UTF-8 text: byte 0x{data[exc.start]:02x} on line {line} "
+                f"(offset {exc.start}); save the {what} as UTF-8"
+            ],
+        ) from None
 
 
-def load_config(path: str | Path, overrides: Mapping[str, Any] | None = None) -> "LoadedConfig":
+def load_config(path: str | Path, overrides: Mapping[str, Any] | None = None) -> LoadedConfig:
     """Read, parse and validate a config file.
 
     Examples
@@ -162,8 +179,9 @@ def load_config(path: str | Path, overrides: Mapping[str, Any] | None = None) ->
     return load_text(text, str(path), path.stem, overrides)
 
 
-def load_text(text: str, source: str = "<text>", default_name: str = "config",
-              overrides: Mapping[str, Any] | None = None) -> "LoadedConfig":
+def load_text(
+    text: str, source: str = "<text>", default_name: str = "config", overrides: Mapping[str, Any] | None = None
+) -> LoadedConfig:
     """Parse and validate a config's YAML text, with dotted-key ``overrides`` applied first.
 
     With overrides the config's text becomes the overridden data written as YAML (what an
@@ -172,8 +190,13 @@ def load_text(text: str, source: str = "<text>", default_name: str = "config",
     return load_data(read_yaml(text, source), source, default_name, overrides, text)
 
 
-def load_data(data: Any, source: str = "<dict>", default_name: str = "config",
-              overrides: Mapping[str, Any] | None = None, text: str | None = None) -> "LoadedConfig":
+def load_data(
+    data: Any,
+    source: str = "<dict>",
+    default_name: str = "config",
+    overrides: Mapping[str, Any] | None = None,
+    text: str | None = None,
+) -> LoadedConfig:
     """Validate already-parsed config data (a dict as the YAML reads), with dotted-key ``overrides``.
 
     ``data`` is not changed. The name is the config's ``name:`` or else ``default_name``.
@@ -231,7 +254,7 @@ class LoadedConfig:
     def parameters(self) -> Parameters:
         return parameters_of(self.config)
 
-    def with_overrides(self, overrides: Mapping[str, Any]) -> "LoadedConfig":
+    def with_overrides(self, overrides: Mapping[str, Any]) -> LoadedConfig:
         """A new validated config with dotted-key overrides applied to this one's data
         (``{"parameters.beta": "45 deg"}``; None deletes an entry); this one is unchanged."""
         data = read_yaml(self.text, self.source)

@@ -4,7 +4,8 @@ study cases, ``vsopt run --set`` and :func:`vsopt.load`."""
 from __future__ import annotations
 
 import copy
-from typing import Any, Mapping
+from collections.abc import Mapping
+from typing import Any
 
 from ..errors import ConfigError
 from .yaml_io import read_yaml
@@ -72,8 +73,9 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     key, sep, value = text.partition("=")
     key = key.strip()
     if not sep or not key:
-        raise ConfigError("--set argument", [f"expected key=value such as parameters.beta=\"45 deg\", got {text!r}"])
+        raise ConfigError("--set argument", [f'expected key=value such as parameters.beta="45 deg", got {text!r}'])
     if not value.strip():
-        raise ConfigError("--set argument",
-                          [f"{key}: expected a value after '=' (null deletes the entry), got {text!r}"])
+        raise ConfigError(
+            "--set argument", [f"{key}: expected a value after '=' (null deletes the entry), got {text!r}"]
+        )
     return key, read_yaml(value, f"--set {key}")

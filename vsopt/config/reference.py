@@ -101,8 +101,16 @@ def _rows(node: dict, defs: dict, prefix: str, out: list) -> None:
             out.append((f"**{path}**", "mapping", "", _default(field, key in required), key in required, description))
             _rows(_section(entries, defs), defs, f"{path}.<name>.", out)
         else:
-            out.append((f"`{path}`", _type(field, defs), _unit(field, defs), _default(field, key in required),
-                        key in required, description))
+            out.append(
+                (
+                    f"`{path}`",
+                    _type(field, defs),
+                    _unit(field, defs),
+                    _default(field, key in required),
+                    key in required,
+                    description,
+                )
+            )
 
 
 def reference_markdown() -> str:
@@ -112,8 +120,10 @@ def reference_markdown() -> str:
     _rows(schema, schema.get("$defs", {}), "", rows)
     lines = [HEADER, "| key | type | unit (SI) | default | required | meaning |", "|---|---|---|---|---|---|"]
     for key, kind, unit, default, required, meaning in rows:
-        lines.append(f"| {key} | {_cell(kind)} | {_cell(unit)} | {_cell(default)} | {'yes' if required else ''} "
-                     f"| {_cell(meaning)} |")
+        lines.append(
+            f"| {key} | {_cell(kind)} | {_cell(unit)} | {_cell(default)} | {'yes' if required else ''} "
+            f"| {_cell(meaning)} |"
+        )
     return "\n".join(lines) + "\n"
 
 

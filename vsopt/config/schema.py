@@ -12,8 +12,16 @@ import math
 import re
 from typing import Annotated, Literal, Optional
 
-from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field, WithJsonSchema, create_model,
-                      model_validator)
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    WithJsonSchema,
+    create_model,
+    model_validator,
+)
 
 from ..model.parameters import COORDINATES, PARAMETER_INFO, PARAMETER_UNITS, PARAMETERS
 from .text import excerpt
@@ -36,9 +44,15 @@ def _quantity(unit: str, *, positive: bool = False, nonnegative: bool = False, n
 def quantity_json(unit: str) -> WithJsonSchema:
     """A quantity's JSON Schema: a number in SI (``unit``) or a string with a unit, as the loader reads."""
     example = {"m": "235 mm", "rad": "30 deg", "rad/s": "1000 rpm", "s": "2 s", "1": "1.5"}.get(unit, f"1 {unit}")
-    return WithJsonSchema({"anyOf": [{"type": "number", "description": f"SI value in {unit}"},
-                                     {"type": "string", "description": f"a value with a unit, e.g. {example!r}"}],
-                           "x-unit": unit})
+    return WithJsonSchema(
+        {
+            "anyOf": [
+                {"type": "number", "description": f"SI value in {unit}"},
+                {"type": "string", "description": f"a value with a unit, e.g. {example!r}"},
+            ],
+            "x-unit": unit,
+        }
+    )
 
 
 #: The longest results-folder name (well inside every file system's 255 bytes).
@@ -83,8 +97,9 @@ def _parameter(name: str):
             raise ValueError(problem)
         return v
 
-    return Annotated[float, BeforeValidator(lambda v: to_si(v, info.unit)), AfterValidator(check),
-                     quantity_json(info.unit)]
+    return Annotated[
+        float, BeforeValidator(lambda v: to_si(v, info.unit)), AfterValidator(check), quantity_json(info.unit)
+    ]
 
 
 Length = _quantity("m")
@@ -130,7 +145,8 @@ def _parameter_field(info) -> tuple:
     """(annotation, Field) of one parameter in its config section, from the parameter table."""
     if info.optional:
         return Optional[_parameter(info.name)], Field(
-            None, description=f"{info.desc}, {info.unit} (give r_c, or x5 and y5)")
+            None, description=f"{info.desc}, {info.unit} (give r_c, or x5 and y5)"
+        )
     return _parameter(info.name), Field(description=f"{info.desc}, {info.unit}")
 
 
@@ -151,10 +167,19 @@ class _MachineRules(Strict):
 
 # The two sections' fields are the parameter table's (vsopt.model.parameters.PARAMETERS), in its order.
 MachineParameters = create_model(
-    "MachineParameters", __base__=_MachineRules, __module__=__name__, __doc__="Section 5 of the paper. SI units; "
-    "strings with units accepted.", **_section_fields("parameters"))
-Drive = create_model("Drive", __base__=Strict, __module__=__name__,
-                     __doc__="The unbalanced shafts (eq. 14): F = m_d e omega^2.", **_section_fields("drive"))
+    "MachineParameters",
+    __base__=_MachineRules,
+    __module__=__name__,
+    __doc__="Section 5 of the paper. SI units; strings with units accepted.",
+    **_section_fields("parameters"),
+)
+Drive = create_model(
+    "Drive",
+    __base__=Strict,
+    __module__=__name__,
+    __doc__="The unbalanced shafts (eq. 14): F = m_d e omega^2.",
+    **_section_fields("drive"),
+)
 
 
 def _state_map(unit_for: dict[str, str]):
@@ -262,8 +287,10 @@ def _sample_problem(section: str, duration: float, step: float) -> str | None:
     """Why ``duration`` cannot be simulated at the output ``step``, or None."""
     n = duration / step
     if n > MAX_SAMPLES:
-        return (f"{section}.duration / simulation.output_step = {duration:g} s / {step:g} s = {n:.3g} samples, "
-                f"more than the {MAX_SAMPLES:,} allowed")
+        return (
+            f"{section}.duration / simulation.output_step = {duration:g} s / {step:g} s = {n:.3g} samples, "
+            f"more than the {MAX_SAMPLES:,} allowed"
+        )
     if round(n) < 2 or abs(round(n) * step - duration) > 1e-9 * duration:
         return f"{section}.duration ({duration:g} s) must be a whole number (>= 2) of output steps ({step:g} s)"
     return None
@@ -295,21 +322,29 @@ class Config(Strict):
             if problem is not None:
                 raise ValueError(problem)
         if self.optimize is not None and self.forced is None:
-            raise ValueError("an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation")
+            raise ValueError(
+                "an optimize: section needs a forced: section (duration, settle) to verify the optimum by simulation"
+            )
         lim = self.optimize.limits if self.optimize is not None else None
         stress = [k for k in ("spring_stress", "goodman_safety") if lim is not None and getattr(lim, k) is not None]
         if stress and self.springs is None:
             raise ValueError(
                 f"optimize.limits.{stress[0]} needs a springs: section (the leaves' length, width, thickness, "
                 "youngs_modulus, ultimate_strength, endurance_limit): the stress follows from the leaf geometry, "
-                "which the stiffnesses alone do not give")
+                "which the stiffnesses alone do not give"
+            )
         if lim is not None and lim.goodman_safety is not None and self.springs is not None:
-            left = self.springs.ultimate_strength / self.springs.mean_stress if self.springs.mean_stress > 0 else float("inf")
+            left = (
+                self.springs.ultimate_strength / self.springs.mean_stress
+                if self.springs.mean_stress > 0
+                else float("inf")
+            )
             if left <= lim.goodman_safety:
                 raise ValueError(
                     f"optimize.limits.goodman_safety ({lim.goodman_safety:g}) cannot be met by any design: the mean "
                     f"stress alone (springs.mean_stress {self.springs.mean_stress:.4g} Pa) leaves a Goodman factor of "
-                    f"{left:.4g}; expected a limit below {left:.4g}")
+                    f"{left:.4g}; expected a limit below {left:.4g}"
+                )
         if self.optimize is not None:
             _material_rules(self.optimize, self.process)
         moving = [n for n in ("y1", "z1") if self.optimize is not None and n in self.optimize.variables]
@@ -333,28 +368,38 @@ def _material_rules(opt, process) -> None:
     if not uses:
         return
     if process is None:
-        raise ValueError(f"optimize: {', '.join(uses)} need a process: section (the deck's inclination, gravity, friction)")
+        raise ValueError(
+            f"optimize: {', '.join(uses)} need a process: section (the deck's inclination, gravity, friction)"
+        )
     if (opt.objective.transport or lim.transport) and lim.throw_index is None:
         raise ValueError(
             f"optimize: {', '.join(u for u in uses if u != 'limits.throw_index')} need limits.throw_index, a band [min, max] "
             f"inside (1, {KV_ONE_PERIOD:.4f}]: the NLP's transport is the throw solution (a), which holds in the throw "
-            "regime only")
+            "regime only"
+        )
     if lim.throw_index is not None and process.restitution != 0:
-        raise ValueError(f"optimize: the throw solution (a) in the NLP assumes plastic impact; process.restitution is "
-                         f"{process.restitution:g}, expected 0")
+        raise ValueError(
+            f"optimize: the throw solution (a) in the NLP assumes plastic impact; process.restitution is "
+            f"{process.restitution:g}, expected 0"
+        )
     if "inclination" in opt.variables and process.gravity_direction is not None:
-        raise ValueError("optimize.variables.inclination turns the deck about z: give process.inclination, not "
-                         "process.gravity_direction")
+        raise ValueError(
+            "optimize.variables.inclination turns the deck about z: give process.inclination, not "
+            "process.gravity_direction"
+        )
 
 
 # -- the design problem (issue 3) ------------------------------------------------
+
 
 class DesignVariable(Strict):
     """One model parameter set free between bounds (SI after loading)."""
 
     lower: float = Field(description="lower bound, in the parameter's unit (units allowed)")
     upper: float = Field(description="upper bound, in the parameter's unit (units allowed)")
-    initial: Optional[float] = Field(None, description="start value (default: the config's value, clipped to the bounds)")
+    initial: Optional[float] = Field(
+        None, description="start value (default: the config's value, clipped to the bounds)"
+    )
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -411,8 +456,10 @@ def _design_variables(v):
                     raise ValueError(f"{name}.{key}: {exc}") from None
                 if name in PROCESS_VARIABLES:
                     if not abs(conv[key]) < _RIGHT_ANGLE:
-                        raise ValueError(f"{name}.{key}: {math.degrees(conv[key]):.6g} deg must lie strictly between "
-                                         "-90 and 90 deg (the deck's inclination)")
+                        raise ValueError(
+                            f"{name}.{key}: {math.degrees(conv[key]):.6g} deg must lie strictly between "
+                            "-90 and 90 deg (the deck's inclination)"
+                        )
                 else:
                     _in_range(name, key, conv[key])
             else:
@@ -430,16 +477,26 @@ class Objective(Strict):
     """
 
     kind: Literal["along", "max_transport", "target_transport"] = Field(
-        "along", description="along (the along amplitude), max_transport, or target_transport (least spread at a target)")
+        "along",
+        description="along (the along amplitude), max_transport, or target_transport (least spread at a target)",
+    )
     transport_reference: _quantity("m/s", positive=True) = Field(
-        0.1, description="transport velocity that scales the max_transport objective, m/s")
+        0.1, description="transport velocity that scales the max_transport objective, m/s"
+    )
     transport_target: Optional[_quantity("m/s", positive=True)] = Field(
-        None, description="target_transport: the mean transport velocity to reach, m/s")
+        None, description="target_transport: the mean transport velocity to reach, m/s"
+    )
 
     along_reference: PositiveLength = Field(1e-3, description="amplitude that scales the objective, m")
-    transverse_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the mean squared transverse ratio")
-    ellipticity_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the mean squared ellipticity")
-    spread_weight: _quantity("1", nonnegative=True) = Field(0.0, description="weight of the squared along-amplitude spread")
+    transverse_weight: _quantity("1", nonnegative=True) = Field(
+        0.0, description="weight of the mean squared transverse ratio"
+    )
+    ellipticity_weight: _quantity("1", nonnegative=True) = Field(
+        0.0, description="weight of the mean squared ellipticity"
+    )
+    spread_weight: _quantity("1", nonnegative=True) = Field(
+        0.0, description="weight of the squared along-amplitude spread"
+    )
 
     @model_validator(mode="after")
     def _target(self):
@@ -465,20 +522,30 @@ def _band(v):
     if not lo < hi:
         raise ValueError(f"min ({lo:.6g}) must be below max ({hi:.6g})")
     if not 1.0 < lo:
-        raise ValueError(f"min ({lo:.6g}) must be above 1: below Kv = 1 the material does not lift off, and the throw "
-                         "solution's lift-off phase asin(1/Kv) has an infinite derivative at 1")
+        raise ValueError(
+            f"min ({lo:.6g}) must be above 1: below Kv = 1 the material does not lift off, and the throw "
+            "solution's lift-off phase asin(1/Kv) has an infinite derivative at 1"
+        )
     if hi > KV_ONE_PERIOD * (1 + 1e-12):
-        raise ValueError(f"max ({hi:.6g}) must not exceed sqrt(1 + pi^2) = {KV_ONE_PERIOD:.6f}: beyond it a flight lasts "
-                         "longer than one period and the throw solution (a) does not hold")
+        raise ValueError(
+            f"max ({hi:.6g}) must not exceed sqrt(1 + pi^2) = {KV_ONE_PERIOD:.6f}: beyond it a flight lasts "
+            "longer than one period and the throw solution (a) does not hold"
+        )
     return (lo, hi)
 
 
 class Limits(Strict):
     """Constraints of the design problem; a limit set to null is dropped."""
 
-    transverse_ratio: Optional[_quantity("1", positive=True)] = Field(0.05, description="max transverse/along at every point")
-    ellipticity: Optional[_quantity("1", positive=True)] = Field(0.05, description="max minor/major semi-axis at every point")
-    along_spread: Optional[_quantity("1", positive=True)] = Field(0.10, description="max (max - min)/mean of the along amplitude")
+    transverse_ratio: Optional[_quantity("1", positive=True)] = Field(
+        0.05, description="max transverse/along at every point"
+    )
+    ellipticity: Optional[_quantity("1", positive=True)] = Field(
+        0.05, description="max minor/major semi-axis at every point"
+    )
+    along_spread: Optional[_quantity("1", positive=True)] = Field(
+        0.10, description="max (max - min)/mean of the along amplitude"
+    )
     along_min: Optional[PositiveLength] = Field(None, description="min along amplitude at every point, m")
     along_mean: Optional[PositiveLength] = Field(None, description="min mean along amplitude over the surface, m")
     frequency_margin: Optional[Annotated[float, Field(gt=0, lt=1)]] = Field(
@@ -498,29 +565,35 @@ class Limits(Strict):
         None, description="min f_drive / f_n for every natural frequency below the drive (needs frequency_margin)"
     )
     passage_amplitude: Optional[PositiveLength] = Field(
-        None, description="max steady amplitude of O1 along the excitation at any speed below the drive under "
-        "m_d e Omega^2 (passage through resonance; needs frequency_margin), m"
+        None,
+        description="max steady amplitude of O1 along the excitation at any speed below the drive under "
+        "m_d e Omega^2 (passage through resonance; needs frequency_margin), m",
     )
     passage_force: Optional[_quantity("N", positive=True)] = Field(
-        None, description="max steady resultant force on the foundation at any speed below the drive under "
-        "m_d e Omega^2 (passage through resonance; needs frequency_margin), N"
+        None,
+        description="max steady resultant force on the foundation at any speed below the drive under "
+        "m_d e Omega^2 (passage through resonance; needs frequency_margin), N",
     )
     passage_method: Literal["resonance", "grid"] = Field(
-        "resonance", description="how the NLP evaluates the passage limits: the harmonic solution at each mode's "
+        "resonance",
+        description="how the NLP evaluates the passage limits: the harmonic solution at each mode's "
         "single-mode peak and at the drive (resonance), or on a grid of 12 speeds around each mode and 8 up to the "
         "drive (grid; 7.5x the NLP unknowns in configs/optimize.yaml); the fine sweep verifies either "
-        "(vsopt/optimize/passage.py)"
+        "(vsopt/optimize/passage.py)",
     )
     spring_stress: Optional[_quantity("Pa", positive=True)] = Field(
-        None, description="max bending stress amplitude of the leaf springs at the operating point, at every corner "
-        "of every leaf (needs a springs: section), Pa"
+        None,
+        description="max bending stress amplitude of the leaf springs at the operating point, at every corner "
+        "of every leaf (needs a springs: section), Pa",
     )
     goodman_safety: Optional[_quantity("1", positive=True)] = Field(
-        None, description="min Goodman safety factor of the leaf springs at the operating point (needs a springs: section)"
+        None,
+        description="min Goodman safety factor of the leaf springs at the operating point (needs a springs: section)",
     )
     throw_index: Annotated[Optional[tuple[float, float]], BeforeValidator(_band)] = Field(
-        None, description="[min, max] band of the throw index Kv at every sieve point, inside (1, sqrt(1 + pi^2)] "
-        "(the throw regime, where the throw solution (a) holds), e.g. [2, 3.29]"
+        None,
+        description="[min, max] band of the throw index Kv at every sieve point, inside (1, sqrt(1 + pi^2)] "
+        "(the throw regime, where the throw solution (a) holds), e.g. [2, 3.29]",
     )
     transport_min: Optional[_quantity("m/s", positive=True)] = Field(
         None, description="min transport speed of the material at every sieve point (throw solution (a)), m/s"
@@ -539,8 +612,10 @@ class Limits(Strict):
         # these limits are written on the margin's mode unknowns (vsopt/optimize/margin.py)
         need = [k for k in ("isolation_ratio", "passage_amplitude", "passage_force") if getattr(self, k) is not None]
         if need and self.frequency_margin is None:
-            raise ValueError(f"limits {', '.join(need)} need a frequency_margin (they are written on its mode unknowns); "
-                             "set optimize.limits.frequency_margin")
+            raise ValueError(
+                f"limits {', '.join(need)} need a frequency_margin (they are written on its mode unknowns); "
+                "set optimize.limits.frequency_margin"
+            )
         return self
 
 
@@ -553,7 +628,8 @@ class Periodic(Strict):
 
     transcription: Literal["collocation", "shooting"] = "collocation"
     intervals: Optional[Annotated[int, Field(ge=4, le=400)]] = Field(
-        None, description="default " + ", ".join(f"{n} ({t})" for t, n in DEFAULT_INTERVALS.items()))
+        None, description="default " + ", ".join(f"{n} ({t})" for t, n in DEFAULT_INTERVALS.items())
+    )
     degree: Annotated[int, Field(ge=1, le=9)] = 3
     scheme: Literal["radau", "legendre"] = Field("legendre", description="Legendre (Gauss) points: order 2 degree")
 
@@ -569,17 +645,23 @@ class Solver(Strict):
     seed: int = 0
     print_level: Annotated[int, Field(ge=0, le=12)] = 0
     confirm_infeasible: Annotated[int, Field(ge=1, le=1000)] = Field(
-        20, description="starts (seeded, in all) that must all be infeasible before a case is reported infeasible")
+        20, description="starts (seeded, in all) that must all be infeasible before a case is reported infeasible"
+    )
 
 
 class Verification(Strict):
     along_rtol: PositiveNumber = Field(2e-3, description="re-simulated vs optimized along amplitude, relative")
-    ratio_atol: PositiveNumber = Field(2e-3, description="re-simulated vs optimized transverse ratio and ellipticity, absolute")
+    ratio_atol: PositiveNumber = Field(
+        2e-3, description="re-simulated vs optimized transverse ratio and ellipticity, absolute"
+    )
     transport_rtol: Annotated[float, Field(gt=0, lt=1)] = Field(
-        0.05, description="particle simulation (b) vs the NLP's throw solution (a): transport speed at every point, relative "
-        "((a) neglects slip in contact: docs/process.md)")
+        0.05,
+        description="particle simulation (b) vs the NLP's throw solution (a): transport speed at every point, relative "
+        "((a) neglects slip in contact: docs/process.md)",
+    )
     flight_rtol: Annotated[float, Field(gt=0, lt=1)] = Field(
-        1e-6, description="particle simulation (b) vs throw solution (a): flight time at every point, relative")
+        1e-6, description="particle simulation (b) vs throw solution (a): flight time at every point, relative"
+    )
 
 
 class Optimize(Strict):
@@ -587,7 +669,8 @@ class Optimize(Strict):
 
     variables: Annotated[dict[str, DesignVariable], BeforeValidator(_design_variables)] = Field(
         description="model parameters set free, each {lower, upper[, initial]} in its unit; also the deck's "
-        "inclination (rad, strictly within +-90 deg; needs a process: section with inclination)")
+        "inclination (rad, strictly within +-90 deg; needs a process: section with inclination)"
+    )
     objective: Objective = Field(default_factory=Objective)
     limits: Limits = Field(default_factory=Limits)
     path: Literal["harmonic+periodic", "harmonic", "periodic"] = Field(
@@ -596,7 +679,6 @@ class Optimize(Strict):
     periodic: Periodic = Field(default_factory=Periodic)
     solver: Solver = Field(default_factory=Solver)
     verification: Verification = Field(default_factory=Verification)
-
 
 
 def _ranges(v):
@@ -642,7 +724,9 @@ class SensitivitySettings(Strict):
     ranges: Annotated[dict[str, tuple[float, float]], BeforeValidator(_ranges)] = Field(
         default_factory=dict, description="explicit [low, high] per parameter, in its unit"
     )
-    samples: Annotated[int, Field(ge=64, le=65536)] = Field(1024, description="Sobol base sample count N (a power of 2)")
+    samples: Annotated[int, Field(ge=64, le=65536)] = Field(
+        1024, description="Sobol base sample count N (a power of 2)"
+    )
     morris_trajectories: Annotated[int, Field(ge=4, le=10000)] = 100
     morris_levels: Annotated[int, Field(ge=2, le=20)] = 4
     bootstrap: Annotated[int, Field(ge=10, le=10000)] = 200
@@ -670,7 +754,8 @@ class SpeedProfileSettings(Strict):
     ramp: Optional[Duration] = Field(None, description="ramp time (ramp_up, ramp_down), s")
     speed: Optional[AngularVelocity] = Field(None, description="speed ramped to or from (default drive.omega), rad/s")
     points: Optional[list[tuple[NonnegativeTime, NonnegativeSpeed]]] = Field(
-        None, description="piecewise: [[t, Omega], ...] from t = 0, times increasing; a start above 0 starts on its steady orbit"
+        None,
+        description="piecewise: [[t, Omega], ...] from t = 0, times increasing; a start above 0 starts on its steady orbit",
     )
 
     @model_validator(mode="after")
@@ -694,7 +779,9 @@ class SpeedProfileSettings(Strict):
 class MotorSettings(Strict):
     """A motor whose torque curve drives the shafts; the speed is solved for. ``none``: coast-down on friction."""
 
-    kind: Literal["dc", "induction", "none"] = Field(description="dc (L0 (1 - Omega/Omega_idle)), induction (Kloss) or none")
+    kind: Literal["dc", "induction", "none"] = Field(
+        description="dc (L0 (1 - Omega/Omega_idle)), induction (Kloss) or none"
+    )
     stall_torque: Optional[Torque] = Field(None, description="DC: torque at rest L0, N m")
     idle_speed: Optional[AngularVelocity] = Field(None, description="DC: no-load speed, rad/s")
     breakdown_torque: Optional[Torque] = Field(None, description="induction: Kloss breakdown torque, N m")
@@ -702,13 +789,18 @@ class MotorSettings(Strict):
     breakdown_slip: Optional[Annotated[float, Field(gt=0, lt=1)]] = Field(None, description="induction: breakdown slip")
     inertia: Inertia = Field(description="rotor and shafts referred to the shaft line, kg m^2")
     friction_torque: Torque = Field(0.0, description="bearing friction, Coulomb part, N m")
-    viscous_friction: _quantity("N*m*s", nonnegative=True) = Field(0.0, description="bearing friction, viscous part, N m s")
+    viscous_friction: _quantity("N*m*s", nonnegative=True) = Field(
+        0.0, description="bearing friction, viscous part, N m s"
+    )
     start: Literal["rest", "steady"] = Field("rest", description="from rest, or from the steady orbit at drive.omega")
 
     @model_validator(mode="after")
     def _complete(self):
-        need = {"dc": ("stall_torque", "idle_speed"), "induction": ("breakdown_torque", "synchronous_speed", "breakdown_slip"),
-                "none": ()}[self.kind]
+        need = {
+            "dc": ("stall_torque", "idle_speed"),
+            "induction": ("breakdown_torque", "synchronous_speed", "breakdown_slip"),
+            "none": (),
+        }[self.kind]
         missing = [k for k in need if getattr(self, k) is None]
         if missing:
             raise ValueError(f"a {self.kind} motor needs {', '.join(missing)}")
@@ -724,7 +816,8 @@ class TransientSettings(Strict):
     profile: Optional[SpeedProfileSettings] = Field(None, description="a prescribed speed profile")
     motor: Optional[MotorSettings] = Field(None, description="a motor torque curve (speed solved for)")
     excitation: Literal["unbalance", "constant"] = Field(
-        "unbalance", description="unbalance m_d e (Omega^2 sin phi - Omega' cos phi), or constant amplitude m_d e omega^2 sin phi"
+        "unbalance",
+        description="unbalance m_d e (Omega^2 sin phi - Omega' cos phi), or constant amplitude m_d e omega^2 sin phi",
     )
     near_band: Annotated[float, Field(gt=0, lt=0.5)] = Field(
         0.05, description="the speed counts as near a natural frequency within this fraction of it"
@@ -733,7 +826,9 @@ class TransientSettings(Strict):
     @model_validator(mode="after")
     def _one_drive(self):
         if (self.profile is None) == (self.motor is None):
-            raise ValueError("a transient: section needs exactly one of profile (a prescribed speed) or motor (a torque curve)")
+            raise ValueError(
+                "a transient: section needs exactly one of profile (a prescribed speed) or motor (a torque curve)"
+            )
         return self
 
 
@@ -755,13 +850,16 @@ class LeafSprings(Strict):
     @model_validator(mode="after")
     def _strengths(self):
         if self.endurance_limit >= self.ultimate_strength:
-            raise ValueError(f"endurance_limit ({self.endurance_limit:.4g} Pa) must be below ultimate_strength ({self.ultimate_strength:.4g} Pa)")
+            raise ValueError(
+                f"endurance_limit ({self.endurance_limit:.4g} Pa) must be below ultimate_strength ({self.ultimate_strength:.4g} Pa)"
+            )
         if self.mean_stress >= self.ultimate_strength:
             raise ValueError("mean_stress must be below ultimate_strength")
         return self
 
 
 # -- what the material does (issue 13) ------------------------------------------
+
 
 class ParticleSimulation(Strict):
     """Method (b): the event-driven simulation of one particle on the deck's periodic motion."""

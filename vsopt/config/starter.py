@@ -15,9 +15,20 @@ from ..errors import ConfigError
 __all__ = ["EXAMPLES", "STARTERS", "example_text", "starter_files", "write_starter"]
 
 #: The example configs in ``vsopt/examples/`` (relative paths; the study's base is ``../optimize.yaml``).
-EXAMPLES = ("baseline.yaml", "optimize.yaml", "optimize_amplitude.yaml", "optimized.yaml", "rundown.yaml", "startup_dc.yaml", "throw.yaml",
-            "optimize_throw.yaml", "studies/beta_sweep.yaml", "studies/isolation.yaml", "studies/throw_angle.yaml",
-            "studies/tolerance.yaml")
+EXAMPLES = (
+    "baseline.yaml",
+    "optimize.yaml",
+    "optimize_amplitude.yaml",
+    "optimized.yaml",
+    "rundown.yaml",
+    "startup_dc.yaml",
+    "throw.yaml",
+    "optimize_throw.yaml",
+    "studies/beta_sweep.yaml",
+    "studies/isolation.yaml",
+    "studies/throw_angle.yaml",
+    "studies/tolerance.yaml",
+)
 
 #: ``vsopt init --from KIND``: the example each starter is made from.
 STARTERS = {"baseline": "baseline.yaml", "optimize": "optimize.yaml", "study": "studies/beta_sweep.yaml"}
@@ -57,8 +68,9 @@ def starter_files(path: str | Path, kind: str = "baseline") -> dict[Path, str]:
     if kind not in STARTERS:
         raise ConfigError("--from", [f"unknown starter {kind!r}; expected one of: {', '.join(STARTERS)}"])
     if path.suffix not in (".yaml", ".yml"):
-        raise ConfigError(str(path), ["expected a file name ending in .yaml, such as my_separator.yaml, "
-                                      f"got {path.name!r}"])
+        raise ConfigError(
+            str(path), [f"expected a file name ending in .yaml, such as my_separator.yaml, got {path.name!r}"]
+        )
     stem = path.stem
     from .schema import plain_name_problem  # pydantic only when a starter is written, not for --help
 
@@ -75,10 +87,14 @@ def starter_files(path: str | Path, kind: str = "baseline") -> dict[Path, str]:
     base = path.with_name(f"{stem}_base{path.suffix}")
     header += f"#   vsopt study {path.name}\n# Its base config is {base.name}, written beside it.\n"
     study = _BASE_LINE.sub(f"base: {base.name}", example_text(source), count=1)
-    base_header = (f"# Starter written by `vsopt init --from study` as the base of {path.name} "
-                   "(example optimize_amplitude.yaml).\n")
-    return {path: _renamed(study, stem, header),
-            base: _renamed(example_text("optimize_amplitude.yaml"), base.stem, base_header)}
+    base_header = (
+        f"# Starter written by `vsopt init --from study` as the base of {path.name} "
+        "(example optimize_amplitude.yaml).\n"
+    )
+    return {
+        path: _renamed(study, stem, header),
+        base: _renamed(example_text("optimize_amplitude.yaml"), base.stem, base_header),
+    }
 
 
 def write_starter(path: str | Path, kind: str = "baseline") -> list[Path]:

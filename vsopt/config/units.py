@@ -21,7 +21,16 @@ from .text import excerpt
 #: taken as 16 rad/s; for an angular velocity a value without one of these units
 #: is read as cycles per second (Hz means revolutions per second: x 2 pi).
 ANGLE_UNITS = frozenset(
-    {"radian", "degree", "revolution", "turn", "arcminute", "arcsecond", "revolutions_per_minute", "revolutions_per_second"}
+    {
+        "radian",
+        "degree",
+        "revolution",
+        "turn",
+        "arcminute",
+        "arcsecond",
+        "revolutions_per_minute",
+        "revolutions_per_second",
+    }
 )
 
 #: Human names of the SI units used by vsopt, for messages.
@@ -91,7 +100,7 @@ def table_units(expression: str) -> tuple[float, tuple[int, int, int], bool] | N
             return None
         f, d, name = FAST_UNITS[m.group(2)]
         p = int(m.group(3) or 1) * (-1 if m.group(1) == "/" else 1)
-        factor *= f ** p
+        factor *= f**p
         dims = tuple(a + p * b for a, b in zip(dims, d))
         angle = angle or name in ANGLE_UNITS
         pos = m.end()
@@ -100,7 +109,10 @@ def table_units(expression: str) -> tuple[float, tuple[int, int, int], bool] | N
 
 def table_si(magnitude: float, expression: str, unit: str) -> float | None:
     """``magnitude`` in ``expression`` converted to ``unit`` by the table, or None where pint must read it."""
-    given, wanted = table_units(expression), table_units(unit.replace("^", "**")) if unit != "1" else (1.0, (0, 0, 0), False)
+    given, wanted = (
+        table_units(expression),
+        table_units(unit.replace("^", "**")) if unit != "1" else (1.0, (0, 0, 0), False),
+    )
     if given is None or wanted is None or given[1] != wanted[1]:
         return None  # not in the table, or the wrong dimension: pint reads it and words the refusal
     scale = given[0] / wanted[0]
@@ -111,7 +123,9 @@ def table_si(magnitude: float, expression: str, unit: str) -> float | None:
 
 
 def _expected(unit: str) -> str:
-    return f"{DIMENSION_NAMES.get(unit, 'a quantity')} in {unit} (a number in SI or a string such as '{_example(unit)}')"
+    return (
+        f"{DIMENSION_NAMES.get(unit, 'a quantity')} in {unit} (a number in SI or a string such as '{_example(unit)}')"
+    )
 
 
 def _example(unit: str) -> str:
@@ -137,8 +151,9 @@ def to_si(value, unit: str) -> float:
             out = float(value)
         except OverflowError:  # an integer beyond any float (str() of it may itself be refused)
             digits = int(value.bit_length() * 0.30103) + 1
-            raise UnitError(f"got an integer of about {digits} digits, beyond any float; "
-                            f"expected {_expected(unit)}") from None
+            raise UnitError(
+                f"got an integer of about {digits} digits, beyond any float; expected {_expected(unit)}"
+            ) from None
     elif isinstance(value, str):
         out = _parse(value, unit)
     else:
@@ -208,19 +223,23 @@ def _unit_expression(text: str) -> str | None:
 def _parse(text: str, unit: str) -> float:
     shown = excerpt(text)
     if len(text) > MAX_QUANTITY_CHARS:
-        raise UnitError(f"{shown} is {len(text)} characters, more than the {MAX_QUANTITY_CHARS} a quantity may have; "
-                        f"expected {_expected(unit)}")
+        raise UnitError(
+            f"{shown} is {len(text)} characters, more than the {MAX_QUANTITY_CHARS} a quantity may have; "
+            f"expected {_expected(unit)}"
+        )
     number = _NUMBER.match(text)
     if number is None:
         raise UnitError(f"cannot read {shown}: expected a number then a unit, {_expected(unit)}")
     magnitude = float(number.group(1).replace("_", ""))
-    rest = text[number.end():].strip()
+    rest = text[number.end() :].strip()
     if not rest:  # a bare number in a string, e.g. "0.5": SI, as a plain number is
         return magnitude
     expression = _unit_expression(rest)
     if expression is None:
-        raise UnitError(f"cannot read {shown}: expected a number then a unit such as 'N*s/m' or 'kg*m^2' "
-                        f"(no arithmetic); expected {_expected(unit)}")
+        raise UnitError(
+            f"cannot read {shown}: expected a number then a unit such as 'N*s/m' or 'kg*m^2' "
+            f"(no arithmetic); expected {_expected(unit)}"
+        )
     fast = table_si(magnitude, expression, unit)
     if fast is not None:
         return fast

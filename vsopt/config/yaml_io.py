@@ -37,8 +37,10 @@ _Resolver12.add_implicit_resolver(
 )
 _Resolver12.add_implicit_resolver(
     "tag:yaml.org,2002:float",
-    re.compile(rf"^(?:[-+]?(?:\.{_DIGITS}|{_DIGITS}(?:\.(?:{_DIGITS})?)?)(?:[eE][-+]?[0-9]+)?"
-               r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"),
+    re.compile(
+        rf"^(?:[-+]?(?:\.{_DIGITS}|{_DIGITS}(?:\.(?:{_DIGITS})?)?)(?:[eE][-+]?[0-9]+)?"
+        r"|[-+]?\.(?:inf|Inf|INF)|\.(?:nan|NaN|NAN))$"
+    ),
     list("-+0123456789."),
 )
 _Resolver12.add_implicit_resolver("tag:yaml.org,2002:null", re.compile(r"^(?:~|null|Null|NULL|)$"), ["~", "n", "N", ""])
@@ -50,8 +52,11 @@ _MERGE_TAG = "tag:yaml.org,2002:merge"
 # libyaml's event parser where PyYAML was built with it (about ten times faster than the pure-Python
 # scanner, so that the largest file allowed is read in seconds); the composer stays Python's, so that
 # nesting is bounded as it is built.
-_PARSER = (yaml.cyaml.CParser,) if getattr(yaml, "__with_libyaml__", False) else (
-    yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser)
+_PARSER = (
+    (yaml.cyaml.CParser,)
+    if getattr(yaml, "__with_libyaml__", False)
+    else (yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser)
+)
 
 
 class _Loader(*_PARSER, yaml.composer.Composer, yaml.constructor.SafeConstructor, _Resolver12):
@@ -82,7 +87,9 @@ class _Loader(*_PARSER, yaml.composer.Composer, yaml.constructor.SafeConstructor
                 )
             if self._values > MAX_VALUES:
                 raise yaml.composer.ComposerError(
-                    None, None, f"the document holds more than {MAX_VALUES:,} values (the limit)",
+                    None,
+                    None,
+                    f"the document holds more than {MAX_VALUES:,} values (the limit)",
                     self.peek_event().start_mark,
                 )
             return yaml.composer.Composer.compose_node(self, parent, index)
@@ -97,15 +104,43 @@ class _Loader(*_PARSER, yaml.composer.Composer, yaml.constructor.SafeConstructor
 class _Dumper(yaml.emitter.Emitter, yaml.serializer.Serializer, yaml.representer.SafeRepresenter, _Resolver12):
     """Safe dumping with the loader's resolver, so a string such as '1e6' is quoted and reads back a string."""
 
-    def __init__(self, stream, default_style=None, default_flow_style=False, canonical=None, indent=None, width=None,
-                 allow_unicode=None, line_break=None, encoding=None, explicit_start=None, explicit_end=None,
-                 version=None, tags=None, sort_keys=True):
-        yaml.emitter.Emitter.__init__(self, stream, canonical=canonical, indent=indent, width=width,
-                                      allow_unicode=allow_unicode, line_break=line_break)
-        yaml.serializer.Serializer.__init__(self, encoding=encoding, explicit_start=explicit_start,
-                                            explicit_end=explicit_end, version=version, tags=tags)
-        yaml.representer.SafeRepresenter.__init__(self, default_style=default_style,
-                                                  default_flow_style=default_flow_style, sort_keys=sort_keys)
+    def __init__(
+        self,
+        stream,
+        default_style=None,
+        default_flow_style=False,
+        canonical=None,
+        indent=None,
+        width=None,
+        allow_unicode=None,
+        line_break=None,
+        encoding=None,
+        explicit_start=None,
+        explicit_end=None,
+        version=None,
+        tags=None,
+        sort_keys=True,
+    ):
+        yaml.emitter.Emitter.__init__(
+            self,
+            stream,
+            canonical=canonical,
+            indent=indent,
+            width=width,
+            allow_unicode=allow_unicode,
+            line_break=line_break,
+        )
+        yaml.serializer.Serializer.__init__(
+            self,
+            encoding=encoding,
+            explicit_start=explicit_start,
+            explicit_end=explicit_end,
+            version=version,
+            tags=tags,
+        )
+        yaml.representer.SafeRepresenter.__init__(
+            self, default_style=default_style, default_flow_style=default_flow_style, sort_keys=sort_keys
+        )
         _Resolver12.__init__(self)
 
 
@@ -136,7 +171,9 @@ def _construct_int(loader, node):
     sign, body = (-1, text[1:]) if text[:1] == "-" else (1, text.lstrip("+"))
     if len(body) > 30:
         raise yaml.constructor.ConstructorError(
-            None, None, f"an integer of {len(body)} digits (write large numbers with an exponent, e.g. 1.8e6)",
+            None,
+            None,
+            f"an integer of {len(body)} digits (write large numbers with an exponent, e.g. 1.8e6)",
             node.start_mark,
         )
     base = {"0o": 8, "0x": 16}.get(body[:2], 10)
@@ -174,8 +211,9 @@ def _measure(node, depth: int, memo: dict, active: set) -> tuple[int, int]:
         size, height = memo[key]
     else:
         if key in active:
-            raise yaml.composer.ComposerError(None, None, "an alias refers to a value that contains it (a cycle)",
-                                              node.start_mark)
+            raise yaml.composer.ComposerError(
+                None, None, "an alias refers to a value that contains it (a cycle)", node.start_mark
+            )
         if depth > MAX_DEPTH:
             raise yaml.composer.ComposerError(
                 None, None, f"nested more than {MAX_DEPTH} levels deep through aliases (the limit)", node.start_mark
@@ -194,8 +232,11 @@ def _measure(node, depth: int, memo: dict, active: set) -> tuple[int, int]:
             height = max(height, h + 1)
             if size > MAX_VALUES:
                 raise yaml.composer.ComposerError(
-                    None, None, f"the document holds more than {MAX_VALUES:,} values (the limit), "
-                    "counting each alias (*name) as the values it stands for", node.start_mark,
+                    None,
+                    None,
+                    f"the document holds more than {MAX_VALUES:,} values (the limit), "
+                    "counting each alias (*name) as the values it stands for",
+                    node.start_mark,
                 )
         active.discard(key)
         memo[key] = (size, height)
@@ -227,8 +268,9 @@ def read_yaml(text: str, source: str) -> Any:
         before = text[: exc.position] if _PARSER[0] is yaml.reader.Reader else text.encode()[: exc.position]
         line = before.count("\n" if isinstance(before, str) else b"\n") + 1
         char = f"#x{exc.character:04x}" if isinstance(exc.character, int) else excerpt(exc.character)
-        raise ConfigError(source, [f"YAML error at line {line}: unacceptable character {char} ({exc.reason}); "
-                                   "is it a text file?"]) from None
+        raise ConfigError(
+            source, [f"YAML error at line {line}: unacceptable character {char} ({exc.reason}); is it a text file?"]
+        ) from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
@@ -250,8 +292,7 @@ def dump_yaml(data: Any) -> str:
     return yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True)
 
 
-class _MarkComposer(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser, yaml.composer.Composer,
-                    _Resolver12):
+class _MarkComposer(yaml.reader.Reader, yaml.scanner.Scanner, yaml.parser.Parser, yaml.composer.Composer, _Resolver12):
     """Nodes with their marks in characters (the Python reader's; libyaml's may count bytes), for editing text."""
 
     def __init__(self, stream):
@@ -332,8 +373,8 @@ def edit_yaml(text: str, values: dict[tuple[str, ...], str], delete: tuple[tuple
             if not isinstance(node, yaml.ScalarNode):
                 raise NotEditable(f"{'.'.join(path)} is not a single value")
             start, end = node.start_mark.index, node.end_mark.index
-            gap = len(text[end:_line_end(text, end)]) - len(text[end:_line_end(text, end)].lstrip(" "))
-            if text[end + gap:end + gap + 1] == "#":  # keep the line's comment in its column (one space at least)
+            gap = len(text[end : _line_end(text, end)]) - len(text[end : _line_end(text, end)].lstrip(" "))
+            if text[end + gap : end + gap + 1] == "#":  # keep the line's comment in its column (one space at least)
                 new = new + " " * max(1, gap - (len(new) - (end - start)))
                 end += gap
             edits.append((start, end, new))
@@ -354,7 +395,7 @@ def edit_yaml(text: str, values: dict[tuple[str, ...], str], delete: tuple[tuple
             continue
         key_node, value_node = found
         start = text.rfind("\n", 0, key_node.start_mark.index) + 1
-        if text[start:key_node.start_mark.index].strip() or (parent.flow_style):
+        if text[start : key_node.start_mark.index].strip() or (parent.flow_style):
             raise NotEditable(f"{'.'.join(path)} does not start its own line")
         end = _line_end(text, _last_mark(value_node).index)
         edits.append((start, min(end + 1, len(text)), ""))

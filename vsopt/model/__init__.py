@@ -3,4 +3,12 @@
 from .parameters import COORDINATE_UNITS, COORDINATES, PARAMETER_NAMES, PARAMETERS, Parameters
 from .separator import ModelVariant, SeparatorModel
 
-__all__ = ["COORDINATES", "COORDINATE_UNITS", "PARAMETERS", "PARAMETER_NAMES", "ModelVariant", "Parameters", "SeparatorModel"]
+__all__ = [
+    "COORDINATES",
+    "COORDINATE_UNITS",
+    "PARAMETERS",
+    "PARAMETER_NAMES",
+    "ModelVariant",
+    "Parameters",
+    "SeparatorModel",
+]

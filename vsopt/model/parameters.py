@@ -13,8 +13,9 @@ from it, so their names, order and units cannot disagree with the symbolic index
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, make_dataclass
-from typing import Literal, Mapping
+from typing import Literal
 
 import numpy as np
 
@@ -95,8 +96,7 @@ PARAMETERS: tuple[ParameterInfo, ...] = (
     ParameterInfo("bz5", "N*s/m", "flexible-coupling damping along z", **_DAMPING),
     ParameterInfo("y1", "m", "leaf-spring attachment half-spacing along y1 (points at +-y1)", **_SPACING),
     ParameterInfo("z1", "m", "leaf-spring attachment half-spacing along z1 (points at +-z1)", **_SPACING),
-    ParameterInfo("r_c", "m", "distance of the coupling point from O1 along the shaft line", high=100.0,
-                  optional=True),
+    ParameterInfo("r_c", "m", "distance of the coupling point from O1 along the shaft line", high=100.0, optional=True),
     ParameterInfo("x5", "m", "coupling point x offset (added to -r_c cos beta)", optional=True, **_OFFSET),
     ParameterInfo("y5", "m", "coupling point y offset (added to r_c sin beta)", optional=True, **_OFFSET),
     ParameterInfo("z5", "m", "coupling point z coordinate", **_OFFSET),
@@ -104,8 +104,15 @@ PARAMETERS: tuple[ParameterInfo, ...] = (
     ParameterInfo("beta", "rad", "inclination of the excitation force from O1y1 towards O1x1", high=math.pi / 2),
     ParameterInfo("m_d", "kg", "unbalanced mass of the shafts", high=1e4, section="drive"),
     ParameterInfo("e", "m", "eccentricity of the unbalanced mass", high=10.0, section="drive"),
-    ParameterInfo("omega", "rad/s", "angular velocity of the shafts (excitation frequency)",
-                  positive=True, low=1e-2, high=1e4, section="drive"),
+    ParameterInfo(
+        "omega",
+        "rad/s",
+        "angular velocity of the shafts (excitation frequency)",
+        positive=True,
+        low=1e-2,
+        high=1e4,
+        section="drive",
+    ),
 )
 
 PARAMETER_NAMES: tuple[str, ...] = tuple(p.name for p in PARAMETERS)
@@ -125,14 +132,14 @@ class ParameterValues:
     """Methods of :class:`Parameters`, whose fields are the names of :data:`PARAMETERS`, in its order."""
 
     @classmethod
-    def from_mapping(cls, values: Mapping[str, float]) -> "Parameters":
+    def from_mapping(cls, values: Mapping[str, float]) -> Parameters:
         unknown = set(values) - set(PARAMETER_NAMES)
         if unknown:
             raise KeyError(f"unknown parameter(s): {sorted(unknown)}")
         return cls(**{n: float(values[n]) for n in PARAMETER_NAMES})
 
     @classmethod
-    def from_vector(cls, vector) -> "Parameters":
+    def from_vector(cls, vector) -> Parameters:
         v = np.asarray(vector, dtype=float).ravel()
         if v.size != N_PARAMETERS:
             raise ValueError(f"expected {N_PARAMETERS} parameters, got {v.size}")
@@ -145,7 +152,7 @@ class ParameterValues:
     def as_dict(self) -> dict[str, float]:
         return {n: getattr(self, n) for n in PARAMETER_NAMES}
 
-    def replace(self, **changes: float) -> "Parameters":
+    def replace(self, **changes: float) -> Parameters:
         d = self.as_dict()
         for k, v in changes.items():
             if k not in d:

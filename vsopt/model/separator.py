@@ -68,7 +68,7 @@ class SeparatorModel:
     displacement_point: ca.Function
 
     @classmethod
-    def build(cls, variant: ModelVariant | None = None) -> "SeparatorModel":
+    def build(cls, variant: ModelVariant | None = None) -> SeparatorModel:
         variant = variant or ModelVariant()
         kin = get_kinematics(variant.kinematics)
         q = ca.SX.sym("q", NQ)
@@ -172,9 +172,16 @@ class SeparatorModel:
         B = np.vstack([np.zeros_like(forces), forces])
         Cq = np.hstack([np.eye(NQ), np.zeros((NQ, NQ))])
         names = list(COORDINATES)
-        return control.ss(A, B, Cq, np.zeros((NQ, B.shape[1])), states=names + [f"d{c}" for c in names],
-                          inputs=[f"Q_{c}" for c in names] if inputs == "forces" else ["drive"], outputs=names,
-                          name="separator")
+        return control.ss(
+            A,
+            B,
+            Cq,
+            np.zeros((NQ, B.shape[1])),
+            states=names + [f"d{c}" for c in names],
+            inputs=[f"Q_{c}" for c in names] if inputs == "forces" else ["drive"],
+            outputs=names,
+            name="separator",
+        )
 
     def displacement(self, q, params: Parameters, points) -> np.ndarray:
         """Displacements (n_t, n_points, 3) of body points for states q (n_t, 6)."""

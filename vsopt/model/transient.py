@@ -70,7 +70,10 @@ def motor_torque(kind: str, Omega, d):
 
 def friction_torque(Omega, d):
     """H(Omega) = H0 tanh(Omega / Omega_eps) + c Omega (Coulomb, smoothed through rest, plus viscous)."""
-    return dpar(d, "friction_torque") * ca.tanh(Omega / dpar(d, "friction_smoothing")) + dpar(d, "viscous_friction") * Omega
+    return (
+        dpar(d, "friction_torque") * ca.tanh(Omega / dpar(d, "friction_smoothing"))
+        + dpar(d, "viscous_friction") * Omega
+    )
 
 
 @dataclass(frozen=True)

@@ -39,14 +39,18 @@ class DesignSpace:
     gravity: np.ndarray | None = None  # (3,) the process's gravity on the material (frame, m/s^2); None: no process
 
     @classmethod
-    def from_config(cls, optimize, params: Parameters, process=None) -> "DesignSpace":
+    def from_config(cls, optimize, params: Parameters, process=None) -> DesignSpace:
         names = tuple(optimize.variables)
         lo = np.array([optimize.variables[n].lower for n in names])
         hi = np.array([optimize.variables[n].upper for n in names])
         given = [optimize.variables[n].initial for n in names]
         fixed_alpha = (process.inclination or 0.0) if process is not None else 0.0
-        start = np.array([g if g is not None else fixed_alpha if n == "inclination" else getattr(params, n)
-                          for n, g in zip(names, given)])
+        start = np.array(
+            [
+                g if g is not None else fixed_alpha if n == "inclination" else getattr(params, n)
+                for n, g in zip(names, given)
+            ]
+        )
         gravity = None if process is None else np.asarray(Deck.from_config(process).gravity, dtype=float)
         return cls(names, lo, hi, np.clip(start, lo, hi), params, gravity)
 
@@ -108,7 +112,7 @@ class DesignSpace:
                 entries[PARAMETER_INDEX[name]] = lower[i] + (upper[i] - lower[i]) * z[i]
         return ca.vertcat(*entries)
 
-    def with_values(self, fixed: Parameters | None = None, lower=None, upper=None, start=None) -> "DesignSpace":
+    def with_values(self, fixed: Parameters | None = None, lower=None, upper=None, start=None) -> DesignSpace:
         """The same variables with other fixed parameters, bounds or start."""
         return DesignSpace(
             self.names,

@@ -30,7 +30,12 @@ def warm_restart_options(options: dict) -> dict:
     the parameters (finite differences of the optimum): a tiny barrier, no push off the bounds, and a
     tolerance far below the step so that the difference is the optimum's move, not the solver's noise."""
     return {
-        **options, "ipopt.warm_start_init_point": "yes", "ipopt.mu_init": 1e-9,
-        "ipopt.warm_start_bound_push": 1e-9, "ipopt.warm_start_mult_bound_push": 1e-9,
-        "ipopt.bound_mult_init_method": "constant", "ipopt.tol": 1e-12, "ipopt.max_iter": 3000,
+        **options,
+        "ipopt.warm_start_init_point": "yes",
+        "ipopt.mu_init": 1e-9,
+        "ipopt.warm_start_bound_push": 1e-9,
+        "ipopt.warm_start_mult_bound_push": 1e-9,
+        "ipopt.bound_mult_init_method": "constant",
+        "ipopt.tol": 1e-12,
+        "ipopt.max_iter": 3000,
     }

@@ -41,12 +41,19 @@ METHOD_THROW_INDEX = "harmonic solution"
 
 def _entry(value: float, limit: float, upper: bool, unit: str) -> dict:
     excess = value / limit - 1.0 if upper else 1.0 - value / limit
-    return {"value": float(value), "limit": float(limit), "kind": "max" if upper else "min", "unit": unit,
-            "excess": float(excess), "missed": bool(excess > MISS_TOLERANCE)}
+    return {
+        "value": float(value),
+        "limit": float(limit),
+        "kind": "max" if upper else "min",
+        "unit": unit,
+        "excess": float(excess),
+        "missed": bool(excess > MISS_TOLERANCE),
+    }
 
 
-def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harmonic=None, springs=None,
-                 gravity=None) -> dict:
+def limit_misses(
+    model: SeparatorModel, params: Parameters, points, limits, harmonic=None, springs=None, gravity=None
+) -> dict:
     """{limit name: value, limit, kind (max/min), unit, excess, missed} for every limit that is set.
 
     ``springs``: the config's ``springs:`` section, for the spring limits (the analysis' beam closed forms);
@@ -58,8 +65,11 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
     agg = sieve.aggregates
     amp = h.amplitude_dict()
     out = {}
-    for name, key in (("transverse_ratio", "transverse_ratio_max"), ("ellipticity", "ellipticity_max"),
-                      ("along_spread", "along_spread")):
+    for name, key in (
+        ("transverse_ratio", "transverse_ratio_max"),
+        ("ellipticity", "ellipticity_max"),
+        ("along_spread", "along_spread"),
+    ):
         limit = getattr(limits, name)
         if limit is not None:
             out[name] = _entry(agg[key], limit, True, "1")
@@ -72,8 +82,11 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
         fe = params.omega / (2 * np.pi)
         rel = np.abs(f - fe) / fe
         k = int(np.argmin(rel))
-        out["frequency_margin"] = {**_entry(rel[k], limits.frequency_margin, False, "1"),
-                                   "nearest_mode_hz": float(f[k]), "excitation_hz": float(fe)}
+        out["frequency_margin"] = {
+            **_entry(rel[k], limits.frequency_margin, False, "1"),
+            "nearest_mode_hz": float(f[k]),
+            "excitation_hz": float(fe),
+        }
     if limits.max_angle is not None:
         c = max(("psi", "theta", "phi"), key=lambda c: amp[c])
         out["max_angle"] = {**_entry(amp[c], limits.max_angle, True, "rad"), "coordinate": c}
@@ -81,8 +94,10 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
         out[f"amplitude_{c}"] = _entry(amp[c], v, True, "m" if COORDINATES.index(c) < 3 else "rad")
     forces = foundation_harmonic(model, params)
     if limits.foundation_force is not None:
-        out["foundation_force"] = {**_entry(forces.resultant, limits.foundation_force, True, "N"),
-                                   "per_support_N": {s: forces.support_peak(j) for j, s in enumerate(SUPPORTS)}}
+        out["foundation_force"] = {
+            **_entry(forces.resultant, limits.foundation_force, True, "N"),
+            "per_support_N": {s: forces.support_peak(j) for j, s in enumerate(SUPPORTS)},
+        }
     if limits.transmissibility is not None:
         out["transmissibility"] = _entry(forces.transmissibility, limits.transmissibility, True, "1")
     if getattr(limits, "spring_stress", None) is not None or getattr(limits, "goodman_safety", None) is not None:
@@ -100,8 +115,11 @@ def limit_misses(model: SeparatorModel, params: Parameters, points, limits, harm
         for q in QUANTITIES:
             if getattr(limits, q) is not None:
                 sweep = fine_sweep(model, params, q, f)
-                out[q] = {**_entry(sweep["value"], getattr(limits, q), True, QUANTITIES[q]),
-                          "speed_rad_s": sweep["speed_rad_s"], "method": sweep["method"]}
+                out[q] = {
+                    **_entry(sweep["value"], getattr(limits, q), True, QUANTITIES[q]),
+                    "speed_rad_s": sweep["speed_rad_s"],
+                    "method": sweep["method"],
+                }
     if gravity is not None and limits.throw_index is not None:
         out.update(material_misses(sieve, params.omega, limits, gravity))
     return out
@@ -114,13 +132,18 @@ def material_misses(sieve, omega: float, limits, gravity) -> dict:
     motions = [PointMotion(a, b, omega) for a, b in zip(sieve.a, sieve.b)]
     kv = np.array([throw_index(m, deck) for m in motions])
     lo, hi = limits.throw_index
-    out = {"throw_index_min": {**_entry(kv.min(), lo, False, "1"), "method": METHOD_THROW_INDEX},
-           "throw_index_max": {**_entry(kv.max(), hi, True, "1"), "method": METHOD_THROW_INDEX}}
+    out = {
+        "throw_index_min": {**_entry(kv.min(), lo, False, "1"), "method": METHOD_THROW_INDEX},
+        "throw_index_max": {**_entry(kv.max(), hi, True, "1"), "method": METHOD_THROW_INDEX},
+    }
     if limits.transport_min is not None or limits.transport_spread is not None:
         sol = [throw_solution(m, deck) for m in motions]
         speed = np.array([0.0 if s is None else float(np.linalg.norm(s["transport"])) for s in sol])
         if limits.transport_min is not None:
-            out["transport_min"] = {**_entry(speed.min(), limits.transport_min, False, "m/s"), "method": "throw solution"}
+            out["transport_min"] = {
+                **_entry(speed.min(), limits.transport_min, False, "m/s"),
+                "method": "throw solution",
+            }
         if limits.transport_spread is not None:
             spread = (speed.max() - speed.min()) / speed.mean() if speed.mean() > 0 else np.inf
             out["transport_spread"] = {**_entry(spread, limits.transport_spread, True, "1"), "method": "throw solution"}

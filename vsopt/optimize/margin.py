@@ -150,10 +150,17 @@ def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: floa
         MK = pencil_of(values, case)
         return eigh(MK[:, NQ:], MK[:, :NQ])  # ascending eigenvalues, W^T M~ W = I
 
-    nlp.add_variables("mode_shapes", W, -np.inf, np.inf,
-                      lambda values, case: decomposition(values, case)[1].ravel(order="F"))
-    nlp.add_variables("mode_eigenvalues", mu, -np.inf, np.inf, lambda values, case: decomposition(values, case)[0],
-                      bounds=lambda start: side_choices(start, margin, isolation))
+    nlp.add_variables(
+        "mode_shapes", W, -np.inf, np.inf, lambda values, case: decomposition(values, case)[1].ravel(order="F")
+    )
+    nlp.add_variables(
+        "mode_eigenvalues",
+        mu,
+        -np.inf,
+        np.inf,
+        lambda values, case: decomposition(values, case)[0],
+        bounds=lambda start: side_choices(start, margin, isolation),
+    )
     nlp.add_constraints("frequency_margin", ca.vertcat(*orthonormal, *diagonal), 0.0, 0.0)
     lo, hi = band(p[PARAMETER_INDEX["omega"]], margin)
     return mu, (lo + hi) / 2

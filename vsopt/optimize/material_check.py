@@ -60,24 +60,34 @@ def verify_transport(throw: dict, process, tolerances) -> dict:
         pb = simulate_particle(motion, deck, process.particle)
         pn = simulate_particle(motion, ample, process.particle)
         v_nlp = np.asarray(throw["transport"][i], float)
-        row = {"throw_index_nlp": float(throw["throw_index"][i]), "speed_nlp": float(np.linalg.norm(v_nlp)),
-               "flight_fraction_nlp": float(throw["flight_fraction"][i]),
-               "speed_b": pb.speed, "flight_fraction_b": pb.flight_fraction, "slide_fraction_b": pb.slide_fraction,
-               "speed_b_ample_friction": pn.speed, "periodic_b": pb.periodic and pn.periodic}
+        row = {
+            "throw_index_nlp": float(throw["throw_index"][i]),
+            "speed_nlp": float(np.linalg.norm(v_nlp)),
+            "flight_fraction_nlp": float(throw["flight_fraction"][i]),
+            "speed_b": pb.speed,
+            "flight_fraction_b": pb.flight_fraction,
+            "slide_fraction_b": pb.slide_fraction,
+            "speed_b_ample_friction": pn.speed,
+            "periodic_b": pb.periodic and pn.periodic,
+        }
         if sa is None:  # the NLP's bounds keep every point in the regime: only the NLP's tolerance can put one outside
-            row.update(speed_a=None, flight_fraction_a=None, nlp_vs_a=None, transport_rel=None, flight_rel=None,
-                       ample_rel=None)
+            row.update(
+                speed_a=None, flight_fraction_a=None, nlp_vs_a=None, transport_rel=None, flight_rel=None, ample_rel=None
+            )
         else:
             va = np.asarray(sa["transport"], float)
             scale = max(np.linalg.norm(va), throw["zero_speed"])  # a zero transport (to rounding) is not divided by
             row.update(
-                speed_a=float(np.linalg.norm(va)), flight_fraction_a=sa["flight_fraction"],
-                nlp_vs_a=float(max(np.linalg.norm(v_nlp - va) / scale,
-                                   _rel(row["flight_fraction_nlp"], sa["flight_fraction"]))),
+                speed_a=float(np.linalg.norm(va)),
+                flight_fraction_a=sa["flight_fraction"],
+                nlp_vs_a=float(
+                    max(np.linalg.norm(v_nlp - va) / scale, _rel(row["flight_fraction_nlp"], sa["flight_fraction"]))
+                ),
                 transport_rel=float(np.linalg.norm(pb.transport - va) / scale),
                 flight_rel=_rel(pb.flight_fraction, sa["flight_fraction"]),
-                ample_rel=float(max(np.linalg.norm(pn.transport - va) / scale,
-                                    _rel(pn.flight_fraction, sa["flight_fraction"]))),
+                ample_rel=float(
+                    max(np.linalg.norm(pn.transport - va) / scale, _rel(pn.flight_fraction, sa["flight_fraction"]))
+                ),
             )
         rows.append(row)
     in_regime = all(r["speed_a"] is not None for r in rows)
@@ -93,8 +103,12 @@ def verify_transport(throw: dict, process, tolerances) -> dict:
     periodic = all(r["periodic_b"] for r in rows)
     speeds_b = np.array([r["speed_b"] for r in rows])
     out = {
-        "methods": {"nlp": f"{METHOD_A} (a) as NLP constraints", "a": METHOD_A, "b": METHOD_B,
-                    "motion": "the optimum's steady motion as the NLP computed it (first harmonic per point)"},
+        "methods": {
+            "nlp": f"{METHOD_A} (a) as NLP constraints",
+            "a": METHOD_A,
+            "b": METHOD_B,
+            "motion": "the optimum's steady motion as the NLP computed it (first harmonic per point)",
+        },
         "points": len(rows),
         "nlp_vs_a_max_rel": worst("nlp_vs_a"),
         "transport_rel_max": worst("transport_rel"),
@@ -102,8 +116,12 @@ def verify_transport(throw: dict, process, tolerances) -> dict:
         "slide_fraction_max_b": worst("slide_fraction_b"),
         "ample_friction_rel_max": worst("ample_rel"),
         "mean_speed": {"nlp": float(throw["mean"]), "b_mean_of_speeds": float(speeds_b.mean())},
-        "tolerances": {"nlp_vs_a": NLP_RTOL, "flight_rtol": tolerances.flight_rtol,
-                       "transport_rtol": tolerances.transport_rtol, "ample_friction": AMPLE_RTOL},
+        "tolerances": {
+            "nlp_vs_a": NLP_RTOL,
+            "flight_rtol": tolerances.flight_rtol,
+            "transport_rtol": tolerances.transport_rtol,
+            "ample_friction": AMPLE_RTOL,
+        },
         "ample_friction": AMPLE_FRICTION,
         "all_periodic_b": periodic,
         "nlp_agrees_with_a": bool(nlp_ok),
@@ -123,23 +141,33 @@ def verdict(check: dict, in_regime: bool = True) -> str:
     if not in_regime:
         return "not verified: a point of the optimum lies outside the throw regime, where (a) does not hold"
     if not check["nlp_agrees_with_a"]:
-        return (f"not verified: the NLP's transport differs from (a) evaluated separately by "
-                f"{check['nlp_vs_a_max_rel']:.3g} (relative, more than {tol['nlp_vs_a']:g}): the solve is not converged")
+        return (
+            f"not verified: the NLP's transport differs from (a) evaluated separately by "
+            f"{check['nlp_vs_a_max_rel']:.3g} (relative, more than {tol['nlp_vs_a']:g}): the solve is not converged"
+        )
     if not check["all_periodic_b"]:
         return "not verified: the particle simulation (b) found no periodic regime at some point"
     if not check["ample_friction_agrees"]:
-        return (f"not verified: with ample friction (mu = {check['ample_friction']:g}, no slip, as (a) assumes) (b) still "
-                f"differs from (a) by {check['ample_friction_rel_max']:.3g} (relative, more than {tol['ample_friction']:g})")
+        return (
+            f"not verified: with ample friction (mu = {check['ample_friction']:g}, no slip, as (a) assumes) (b) still "
+            f"differs from (a) by {check['ample_friction_rel_max']:.3g} (relative, more than {tol['ample_friction']:g})"
+        )
     if not check["flight_agrees"]:
-        return (f"not verified: the flight times of (a) and (b) differ by {check['flight_rel_max']:.3g} (relative, "
-                f"more than {tol['flight_rtol']:g})")
+        return (
+            f"not verified: the flight times of (a) and (b) differ by {check['flight_rel_max']:.3g} (relative, "
+            f"more than {tol['flight_rtol']:g})"
+        )
     if not check["transport_agrees"]:
-        return (f"not verified: the particle simulation (b) transports {100 * check['transport_rel_max']:.3g} % "
-                f"off the throw solution (a) at the worst point (tolerance {100 * tol['transport_rtol']:g} %): the "
-                f"material slides for up to {100 * check['slide_fraction_max_b']:.3g} % of the period in contact, "
-                f"slip that (a) neglects: with ample friction (b) agrees with (a) to {check['ample_friction_rel_max']:.2g}, "
-                "so the difference is the slip's (the friction is too low for the no-slip throw theory here)")
-    return (f"verified: (b) within {100 * check['transport_rel_max']:.3g} % of (a) in transport (tolerance "
-            f"{100 * tol['transport_rtol']:g} %; the material slides for up to {100 * check['slide_fraction_max_b']:.3g} % "
-            f"of the period, which (a) neglects), flight times within {check['flight_rel_max']:.2g}; with ample friction "
-            f"within {check['ample_friction_rel_max']:.2g}")
+        return (
+            f"not verified: the particle simulation (b) transports {100 * check['transport_rel_max']:.3g} % "
+            f"off the throw solution (a) at the worst point (tolerance {100 * tol['transport_rtol']:g} %): the "
+            f"material slides for up to {100 * check['slide_fraction_max_b']:.3g} % of the period in contact, "
+            f"slip that (a) neglects: with ample friction (b) agrees with (a) to {check['ample_friction_rel_max']:.2g}, "
+            "so the difference is the slip's (the friction is too low for the no-slip throw theory here)"
+        )
+    return (
+        f"verified: (b) within {100 * check['transport_rel_max']:.3g} % of (a) in transport (tolerance "
+        f"{100 * tol['transport_rtol']:g} %; the material slides for up to {100 * check['slide_fraction_max_b']:.3g} % "
+        f"of the period, which (a) neglects), flight times within {check['flight_rel_max']:.2g}; with ample friction "
+        f"within {check['ample_friction_rel_max']:.2g}"
+    )

@@ -76,10 +76,12 @@ ZETA2_MAX = 0.25
 #: ``optimize.limits.passage_method`` -> the NLP's method, as the report names it
 METHOD_NLP = {
     "resonance": "harmonic solution (unknowns of the NLP) at each mode's single-mode peak "
-                 "omega_i / sqrt(1 - 2 zeta_i^2) (natural frequency and modal damping ratio from the mode unknowns) and at the drive",
-    "grid": (f"harmonic solution (unknowns of the NLP) on {len(MODE_OFFSETS)} speeds around each natural frequency "
-             f"(r = Omega / omega_i in {MODE_OFFSETS[0]}-{MODE_OFFSETS[-1]}, spacing 0.01 in 0.97-1.05) and "
-             f"{BACKGROUND_POINTS} evenly up to the drive"),
+    "omega_i / sqrt(1 - 2 zeta_i^2) (natural frequency and modal damping ratio from the mode unknowns) and at the drive",
+    "grid": (
+        f"harmonic solution (unknowns of the NLP) on {len(MODE_OFFSETS)} speeds around each natural frequency "
+        f"(r = Omega / omega_i in {MODE_OFFSETS[0]}-{MODE_OFFSETS[-1]}, spacing 0.01 in 0.97-1.05) and "
+        f"{BACKGROUND_POINTS} evenly up to the drive"
+    ),
 }
 METHOD_SWEEP = "harmonic solution on a fine sweep of speeds below the drive (refined at the natural frequencies)"
 
@@ -197,5 +199,10 @@ def fine_sweep(model: SeparatorModel, params: Parameters, quantity: str, natural
     speeds = sweep_speeds(params, natural_hz)
     vals = steady_values(model, params, speeds, quantity)
     k = int(np.argmax(vals))
-    return {"value": float(vals[k]), "speed_rad_s": float(speeds[k]), "unit": QUANTITIES[quantity],
-            "points": len(speeds), "method": METHOD_SWEEP}
+    return {
+        "value": float(vals[k]),
+        "speed_rad_s": float(speeds[k]),
+        "unit": QUANTITIES[quantity],
+        "points": len(speeds),
+        "method": METHOD_SWEEP,
+    }

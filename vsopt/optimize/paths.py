@@ -61,7 +61,9 @@ class HarmonicPath:
         Xr, Xi = self._X
         nlp.add_constraints(name, (Xr[i] ** 2 + Xi[i] ** 2) / limit**2, -np.inf, 1.0)
 
-    def add_force_limit(self, nlp: NLPBuilder, limit: float, name: str = "foundation_force", per_force: bool = False) -> None:
+    def add_force_limit(
+        self, nlp: NLPBuilder, limit: float, name: str = "foundation_force", per_force: bool = False
+    ) -> None:
         """Peak over a period of the resultant force on the foundation (:mod:`vsopt.analysis.foundation`);
         ``per_force``: over the exciting force m_d e omega^2 (the transmissibility)."""
         e = foundation_expressions(self.model, self._p)
@@ -119,7 +121,13 @@ class PeriodicPath:
         # (and their symbolic construction) block-sparse instead of dense in z.
         N = tr.intervals
         Z = self.symbol.sym("design_copies", design.size, N)
-        nlp.add_variables("design_copies", Z, 0.0, 1.0, lambda values, case: np.tile(values["design"][:, None], (1, N)).ravel(order="F"))
+        nlp.add_variables(
+            "design_copies",
+            Z,
+            0.0,
+            1.0,
+            lambda values, case: np.tile(values["design"][:, None], (1, N)).ravel(order="F"),
+        )
         nlp.add_constraints("design_copies", Z - ca.repmat(z, 1, N), 0.0, 0.0)
         P = ca.horzcat(*[design.symbolic_parameters(Z[:, k], nlp.parameters) for k in range(N)])
         nlp.add_variables("orbit", ws, -np.inf, np.inf, guess)
@@ -137,7 +145,9 @@ class PeriodicPath:
         qscale = ca.DM(scale[:NQ])
         H = self.symbol.sym("orbit_harmonics", NQ, 2)
         h_of = nlp.evaluator(ca.horzcat(X[:NQ, :] @ cos, X[:NQ, :] @ sin) / qscale)
-        nlp.add_variables("orbit_harmonics", H, -np.inf, np.inf, lambda values, case: h_of(values, case).ravel(order="F"))
+        nlp.add_variables(
+            "orbit_harmonics", H, -np.inf, np.inf, lambda values, case: h_of(values, case).ravel(order="F")
+        )
         nlp.add_constraints("orbit_harmonics", H - ca.horzcat(X[:NQ, :] @ cos, X[:NQ, :] @ sin) / qscale, 0.0, 0.0)
         qa, qb = H[:, 0] * qscale, H[:, 1] * qscale
         self._harmonics = (qa, qb)
@@ -155,7 +165,9 @@ class PeriodicPath:
             ab = ca.horzcat((D.T @ ca.kron(cos, ca.DM.eye(3))).T, (D.T @ ca.kron(sin, ca.DM.eye(3))).T) / ref
             AB = self.symbol.sym("sieve_harmonics", 3, 2 * npts)
             ab_of = nlp.evaluator(ab)
-            nlp.add_variables("sieve_harmonics", AB, -np.inf, np.inf, lambda values, case: ab_of(values, case).ravel(order="F"))
+            nlp.add_variables(
+                "sieve_harmonics", AB, -np.inf, np.inf, lambda values, case: ab_of(values, case).ravel(order="F")
+            )
             nlp.add_constraints("sieve_harmonics", AB - ab, 0.0, 0.0)
             a, b = AB[:, :npts] * ref, AB[:, npts:] * ref
         return Response(a=a, b=b, amplitude=ca.sqrt(qa**2 + qb**2 + 1e-300))
@@ -168,7 +180,9 @@ class PeriodicPath:
     def add_amplitude_limit(self, nlp: NLPBuilder, i: int, limit: float, name: str) -> None:
         nlp.add_constraints(name, self._nodes[i, :] / limit, -1.0, 1.0)
 
-    def add_force_limit(self, nlp: NLPBuilder, limit: float, name: str = "foundation_force", per_force: bool = False) -> None:
+    def add_force_limit(
+        self, nlp: NLPBuilder, limit: float, name: str = "foundation_force", per_force: bool = False
+    ) -> None:
         """Peak over a period of the first harmonic of K q + C dq (translations) on the orbit, the quantity
         the analysis reports (:mod:`vsopt.analysis.foundation`); ``per_force``: over m_d e omega^2.
 

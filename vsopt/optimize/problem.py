@@ -103,7 +103,9 @@ class Solution:
     misses: dict | None = None  # infeasible: the limits the closest design misses (limits.limit_misses)
     passage: dict = field(default_factory=dict)  # passage limit -> the NLP grid's largest value (passage.py)
     spring_stress: dict | None = None  # the NLP's largest leaf stress amplitude, with a spring limit (springs.py)
-    throw: dict = field(default_factory=dict)  # the NLP's material prediction (transport.py): per point and over the surface
+    throw: dict = field(
+        default_factory=dict
+    )  # the NLP's material prediction (transport.py): per point and over the surface
     derivatives: str = ""  # what evaluated the NLP's functions and derivatives (vsopt.cache.Lookup.method)
 
     @property
@@ -116,7 +118,7 @@ class Solution:
 
     @property
     def status(self) -> str:
-        """"optimal" (converged), "infeasible" (every start reported local infeasibility) or "failed"."""
+        """ "optimal" (converged), "infeasible" (every start reported local infeasibility) or "failed"."""
         return "optimal" if self.success else "infeasible" if self.infeasible else "failed"
 
     def design_dict(self) -> dict[str, float]:
@@ -137,8 +139,15 @@ class Solution:
             "time_s_all_starts": sum(a.seconds for a in self.attempts),
             "objective": b.objective,
             "starts_tried": len(self.attempts),
-            "starts": [{"status": a.status, "objective": a.objective, "iterations": a.iterations, "side_choices": a.side_choices}
-                       for a in self.attempts],
+            "starts": [
+                {
+                    "status": a.status,
+                    "objective": a.objective,
+                    "iterations": a.iterations,
+                    "side_choices": a.side_choices,
+                }
+                for a in self.attempts
+            ],
             "max_constraint_violation": b.violation,
             "derivatives": self.derivatives,
         }
@@ -197,7 +206,9 @@ class DesignProblem:
         if lim.along_spread is not None or obj.spread_weight:
             band = path.symbol.sym("spread_band", 2)  # lo, hi of along_i / mean
             ratio = per["along"] / mean
-            nlp.add_variables("spread_band", band, 0.0, np.inf, nlp.evaluator(ca.vertcat(ca.mmin(ratio), ca.mmax(ratio))))
+            nlp.add_variables(
+                "spread_band", band, 0.0, np.inf, nlp.evaluator(ca.vertcat(ca.mmin(ratio), ca.mmax(ratio)))
+            )
             nlp.add_constraints("spread_band", ca.vertcat(ratio - band[0], band[1] - ratio), 0.0, np.inf)
             if lim.along_spread is not None:
                 nlp.add_constraints("along_spread", (band[1] - band[0]) / lim.along_spread, -np.inf, 1.0)
@@ -209,8 +220,10 @@ class DesignProblem:
             mu, c = add_frequency_margin(nlp, model, p, lim.frequency_margin, lim.isolation_ratio)
             wanted = {q: getattr(lim, q) for q in QUANTITIES if getattr(lim, q) is not None}
             if wanted:
-                passage = {q: ca.horzcat(v, s)
-                           for q, (v, s) in add_passage(nlp, model, p, mu, c, wanted, lim.passage_method).items()}
+                passage = {
+                    q: ca.horzcat(v, s)
+                    for q, (v, s) in add_passage(nlp, model, p, mu, c, wanted, lim.passage_method).items()
+                }
         angle_limits = {c: lim.max_angle for c in ("psi", "theta", "phi")} if lim.max_angle is not None else {}
         for c, v in lim.amplitude.items():
             angle_limits[c] = min(v, angle_limits.get(c, np.inf))
@@ -239,8 +252,21 @@ class DesignProblem:
         self._throw = None
         if material is not None and material.transport is not None:
             m = material
-            self._throw = ca.Function("throw_nlp", [x, P], [m.kv, m.flight_fraction, m.transport, m.speed, m.mean,
-                                                            resp.a, resp.b, m.gravity, p[PARAMETER_INDEX["omega"]]])
+            self._throw = ca.Function(
+                "throw_nlp",
+                [x, P],
+                [
+                    m.kv,
+                    m.flight_fraction,
+                    m.transport,
+                    m.speed,
+                    m.mean,
+                    resp.a,
+                    resp.b,
+                    m.gravity,
+                    p[PARAMETER_INDEX["omega"]],
+                ],
+            )
         elif material is not None:
             self._throw = ca.Function("throw_nlp", [x, P], [material.kv])
         self._harmonic = None  # built on first use (limit_misses of an infeasible case)
@@ -268,7 +294,7 @@ class DesignProblem:
         x0 = self.nlp.guess(case, design=np.asarray(z0, dtype=float)) if x0 is None else x0
         iterations = seconds = 0
         first = None
-        for k, bounds in enumerate(self.nlp.bound_choices(x0)):
+        for tried, bounds in enumerate(self.nlp.bound_choices(x0), start=1):  # noqa: B007 (tried: read after the loop)
             a = self._solve_once(np.asarray(z0, dtype=float), x0, case, bounds)
             iterations, seconds = iterations + a.iterations, seconds + a.seconds
             first = first or a
@@ -276,7 +302,7 @@ class DesignProblem:
                 break
         else:
             a = first  # every side choice infeasible: the default one's end point stands for this start
-        return replace(a, iterations=iterations, seconds=seconds, side_choices=k + 1)
+        return replace(a, iterations=iterations, seconds=seconds, side_choices=tried)
 
     def _solve_once(self, z0, x0, case: DesignSpace, bounds: dict) -> Attempt:
         t0 = time.perf_counter()
@@ -289,10 +315,19 @@ class DesignProblem:
         it = st.get("iterations", {})
         history = {k: list(map(float, it.get(k, []))) for k in ("obj", "inf_pr", "inf_du")}
         return Attempt(
-            design=case, start=z0, status=st["return_status"],
+            design=case,
+            start=z0,
+            status=st["return_status"],
             success=bool(st["success"]) and st["return_status"] in SUCCESS,
-            iterations=int(st["iter_count"]), seconds=seconds, objective=float(sol["f"]), x=x,
-            lam_x=np.array(sol["lam_x"]).ravel(), lam_g=np.array(sol["lam_g"]).ravel(), g=g, violation=viol, history=history,
+            iterations=int(st["iter_count"]),
+            seconds=seconds,
+            objective=float(sol["f"]),
+            x=x,
+            lam_x=np.array(sol["lam_x"]).ravel(),
+            lam_g=np.array(sol["lam_g"]).ravel(),
+            g=g,
+            violation=viol,
+            history=history,
             bounds=bounds,
         )
 
@@ -329,8 +364,15 @@ class DesignProblem:
         if self._harmonic is None:
             self._harmonic = build_harmonic_function(self.model)
         gravity = None if case.gravity is None else case.gravity_at(values)
-        return limit_misses(self.model, case.parameters(values), self.path.points, self.settings.limits, self._harmonic,
-                            springs=self.springs, gravity=gravity)
+        return limit_misses(
+            self.model,
+            case.parameters(values),
+            self.path.points,
+            self.settings.limits,
+            self._harmonic,
+            springs=self.springs,
+            gravity=gravity,
+        )
 
     def refine(self, previous: Solution) -> Solution:
         """Solve from another path's optimum (same case)."""
@@ -342,12 +384,20 @@ class DesignProblem:
         agg, amp, g = (np.array(v).ravel() for v in self._report(best.x, case.nlp_parameters()))
         values = case.from_scaled(best.x[self.design_slice])
         return Solution(
-            path=self.path.name, design=case, best=best, attempts=attempts, values=values,
-            metrics=dict(zip(AGGREGATES, map(float, agg))), amplitude=dict(zip(COORDINATES, map(float, amp))),
-            constraints=self.violations(g), active=self.active_bounds(best), misses=misses,
+            path=self.path.name,
+            design=case,
+            best=best,
+            attempts=attempts,
+            values=values,
+            metrics=dict(zip(AGGREGATES, map(float, agg))),
+            amplitude=dict(zip(COORDINATES, map(float, amp))),
+            constraints=self.violations(g),
+            active=self.active_bounds(best),
+            misses=misses,
             passage={q: self.passage_value(best, q) for q in self._passage},
             spring_stress=self.stress_value(best),
-            throw=self.throw_value(best), derivatives=self.build.method(),
+            throw=self.throw_value(best),
+            derivatives=self.build.method(),
         )
 
     def stress_value(self, attempt: Attempt) -> dict | None:
@@ -369,17 +419,31 @@ class DesignProblem:
             # as the analysis reports it (surface.py): no spread where the transport is zero to rounding
             deck_speed = omega * max(np.linalg.norm(ai) + np.linalg.norm(bi) for ai, bi in zip(a, b))
             zero = speed.mean() <= ZERO_SPEED * deck_speed
-            res.update(flight_fraction=out[1].ravel(), transport=out[2].T, speed=speed, mean=float(out[4].item()),
-                       spread=None if zero else float((speed.max() - speed.min()) / speed.mean()), a=a, b=b,
-                       gravity=out[7].ravel(), omega=omega, zero_speed=float(ZERO_SPEED * deck_speed))
+            res.update(
+                flight_fraction=out[1].ravel(),
+                transport=out[2].T,
+                speed=speed,
+                mean=float(out[4].item()),
+                spread=None if zero else float((speed.max() - speed.min()) / speed.mean()),
+                a=a,
+                b=b,
+                gravity=out[7].ravel(),
+                omega=omega,
+                zero_speed=float(ZERO_SPEED * deck_speed),
+            )
         return res
 
     def passage_value(self, attempt: Attempt, quantity: str) -> dict:
         """The NLP's passage bound at the attempt: the largest gated grid value and its speed."""
         vs = np.array(self._passage[quantity](attempt.x, attempt.design.nlp_parameters()))
         k = int(np.argmax(vs[:, 0]))
-        return {"value": float(vs[k, 0]), "speed_rad_s": float(vs[k, 1]), "unit": QUANTITIES[quantity],
-                "points": int(vs.shape[0]), "method": self._passage_method}
+        return {
+            "value": float(vs[k, 0]),
+            "speed_rad_s": float(vs[k, 1]),
+            "unit": QUANTITIES[quantity],
+            "points": int(vs.shape[0]),
+            "method": self._passage_method,
+        }
 
     def active_bounds(self, attempt: Attempt) -> tuple:
         """A bound is active where its multiplier is not negligible (CasADi: < 0 lower, > 0 upper)."""

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -91,7 +91,11 @@ def require_converged(solution: Solution) -> Solution:
         f"the optimization ({solution.path} path) {kind}{tried}: IPOPT status {b.status} - {b.reason}; "
         f"{b.iterations} iterations, objective {b.objective:.6g}, constraint violation {b.violation:.3g}; "
         f"last iterate (SI): {last}"
-        + (f"; statuses of the starts: {', '.join(f'{k} x {n}' for k, n in statuses.items())}" if len(solution.attempts) > 1 else "")
+        + (
+            f"; statuses of the starts: {', '.join(f'{k} x {n}' for k, n in statuses.items())}"
+            if len(solution.attempts) > 1
+            else ""
+        )
     )
 
 
@@ -111,7 +115,12 @@ def margin_check(modal, omega: float, margin: float | None) -> dict:
     f = np.asarray(modal.natural_frequencies_hz)
     fe = omega / (2 * np.pi)
     rel = np.abs(f - fe) / fe
-    out = {"excitation_hz": fe, "natural_frequencies_hz": f.tolist(), "relative_distance": rel.tolist(), "margin": margin}
+    out = {
+        "excitation_hz": fe,
+        "natural_frequencies_hz": f.tolist(),
+        "relative_distance": rel.tolist(),
+        "margin": margin,
+    }
     out["passed"] = True if margin is None else bool(np.all(rel >= margin - MARGIN_RTOL))
     return out
 
@@ -133,7 +142,9 @@ def verify(final: Solution, optimized: AnalysisResult, settings) -> dict:
     margin = margin_check(optimized.modal, optimized.params.omega, settings.limits.frequency_margin)
     lim = settings.limits
     amp = optimized.steady_amplitude
-    angle_ok = lim.max_angle is None or max(amp["psi"], amp["theta"], amp["phi"]) <= lim.max_angle * (1 + tol.along_rtol)
+    angle_ok = lim.max_angle is None or max(amp["psi"], amp["theta"], amp["phi"]) <= lim.max_angle * (
+        1 + tol.along_rtol
+    )
     return {
         "predicted": pred,
         "simulated": {**optimized.sieve.as_dict(), "along_mean": sim["along_mean"]},
@@ -160,9 +171,16 @@ def run_down(optimized: AnalysisResult, model: SeparatorModel):
         return tr, cfg.duration
     settings = TransientSettings.model_validate(DEFAULT_RUNDOWN)
     points = surface_points(optimized.params, optimized.loaded.config.sieve.grid, optimized.loaded.config.sieve.points)
-    rep = run_transient(model, optimized.params, settings, integrator_settings(optimized.loaded),
-                        optimized.loaded.config.simulation.output_step, points,
-                        optimized.modal.natural_frequencies_hz, optimized.foundation)
+    rep = run_transient(
+        model,
+        optimized.params,
+        settings,
+        integrator_settings(optimized.loaded),
+        optimized.loaded.config.simulation.output_step,
+        points,
+        optimized.modal.natural_frequencies_hz,
+        optimized.foundation,
+    )
     return rep, settings.duration
 
 
@@ -189,13 +207,19 @@ def passage_check(final: Solution, optimized: AnalysisResult, model: SeparatorMo
             peak = float(np.abs(rep.run.q[:, :3] @ n).max())
         sweep = fine_sweep(model, p, q, optimized.modal.natural_frequencies_hz)
         out[q] = {
-            "limit": float(limit), "unit": QUANTITIES[q],
+            "limit": float(limit),
+            "unit": QUANTITIES[q],
             # the reported envelope is the verified one: the fine sweep's (the NLP's bound samples a few speeds)
-            "value": sweep["value"], "method": sweep["method"],
+            "value": sweep["value"],
+            "method": sweep["method"],
             "nlp": final.passage.get(q),
             "fine_sweep": sweep,
-            "run_down": {"peak": float(peak), "duration_s": float(duration), "profile": rep.run.profile,
-                         "method": "time simulation of a run-down from the steady orbit, shaft angle as a state"},
+            "run_down": {
+                "peak": float(peak),
+                "duration_s": float(duration),
+                "profile": rep.run.profile,
+                "method": "time simulation of a run-down from the steady orbit, shaft angle as a state",
+            },
             "run_down_over_sweep": float(peak / sweep["value"]) if sweep["value"] > 0 else None,
         }
     return out
@@ -207,10 +231,15 @@ def stress_check(final: Solution, optimized: AnalysisResult, limits) -> dict:
     rep = optimized.springs
     tol = STRESS_RTOL
     nlp = final.spring_stress["stress_amplitude_Pa"]
-    out = {"nlp": final.spring_stress, "analysis": {"stress_amplitude_Pa": rep.stress_amplitude,
-                                                    "goodman_safety_factor": rep.goodman_safety,
-                                                    "method": "beam closed forms on the harmonic deflections (Roark table 8.1)"},
-           "relative_difference": abs(nlp / rep.stress_amplitude - 1) if rep.stress_amplitude > 0 else None}
+    out = {
+        "nlp": final.spring_stress,
+        "analysis": {
+            "stress_amplitude_Pa": rep.stress_amplitude,
+            "goodman_safety_factor": rep.goodman_safety,
+            "method": "beam closed forms on the harmonic deflections (Roark table 8.1)",
+        },
+        "relative_difference": abs(nlp / rep.stress_amplitude - 1) if rep.stress_amplitude > 0 else None,
+    }
     ok = True
     if limits.spring_stress is not None:
         ok = ok and rep.stress_amplitude <= limits.spring_stress * (1 + tol)
@@ -239,17 +268,31 @@ def build_path(name: str, model: SeparatorModel, points, settings):
     return PeriodicPath(model, points, make_transcription(model, settings.periodic))
 
 
-def problem_for(workspace: Workspace, model: SeparatorModel, design: DesignSpace, opt, path: str, points, warm: bool,
-                springs=None) -> DesignProblem:
+def problem_for(
+    workspace: Workspace, model: SeparatorModel, design: DesignSpace, opt, path: str, points, warm: bool, springs=None
+) -> DesignProblem:
     """The built NLP for this structure (variables, limits, objective, path, surface points; the leaf geometry
     ``springs`` when a spring limit is set)."""
-    settings = opt.model_dump(mode="json", exclude={"variables": True, "solver": {"multistart", "seed", "confirm_infeasible"}, "verification": True})
+    settings = opt.model_dump(
+        mode="json",
+        exclude={"variables": True, "solver": {"multistart", "seed", "confirm_infeasible"}, "verification": True},
+    )
     springs = springs if needs_springs(opt.limits) else None  # the geometry enters the NLP only through these limits
     leaf = None if springs is None else springs.model_dump(mode="json")
-    key = structure_key("problem", repr(model.variant), design.names, settings, path, points.tolist(), warm, leaf,
-                        design.gravity is not None)
-    return workspace.get(key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm,
-                                                    springs=springs))
+    key = structure_key(
+        "problem",
+        repr(model.variant),
+        design.names,
+        settings,
+        path,
+        points.tolist(),
+        warm,
+        leaf,
+        design.gravity is not None,
+    )
+    return workspace.get(
+        key, lambda: DesignProblem(model, design, opt, build_path(path, model, points, opt), warm=warm, springs=springs)
+    )
 
 
 def run_optimization(
@@ -287,8 +330,16 @@ def run_optimization(
         if previous is None and sol.status == "infeasible":  # a result: no design meets the limits
             solutions[name] = _closest(sol)
             return OptimizationResult(
-                loaded=loaded, design=design, baseline=base, solutions=solutions, final=sol, optimized_loaded=None,
-                optimized=None, verification=None, seconds=seconds, status="infeasible",
+                loaded=loaded,
+                design=design,
+                baseline=base,
+                solutions=solutions,
+                final=sol,
+                optimized_loaded=None,
+                optimized=None,
+                verification=None,
+                seconds=seconds,
+                status="infeasible",
             )
         solutions[name] = require_converged(sol)  # a refinement from a converged optimum must converge too
         previous = sol
@@ -316,6 +367,13 @@ def run_optimization(
         verification["passed"] = bool(verification["passed"] and verification["transport"]["passed"])
     seconds["verification"] = time.perf_counter() - t
     return OptimizationResult(
-        loaded=loaded, design=design, baseline=base, solutions=solutions, final=final,
-        optimized_loaded=opt_loaded, optimized=optimized, verification=verification, seconds=seconds,
+        loaded=loaded,
+        design=design,
+        baseline=base,
+        solutions=solutions,
+        final=final,
+        optimized_loaded=opt_loaded,
+        optimized=optimized,
+        verification=verification,
+        seconds=seconds,
     )

@@ -28,8 +28,10 @@ from .nlp import NLPBuilder
 
 LIMITS = ("spring_stress", "goodman_safety")
 
-METHOD_NLP = ("beam closed forms (Roark table 8.1) on the leaves' deflection amplitudes of the NLP's steady motion "
-              "(harmonic solution, or the periodic orbit's first harmonic)")
+METHOD_NLP = (
+    "beam closed forms (Roark table 8.1) on the leaves' deflection amplitudes of the NLP's steady motion "
+    "(harmonic solution, or the periodic orbit's first harmonic)"
+)
 
 
 def needs_springs(limits) -> list[str]:
@@ -43,13 +45,15 @@ def allowed_amplitude(limits, springs) -> float:
     if limits.spring_stress is not None:
         allowed.append(float(limits.spring_stress))
     if limits.goodman_safety is not None:
-        a = goodman_allowed_amplitude(limits.goodman_safety, springs.mean_stress, springs.endurance_limit,
-                                      springs.ultimate_strength)
+        a = goodman_allowed_amplitude(
+            limits.goodman_safety, springs.mean_stress, springs.endurance_limit, springs.ultimate_strength
+        )
         if a <= 0:
             raise ValueError(
                 f"optimize.limits.goodman_safety {limits.goodman_safety:g} cannot be met by any design: the mean stress "
                 f"alone ({springs.mean_stress:.4g} Pa) leaves a Goodman factor of "
-                f"{springs.ultimate_strength / springs.mean_stress:.4g}; lower the limit or springs.mean_stress")
+                f"{springs.ultimate_strength / springs.mean_stress:.4g}; lower the limit or springs.mean_stress"
+            )
         allowed.append(a)
     return min(allowed)
 
@@ -59,8 +63,17 @@ def stress_expression(model: SeparatorModel, p, Xr, Xi, springs):
     d = support_phasors(model, p, Xr, Xi)["deflection"]
     sq = []
     for j in range(len(LEAF_SPRINGS)):
-        sq += corner_stress_sq(d[0][1, j], d[1][1, j], d[0][2, j], d[1][2, j], springs.thickness, springs.width,
-                               springs.youngs_modulus, springs.length, springs.ends)
+        sq += corner_stress_sq(
+            d[0][1, j],
+            d[1][1, j],
+            d[0][2, j],
+            d[1][2, j],
+            springs.thickness,
+            springs.width,
+            springs.youngs_modulus,
+            springs.length,
+            springs.ends,
+        )
     return ca.vertcat(*sq)
 
 

@@ -83,12 +83,19 @@ def add_throw(nlp: NLPBuilder, a, b, p, gravity, band, need_transport: bool, nee
     nlp.add_constraints("throw_index", kv_sq - 1 - kappa**2, 0.0, 0.0)
     kv = ca.sqrt(1 + kappa**2)
     if not need_transport:
-        return Transport(kv=kv, flight_fraction=None, transport=None, speed=None, mean=None, spread=None, gravity=gravity)
+        return Transport(
+            kv=kv, flight_fraction=None, transport=None, speed=None, mean=None, spread=None, gravity=gravity
+        )
     theta = ca.SX.sym("flight_angle", 1, n)
     guess = ca.Function("flight_guess", [kappa], [flight_angle_guess(kappa)])
     theta_lo = 0.5 * float(flight_angle_guess(lo))  # the root lies within 6 % of the guess (throw.py)
-    nlp.add_variables("flight_angle", theta, theta_lo, THETA_MAX,
-                      lambda values, case: np.minimum(np.array(guess(values["throw_kappa"])).ravel(), 2 * np.pi))
+    nlp.add_variables(
+        "flight_angle",
+        theta,
+        theta_lo,
+        THETA_MAX,
+        lambda values, case: np.minimum(np.array(guess(values["throw_kappa"])).ravel(), 2 * np.pi),
+    )
     # G is about kappa / 6 at theta = 0: scaled by 6 to order one
     nlp.add_constraints("landing", 6 * ca.horzcat(*[landing_residual(theta[i], kappa[i]) for i in range(n)]), 0.0, 0.0)
     cols = [throw_expressions(a[:, i], b[:, i], w, gravity, kappa=kappa[i], theta=theta[i]) for i in range(n)]
@@ -99,12 +106,20 @@ def add_throw(nlp: NLPBuilder, a, b, p, gravity, band, need_transport: bool, nee
     if need_spread:
         band_sym = ca.SX.sym("transport_band", 2)
         ratio = speed / (ca.sum2(speed) / n)
-        nlp.add_variables("transport_band", band_sym, 0.0, np.inf,
-                          nlp.evaluator(ca.vertcat(ca.mmin(ratio), ca.mmax(ratio))))
+        nlp.add_variables(
+            "transport_band", band_sym, 0.0, np.inf, nlp.evaluator(ca.vertcat(ca.mmin(ratio), ca.mmax(ratio)))
+        )
         nlp.add_constraints("transport_band", ca.horzcat(ratio - band_sym[0], band_sym[1] - ratio), 0.0, np.inf)
         spread = band_sym[1] - band_sym[0]
-    return Transport(kv=kv, flight_fraction=theta / (2 * np.pi), transport=transport, speed=speed, mean=mean,
-                     spread=spread, gravity=gravity)
+    return Transport(
+        kv=kv,
+        flight_fraction=theta / (2 * np.pi),
+        transport=transport,
+        speed=speed,
+        mean=mean,
+        spread=spread,
+        gravity=gravity,
+    )
 
 
 def add_material(nlp: NLPBuilder, a, b, z, p, design: DesignSpace, optimize) -> Transport | None:
@@ -114,7 +129,9 @@ def add_material(nlp: NLPBuilder, a, b, z, p, design: DesignSpace, optimize) -> 
         return None  # the config requires the band wherever transport is used (schema._material_rules)
     need_transport = obj.transport or lim.transport
     need_spread = obj.kind == "target_transport" or lim.transport_spread is not None
-    tr = add_throw(nlp, a, b, p, design.symbolic_gravity(z, nlp.parameters), lim.throw_index, need_transport, need_spread)
+    tr = add_throw(
+        nlp, a, b, p, design.symbolic_gravity(z, nlp.parameters), lim.throw_index, need_transport, need_spread
+    )
     if lim.transport_min is not None:
         nlp.add_constraints("transport_min", tr.speed / lim.transport_min, 1.0, np.inf)
     if lim.transport_spread is not None:

@@ -83,7 +83,9 @@ class Transcription:
             p = ca.SX.sym("p", self.model.linear.size1_in(0))
             g = self.equations(w, p)
             gf = ca.Function(f"periodic_{self.name}_g", [w, p], [g])
-            solver = ca.rootfinder(f"periodic_{self.name}", "newton", gf, {"abstol": 1e-12, "max_iter": 30, "error_on_fail": True})
+            solver = ca.rootfinder(
+                f"periodic_{self.name}", "newton", gf, {"abstol": 1e-12, "max_iter": 30, "error_on_fail": True}
+            )
             nodes = ca.Function(f"periodic_{self.name}_nodes", [w, p], [self.node_states(w), ca.norm_inf(g)])
             self._solver = (solver, nodes)
         return self._solver
@@ -93,6 +95,8 @@ class Transcription:
         try:
             w = np.array(solver(self.guess(harmonic), params.vector())).ravel()
         except RuntimeError as exc:
-            raise SimulationError(f"the periodic orbit ({self.name}) did not converge: {str(exc).strip().splitlines()[-1]}") from None
+            raise SimulationError(
+                f"the periodic orbit ({self.name}) did not converge: {str(exc).strip().splitlines()[-1]}"
+            ) from None
         X, res = nodes(w, params.vector())
         return PeriodicOrbit(tau=self.node_tau(), x=np.array(X).T, omega=params.omega, residual=float(res))

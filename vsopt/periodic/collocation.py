@@ -31,8 +31,13 @@ class Collocation(Transcription):
 
     name = "collocation"
 
-    def __init__(self, model, intervals: int = DEFAULT_INTERVALS["collocation"],
-                 degree: int = default(Periodic, "degree"), scheme: str = default(Periodic, "scheme")):
+    def __init__(
+        self,
+        model,
+        intervals: int = DEFAULT_INTERVALS["collocation"],
+        degree: int = default(Periodic, "degree"),
+        scheme: str = default(Periodic, "scheme"),
+    ):
         super().__init__(model)
         if scheme not in ("radau", "legendre"):
             raise ValueError(f"unknown collocation scheme {scheme!r}; expected 'radau' or 'legendre'")

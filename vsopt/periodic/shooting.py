@@ -15,8 +15,14 @@ class MultipleShooting(Transcription):
 
     name = "shooting"
 
-    def __init__(self, model, intervals: int = DEFAULT_INTERVALS["shooting"], plugin: str = "cvodes",
-                 abstol: float = 1e-12, reltol: float = 1e-10):
+    def __init__(
+        self,
+        model,
+        intervals: int = DEFAULT_INTERVALS["shooting"],
+        plugin: str = "cvodes",
+        abstol: float = 1e-12,
+        reltol: float = 1e-10,
+    ):
         super().__init__(model)
         self.N = intervals
         x = ca.SX.sym("x", NX)

@@ -25,8 +25,13 @@ def sieve_points_table(result: AnalysisResult) -> tuple[list[str], list[list]]:
     return header, [[method, *row] for method, metrics in blocks for row in metrics.point_table()[1]]
 
 
-def write_analysis(result: AnalysisResult, out_dir: str | Path, force: bool = False,
-                   figures: tuple[str, ...] = FIGURE_KINDS, model=None) -> Path:
+def write_analysis(
+    result: AnalysisResult,
+    out_dir: str | Path,
+    force: bool = False,
+    figures: tuple[str, ...] = FIGURE_KINDS,
+    model=None,
+) -> Path:
     """Write summary.json, timeseries.npz (and each simulation as timeseries_<name>.csv), sieve_points.csv,
     report.md and the figures asked for; replaces ``out_dir`` whole.
 

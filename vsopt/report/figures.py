@@ -109,12 +109,16 @@ def spectrum_figure(spec: Spectrum, natural_hz, title: str, f_max: float = SPECT
         for fn in natural_hz:
             ax.axvline(fn, color="0.6", ls="--", lw=0.6)
         for f, a in spaced([(f, a) for f, a in spec.peaks[c] if f <= f_max], 0.06 * f_max):
-            ax.annotate(f"{f:.2f} Hz", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2),
-                        textcoords="offset points")
+            ax.annotate(
+                f"{f:.2f} Hz", (f, a * SCALE), fontsize=7, color="C3", xytext=(2, 2), textcoords="offset points"
+            )
 
     title = title + "\n" + spec.description(sep="\n")
-    return six_panels(title, "frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least "
-                      f"{0.06 * f_max:.1f} Hz apart)", draw)
+    return six_panels(
+        title,
+        f"frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least {0.06 * f_max:.1f} Hz apart)",
+        draw,
+    )
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
@@ -139,13 +143,19 @@ def sieve_figure(r: AnalysisResult, label: str = "sieve") -> Figure:
         d = np.outer(np.cos(tau), m.a[j]) + np.outer(np.sin(tau), m.b[j])
         axes[0].plot((pt[1] + k * d[:, 1]) * SCALE, (pt[2] + k * d[:, 2]) * SCALE, lw=1)
         axes[1].plot(d[:, 0] * SCALE, d[:, 1] * SCALE, lw=0.8)
-    axes[0].set(xlabel="y on the frame [mm]", ylabel="z on the frame [mm]",
-                title=f"paths about each point in the y-z plane (displacements x{k:.0f})")
+    axes[0].set(
+        xlabel="y on the frame [mm]",
+        ylabel="z on the frame [mm]",
+        title=f"paths about each point in the y-z plane (displacements x{k:.0f})",
+    )
     axes[0].set_aspect("equal")
     lim = 1.2 * amp * SCALE
     axes[1].plot([-lim * e[0], lim * e[0]], [-lim * e[1], lim * e[1]], "k--", lw=0.8, label="excitation direction")
-    axes[1].set(xlabel="displacement along x [mm]", ylabel="displacement along y [mm]",
-                title="displacement in the x-y plane, all points")
+    axes[1].set(
+        xlabel="displacement along x [mm]",
+        ylabel="displacement along y [mm]",
+        title="displacement in the x-y plane, all points",
+    )
     axes[1].set_xlim(-lim, lim)
     axes[1].set_ylim(-lim, lim)
     axes[1].set_aspect("equal")
@@ -203,10 +213,12 @@ def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
         row[2].set_ylim(-1.1, 1.1)
         row[2].set_ylabel("modal coordinate\n(largest +1)", fontsize=8)
         row[2].set_title("dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant), fontsize=9)
-    fig.suptitle("mode shapes: the frame displaced by each undamped mode (dashed: at rest; displacements enlarged as "
-                 "marked)\nand its signed modal coordinates (translations in m, rotations in rad, scaled to a largest "
-                 "entry of +1)",
-                 fontsize=10)
+    fig.suptitle(
+        "mode shapes: the frame displaced by each undamped mode (dashed: at rest; displacements enlarged as "
+        "marked)\nand its signed modal coordinates (translations in m, rotations in rad, scaled to a largest "
+        "entry of +1)",
+        fontsize=10,
+    )
     return fig
 
 
@@ -238,9 +250,10 @@ def frequency_response_figure(r: AnalysisResult) -> Figure:
         ax.set_ylim(bottom=max(ax.get_ylim()[1] * 1e-8, 1e-9))
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3, which="both")
-    fig.suptitle("frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)"
-                 + (f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn"
-                    if still else ""))
+    fig.suptitle(
+        "frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)"
+        + (f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn" if still else "")
+    )
     return fig
 
 
@@ -252,11 +265,14 @@ def analysis_figure_jobs(r: AnalysisResult, folder: Path, model=None) -> dict:
         "frequency_response": lambda: frequency_response(r, folder / "frequency_response.png"),
     }
     if r.free is not None:
-        jobs["free_spectrum"] = lambda: spectra(r.free_spectrum, fn, "free vibration spectrum (paper fig. 9)",
-                                                folder / "free_spectrum.png")
+        jobs["free_spectrum"] = lambda: spectra(
+            r.free_spectrum, fn, "free vibration spectrum (paper fig. 9)", folder / "free_spectrum.png"
+        )
     if r.forced is not None:
         jobs["forced_spectrum"] = lambda: spectra(
-            r.forced_spectrum, fn, "forced vibration spectrum of the steady motion (paper fig. 11)",
+            r.forced_spectrum,
+            fn,
+            "forced vibration spectrum of the steady motion (paper fig. 11)",
             folder / "forced_spectrum.png",
         )
     if r.transient is not None:
@@ -264,15 +280,26 @@ def analysis_figure_jobs(r: AnalysisResult, folder: Path, model=None) -> dict:
     if r.free is not None:
         jobs["free_time"] = lambda: time_histories(r.free, "free vibration (paper fig. 8)", folder / "free_time.png")
     if r.forced is not None:
-        jobs["forced_time"] = lambda: time_histories(r.forced, "forced vibration (paper fig. 10)", folder / "forced_time.png")
-    jobs["sieve_trajectories"] = lambda: sieve_trajectories(r, folder / "sieve_trajectories.png",
-                                                            f"sieve ({r.steady_method})")
+        jobs["forced_time"] = lambda: time_histories(
+            r.forced, "forced vibration (paper fig. 10)", folder / "forced_time.png"
+        )
+    jobs["sieve_trajectories"] = lambda: sieve_trajectories(
+        r, folder / "sieve_trajectories.png", f"sieve ({r.steady_method})"
+    )
     return jobs
 
 
 #: The order of an analysis run's figures in report.md.
-FIGURE_ORDER = ("mode_shapes", "frequency_response", "sieve_trajectories", "free_time", "free_spectrum", "forced_time",
-                "forced_spectrum", "transient")
+FIGURE_ORDER = (
+    "mode_shapes",
+    "frequency_response",
+    "sieve_trajectories",
+    "free_time",
+    "free_spectrum",
+    "forced_time",
+    "forced_spectrum",
+    "transient",
+)
 
 
 def analysis_figures(r: AnalysisResult, folder: Path, model=None) -> dict[str, str]:

@@ -27,14 +27,15 @@ def infeasible_summary(r: OptimizationResult) -> dict:
     out = {
         "name": r.loaded.name,
         "status": "infeasible",
-        "message": (f"no design within the bounds meets every limit: all {len(sol.attempts)} starts "
-                    f"({sol.path} path) ended at a point of local infeasibility"),
+        "message": (
+            f"no design within the bounds meets every limit: all {len(sol.attempts)} starts "
+            f"({sol.path} path) ended at a point of local infeasibility"
+        ),
         "formulation": {"objective": opt.objective.model_dump(), "limits": opt.limits.model_dump(), "path": opt.path},
         "starts_tried": len(sol.attempts),
         "start_statuses": dict(statuses),
         "closest_design": {
-            n: {"value": float(v), "unit": variable_unit(n), "start": float(s),
-                "lower": float(lo), "upper": float(hi)}
+            n: {"value": float(v), "unit": variable_unit(n), "start": float(s), "lower": float(lo), "upper": float(hi)}
             for n, v, s, lo, hi in zip(r.design.names, sol.values, r.design.start, r.design.lower, r.design.upper)
         },
         "closest_design_method": METHOD,
@@ -76,7 +77,8 @@ def infeasible_report(s: dict) -> str:
         "Nothing was optimized, verified or exported.",
         "",
         f"The closest design found (smallest worst excess over the limits; {s['closest_design_method']}) misses "
-        + ", ".join(f"**{k}** by {100 * m['excess']:.3g} %" for k, m in miss.items()) + ":",
+        + ", ".join(f"**{k}** by {100 * m['excess']:.3g} %" for k, m in miss.items())
+        + ":",
         "",
         "| limit | closest design | limit | missed by (relative) |",
         "|---|---|---|---|",
@@ -93,8 +95,12 @@ def infeasible_report(s: dict) -> str:
     for n, d in s["closest_design"].items():
         cells = " | ".join(f"{d[k]:.6g}" for k in ("start", "value", "lower", "upper"))
         lines.append(f"| {n} [{d['unit']}] | {cells} |")
-    lines += ["", "Wider bounds, more design variables or looser limits may admit a design; the limits missed above "
-              "say which to try first.", ""]
+    lines += [
+        "",
+        "Wider bounds, more design variables or looser limits may admit a design; the limits missed above "
+        "say which to try first.",
+        "",
+    ]
     return "\n".join(lines)
 
 

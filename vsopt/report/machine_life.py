@@ -38,8 +38,11 @@ def foundation_section(s: dict) -> list[str]:
         lines.append("No natural frequency lies below the operating frequency: the suspension does not isolate.")
     cc = fd.get("cross_check")
     if cc is not None and cc["resultant_rel_diff"] is not None:
-        lines += ["", f"Cross-check, {cc['method']}: resultant {cc['resultant_N']:.3f} N, "
-                  f"relative difference {cc['resultant_rel_diff']:.2g}."]
+        lines += [
+            "",
+            f"Cross-check, {cc['method']}: resultant {cc['resultant_N']:.3f} N, "
+            f"relative difference {cc['resultant_rel_diff']:.2g}.",
+        ]
     lines.append("")
     return lines
 
@@ -64,21 +67,37 @@ def transient_section(s: dict, figures: dict) -> list[str]:
         ratio = tr["peak_ratio"][c]
         unit = "mm" if c in ("x", "y", "z") else "mrad"
         lines.append(f"| {c} | {v * 1e3:.4g} {unit} | {'-' if ratio is None else f'{ratio:.3f}'} |")
-    lines.append(f"| sieve point travel | {tr['peak_sieve_travel_m'] * 1e3:.4g} mm | {tr['peak_sieve_travel_ratio']:.3f} |")
+    lines.append(
+        f"| sieve point travel | {tr['peak_sieve_travel_m'] * 1e3:.4g} mm | {tr['peak_sieve_travel_ratio']:.3f} |"
+    )
     for name, v in tr["peak_deflection_m"].items():
         lines.append(f"| {name} deflection | {v * 1e3:.4g} mm | {tr['peak_deflection_ratio'][name]:.3f} |")
-    lines.append(f"| force on the foundation | {tr['peak_foundation_force_N']:.4g} N | {tr['peak_foundation_force_ratio']:.3f} |")
+    lines.append(
+        f"| force on the foundation | {tr['peak_foundation_force_N']:.4g} N | {tr['peak_foundation_force_ratio']:.3f} |"
+    )
     near = [row for row in tr["time_near_natural_frequencies"] if row["time_s"] > 0]
-    lines += ["", "Time within " + f"{100 * tr['time_near_natural_frequencies'][0]['band']:g} % of a natural frequency: "
-              + (", ".join(f"{row['frequency_hz']:.2f} Hz {row['time_s']:.3f} s" for row in near) if near else "none") + "."]
+    lines += [
+        "",
+        "Time within "
+        + f"{100 * tr['time_near_natural_frequencies'][0]['band']:g} % of a natural frequency: "
+        + (", ".join(f"{row['frequency_hz']:.2f} Hz {row['time_s']:.3f} s" for row in near) if near else "none")
+        + ".",
+    ]
     mo = tr.get("motor")
     if mo is not None:
-        br = ", ".join(f"{b['speed_rad_s']:.2f} rad/s ({'stable' if b['stable'] else 'unstable'})" for b in mo["branches"])
-        lines += ["", f"Motor `{mo['kind']}`: steady speeds from the energy balance L = H + S ({mo['method']}): "
-                  f"{br or 'none in the range'}; the run ends at {mo['final_speed_rad_s']:.2f} rad/s."]
+        br = ", ".join(
+            f"{b['speed_rad_s']:.2f} rad/s ({'stable' if b['stable'] else 'unstable'})" for b in mo["branches"]
+        )
+        lines += [
+            "",
+            f"Motor `{mo['kind']}`: steady speeds from the energy balance L = H + S ({mo['method']}): "
+            f"{br or 'none in the range'}; the run ends at {mo['final_speed_rad_s']:.2f} rad/s.",
+        ]
         if mo["captured_at_resonance"]:
-            lines.append(f"**The drive is captured at the {mo['captured_near_hz']:.2f} Hz resonance (Sommerfeld effect)**: "
-                         "a stable speed above it exists, but the motor cannot pass the resonance.")
+            lines.append(
+                f"**The drive is captured at the {mo['captured_near_hz']:.2f} Hz resonance (Sommerfeld effect)**: "
+                "a stable speed above it exists, but the motor cannot pass the resonance."
+            )
         else:
             lines.append("The drive is not captured at a resonance.")
     lines.append("")
@@ -90,16 +109,27 @@ def springs_section(s: dict) -> list[str]:
     sp = s.get("springs")
     if sp is None:
         return []
-    lines = ["## Leaf springs: stiffness, stress and fatigue", "", "| stiffness | configured [N/m] | beam [N/m] | difference | |",
-             "|---|---|---|---|---|"]
+    lines = [
+        "## Leaf springs: stiffness, stress and fatigue",
+        "",
+        "| stiffness | configured [N/m] | beam [N/m] | difference | |",
+        "|---|---|---|---|---|",
+    ]
     for k, c in sp["stiffness_check"].items():
         verdict = "agrees" if c["agrees"] else "**disagrees**"
-        lines.append(f"| {k} | {c['configured_N_m']:.6g} | {c['beam_N_m']:.6g} | {100 * c['relative_difference']:.2f} % | {verdict} |")
-    lines += ["", f"Bending stress amplitude at the operating point {sp['stress_amplitude_Pa'] / 1e6:.2f} MPa "
-              f"(mean {sp['mean_stress_Pa'] / 1e6:.2f} MPa): Goodman safety factor {sp['goodman_safety_factor']:.2f} ({sp['method']})."]
+        lines.append(
+            f"| {k} | {c['configured_N_m']:.6g} | {c['beam_N_m']:.6g} | {100 * c['relative_difference']:.2f} % | {verdict} |"
+        )
+    lines += [
+        "",
+        f"Bending stress amplitude at the operating point {sp['stress_amplitude_Pa'] / 1e6:.2f} MPa "
+        f"(mean {sp['mean_stress_Pa'] / 1e6:.2f} MPa): Goodman safety factor {sp['goodman_safety_factor']:.2f} ({sp['method']}).",
+    ]
     if "peak_stress_transient_Pa" in sp:
-        lines.append(f"Peak over the transient {sp['peak_stress_transient_Pa'] / 1e6:.2f} MPa "
-                     f"({sp['peak_stress_ratio']:.2f} x the operating amplitude); static safety at that peak "
-                     f"{sp['static_safety_at_transient_peak']:.2f}.")
+        lines.append(
+            f"Peak over the transient {sp['peak_stress_transient_Pa'] / 1e6:.2f} MPa "
+            f"({sp['peak_stress_ratio']:.2f} x the operating amplitude); static safety at that peak "
+            f"{sp['static_safety_at_transient_peak']:.2f}."
+        )
     lines.append("")
     return lines

@@ -36,8 +36,15 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
     lines = [
         f"# vsopt analysis: {s['name']}",
         "",
-        *(["The interactive report: [report.html](report.html) (the machine in 3D, every mode animated, zoomable "
-           "plots).", ""] if "html" in figures else []),
+        *(
+            [
+                "The interactive report: [report.html](report.html) (the machine in 3D, every mode animated, zoomable "
+                "plots).",
+                "",
+            ]
+            if "html" in figures
+            else []
+        ),
         f"Model: `{s['model']['kinematics']}` kinematics, `{s['model']['spring_frame']}` spring frame; "
         f"beta = {np.degrees(p['beta']):.2f} deg; drive m_d = {p['m_d']:g} kg, e = {p['e'] * 1e3:g} mm, "
         f"omega = {p['omega']:g} rad/s ({s['excitation']['frequency_hz']:.3f} Hz), "
@@ -51,10 +58,15 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "## Natural frequencies",
         "",
         f"By {METHODS['modal']}"
-        + (" (the reference is the paper's, for its machine at beta = 0)." if ref_f
-           else "; the paper's reference values are for its own machine, not this one, and are not shown."),
+        + (
+            " (the reference is the paper's, for its machine at beta = 0)."
+            if ref_f
+            else "; the paper's reference values are for its own machine, not this one, and are not shown."
+        ),
         "",
-        "| mode | undamped [Hz] |" + (" reference [Hz] |" if ref_f else "") + " damped [Hz] | damping ratio | dominant |",
+        "| mode | undamped [Hz] |"
+        + (" reference [Hz] |" if ref_f else "")
+        + " damped [Hz] | damping ratio | dominant |",
         "|---|---|" + ("---|" if ref_f else "") + "---|---|---|",
     ]
     for i, m in enumerate(s["modes"]):
@@ -89,10 +101,17 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
             "|---|---|---|---|---|---|---|---|---|---|",
         ]
         for row in s["free_peaks_vs_modal"]:
-            cells = [f"{row['mode_hz']:.3f}", f"{row['damped_hz']:.5f}", f"{row['damping_ratio']:.5f}",
-                     "yes" if row["excited"] else "no"]
-            cells += ([f"{row['peak_hz']:.3f}", row["coordinate"], f"{row['difference_hz']:+.3f}"] if "peak_hz" in row
-                      else ["-"] * 3)
+            cells = [
+                f"{row['mode_hz']:.3f}",
+                f"{row['damped_hz']:.5f}",
+                f"{row['damping_ratio']:.5f}",
+                "yes" if row["excited"] else "no",
+            ]
+            cells += (
+                [f"{row['peak_hz']:.3f}", row["coordinate"], f"{row['difference_hz']:+.3f}"]
+                if "peak_hz" in row
+                else ["-"] * 3
+            )
             pencil = ("pencil_hz", ".5f"), ("pencil_difference_hz", "+.2e"), ("pencil_damping_ratio", ".5f")
             cells += [format(row[k], fmt) for k, fmt in pencil] if "pencil_hz" in row else ["-"] * 3
             lines.append("| " + " | ".join(cells) + " |")
@@ -112,9 +131,12 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
             *image(figures, "forced_time", "forced vibration"),
             *image(figures, "forced_spectrum", "forced spectrum"),
             f"Spectrum of the steady motion: {w['record']}, {w['window']} window, resolution {w['resolution_hz']:.4g} Hz. "
-            + (f"Its line at the drive reads {top} = {_fmt(line[top] * SCALE, 7)} {DISPLAY_UNIT[top]} against the steady "
-               f"amplitude {_fmt(amp[top] * SCALE, 7)} {DISPLAY_UNIT[top]} ({_rel(line[top], amp[top])})."
-               if line[top] is not None else "The drive lies above the spectrum's highest frequency."),
+            + (
+                f"Its line at the drive reads {top} = {_fmt(line[top] * SCALE, 7)} {DISPLAY_UNIT[top]} against the steady "
+                f"amplitude {_fmt(amp[top] * SCALE, 7)} {DISPLAY_UNIT[top]} ({_rel(line[top], amp[top])})."
+                if line[top] is not None
+                else "The drive lies above the spectrum's highest frequency."
+            ),
             "",
             "Steady amplitude (first harmonic) of each coordinate: the time simulation of the nonlinear model after the "
             "transient (least-squares fit over the steady window), and the harmonic solution of the linearized model:",
@@ -167,8 +189,11 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         "",
         "Paper: *the trajectory of the sifting surface is steady and rectilinear*. Here the largest ellipticity is "
         f"{g['ellipticity_max']:.3g}: "
-        + ("below 0.1, so the paths are nearly straight lines. " if g["ellipticity_max"] < 0.1
-           else "above 0.1, so the paths are visibly elliptic, not rectilinear. ")
+        + (
+            "below 0.1, so the paths are nearly straight lines. "
+            if g["ellipticity_max"] < 0.1
+            else "above 0.1, so the paths are visibly elliptic, not rectilinear. "
+        )
         + "The frame's rotations (a translation moves every point alike) make the along amplitude vary by "
         f"{100 * g['along_spread']:.3g} % across the surface and turn the paths by up to "
         f"{METRICS['direction_error_max'].text(g['direction_error_max'], '.3g')} from the excitation direction.",

@@ -23,7 +23,14 @@ def design_block(r: OptimizationResult) -> dict:
     d, sol = r.design, r.final
     active = sol.active
     return {
-        n: {"value": float(v), "unit": variable_unit(n), "start": float(s), "lower": float(lo), "upper": float(hi), "active_bound": a}
+        n: {
+            "value": float(v),
+            "unit": variable_unit(n),
+            "start": float(s),
+            "lower": float(lo),
+            "upper": float(hi),
+            "active_bound": a,
+        }
         for n, v, s, lo, hi, a in zip(d.names, sol.values, d.start, d.lower, d.upper, active)
     }
 
@@ -43,7 +50,10 @@ def optimization_summary(r: OptimizationResult) -> dict:
         "optimized": analysis_summary(r.optimized),
         "design": design_block(r),
         "solver": {name: s.solver_summary() for name, s in r.solutions.items()},
-        "predicted": {name: {"sieve": s.metrics, "steady_amplitude": s.amplitude, "constraint_violation": s.constraints} for name, s in r.solutions.items()},
+        "predicted": {
+            name: {"sieve": s.metrics, "steady_amplitude": s.amplitude, "constraint_violation": s.constraints}
+            for name, s in r.solutions.items()
+        },
         "verification": r.verification,
         **material_summary(r),
         "baseline_frequency_margin": _baseline_margin(r),
@@ -63,21 +73,40 @@ def material_summary(r: OptimizationResult) -> dict:
     throw = r.final.throw
     if not throw:
         return {}
-    block = {"throw_index": {"min": float(throw["throw_index"].min()), "max": float(throw["throw_index"].max()),
-                             "per_point": throw["throw_index"].tolist()}}
+    block = {
+        "throw_index": {
+            "min": float(throw["throw_index"].min()),
+            "max": float(throw["throw_index"].max()),
+            "per_point": throw["throw_index"].tolist(),
+        }
+    }
     methods = {"predicted_material": {"throw_index": "harmonic" if r.final.path == "harmonic" else "periodic"}}
     if "transport" in throw:
-        block.update(transport_velocity={"mean": throw["mean"], "spread": throw["spread"],
-                                         "per_point": throw["transport"].tolist(), "speed": throw["speed"].tolist()},
-                     flight_fraction=throw["flight_fraction"].tolist(), gravity=throw["gravity"].tolist())
+        block.update(
+            transport_velocity={
+                "mean": throw["mean"],
+                "spread": throw["spread"],
+                "per_point": throw["transport"].tolist(),
+                "speed": throw["speed"].tolist(),
+            },
+            flight_fraction=throw["flight_fraction"].tolist(),
+            gravity=throw["gravity"].tolist(),
+        )
         methods["predicted_material"].update(transport_velocity=throw["method"], flight_fraction=throw["method"])
-        methods["verification.transport"] = {"speed_a": "throw solution", "flight_fraction_a": "throw solution",
-                                             "speed_b": "particle simulation", "flight_fraction_b": "particle simulation",
-                                             "slide_fraction_b": "particle simulation",
-                                             "speed_b_ample_friction": "particle simulation"}
+        methods["verification.transport"] = {
+            "speed_a": "throw solution",
+            "flight_fraction_a": "throw solution",
+            "speed_b": "particle simulation",
+            "flight_fraction_b": "particle simulation",
+            "slide_fraction_b": "particle simulation",
+            "speed_b_ample_friction": "particle simulation",
+        }
     used = {m for v in methods.values() for m in v.values()}
-    return {"predicted_material": block, "methods": methods,
-            "method_descriptions": {m: METHODS[m] for m in sorted(used)}}
+    return {
+        "predicted_material": block,
+        "methods": methods,
+        "method_descriptions": {m: METHODS[m] for m in sorted(used)},
+    }
 
 
 def material_report(s: dict) -> list[str]:
@@ -86,33 +115,49 @@ def material_report(s: dict) -> list[str]:
         return []
     pm = s["predicted_material"]
     kv = pm["throw_index"]
-    lines = ["## The material", "",
-             f"Throw index Kv over the surface (the optimum's steady motion, {s['methods']['predicted_material']['throw_index']} "
-             f"path): {kv['min']:.4f} to {kv['max']:.4f}, held in the band "
-             f"{s['formulation']['limits']['throw_index']} by the NLP.", ""]
+    lines = [
+        "## The material",
+        "",
+        f"Throw index Kv over the surface (the optimum's steady motion, {s['methods']['predicted_material']['throw_index']} "
+        f"path): {kv['min']:.4f} to {kv['max']:.4f}, held in the band "
+        f"{s['formulation']['limits']['throw_index']} by the NLP.",
+        "",
+    ]
     t = s["verification"].get("transport")
     if "transport_velocity" not in pm or t is None:
         return lines
     tv = pm["transport_velocity"]
     spread = "none (no transport)" if tv["spread"] is None else f"{tv['spread']:.4f}"
-    lines += [f"Mean transport velocity {tv['mean'] * 1e3:.2f} mm/s, spread (max - min)/mean {spread}, by the "
-              "throw solution (a) inside the NLP. Checked at every sieve point by the particle simulation (b) on the same "
-              "motion (and by (b) with ample friction, the no-slip case (a) assumes):", "",
-              f"**{t['verdict'][0].upper() + t['verdict'][1:]}.**", "",
-              "| point | Kv | speed NLP [mm/s] | speed (a) [mm/s] | speed (b) [mm/s] | (b) vs (a) | flight (a) | "
-              "flight (b) vs (a) | sliding (b) | (b), ample friction, vs (a) |",
-              "|---|---|---|---|---|---|---|---|---|---|"]
+    lines += [
+        f"Mean transport velocity {tv['mean'] * 1e3:.2f} mm/s, spread (max - min)/mean {spread}, by the "
+        "throw solution (a) inside the NLP. Checked at every sieve point by the particle simulation (b) on the same "
+        "motion (and by (b) with ample friction, the no-slip case (a) assumes):",
+        "",
+        f"**{t['verdict'][0].upper() + t['verdict'][1:]}.**",
+        "",
+        "| point | Kv | speed NLP [mm/s] | speed (a) [mm/s] | speed (b) [mm/s] | (b) vs (a) | flight (a) | "
+        "flight (b) vs (a) | sliding (b) | (b), ample friction, vs (a) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for i, p in enumerate(t["per_point"]):
+
         def f(v, scale=1.0, fmt=".3f"):
             return "-" if v is None else f"{v * scale:{fmt}}"
-        lines.append(f"| {i} | {p['throw_index_nlp']:.4f} | {f(p['speed_nlp'], 1e3, '.2f')} | {f(p['speed_a'], 1e3, '.2f')} | "
-                     f"{f(p['speed_b'], 1e3, '.2f')} | {f(p['transport_rel'], 1, '.2e')} | {f(p['flight_fraction_a'], 1, '.4f')} | "
-                     f"{f(p['flight_rel'], 1, '.1e')} | {f(p['slide_fraction_b'], 100, '.1f')} % | {f(p['ample_rel'], 1, '.1e')} |")
+
+        lines.append(
+            f"| {i} | {p['throw_index_nlp']:.4f} | {f(p['speed_nlp'], 1e3, '.2f')} | {f(p['speed_a'], 1e3, '.2f')} | "
+            f"{f(p['speed_b'], 1e3, '.2f')} | {f(p['transport_rel'], 1, '.2e')} | {f(p['flight_fraction_a'], 1, '.4f')} | "
+            f"{f(p['flight_rel'], 1, '.1e')} | {f(p['slide_fraction_b'], 100, '.1f')} % | {f(p['ample_rel'], 1, '.1e')} |"
+        )
     tol = t["tolerances"]
-    lines += ["", f"Tolerances: transport {100 * tol['transport_rtol']:g} % (optimize.verification.transport_rtol: (a) neglects "
-              f"slip in contact, which (b) models), flight time {tol['flight_rtol']:g}, NLP vs (a) {tol['nlp_vs_a']:g}, "
-              f"(b) at ample friction (mu = {t['ample_friction']:g}) vs (a) {tol['ample_friction']:g}. Sliding: (b)'s time "
-              "sliding over the deck per period.", ""]
+    lines += [
+        "",
+        f"Tolerances: transport {100 * tol['transport_rtol']:g} % (optimize.verification.transport_rtol: (a) neglects "
+        f"slip in contact, which (b) models), flight time {tol['flight_rtol']:g}, NLP vs (a) {tol['nlp_vs_a']:g}, "
+        f"(b) at ample friction (mu = {t['ample_friction']:g}) vs (a) {tol['ample_friction']:g}. Sliding: (b)'s time "
+        "sliding over the deck per period.",
+        "",
+    ]
     return lines
 
 
@@ -155,7 +200,7 @@ def frequencies_figure(r: OptimizationResult) -> ShownFigure:
     for row, (label, res) in enumerate((("baseline", r.baseline), ("optimized", r.optimized))):
         f = res.modal.natural_frequencies_hz
         ax.scatter(f, np.full(len(f), row), s=60, zorder=3, label=label)
-        for k, fk in enumerate(f):
+        for fk in f:
             ax.annotate(f"{fk:.2f}", (fk, row), xytext=(0, 8), textcoords="offset points", ha="center", fontsize=8)
     ax.axvline(fe, color="C3", lw=1.2, label=f"drive {fe:.2f} Hz")
     if m is not None:
@@ -173,12 +218,14 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
     v = s["verification"]
     b, o = s["baseline"], s["optimized"]
     bm = s["baseline_frequency_margin"]
-    goal = {"along": "maximize the mean amplitude of the sieve surface along the excitation direction (scaled by "
-                     "`along_reference`)",
-            "max_transport": "maximize the material's mean transport velocity over the sieve points (throw solution (a), "
-                             "scaled by `transport_reference`)",
-            "target_transport": "the least spread of the material's transport velocity over the surface at the mean "
-                                "transport velocity `transport_target` (throw solution (a))"}[s["formulation"]["objective"]["kind"]]
+    goal = {
+        "along": "maximize the mean amplitude of the sieve surface along the excitation direction (scaled by "
+        "`along_reference`)",
+        "max_transport": "maximize the material's mean transport velocity over the sieve points (throw solution (a), "
+        "scaled by `transport_reference`)",
+        "target_transport": "the least spread of the material's transport velocity over the surface at the mean "
+        "transport velocity `transport_target` (throw solution (a))",
+    }[s["formulation"]["objective"]["kind"]]
     lines = [
         f"# vsopt optimization: {s['name']}",
         "",
@@ -187,10 +234,13 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         "",
         "## Result",
         "",
-        ("**Verified**: the re-simulated optimum agrees with the optimizer's prediction and clears the frequency margin"
-         + (" and the particle simulation (b) confirms the material's transport." if "transport" in v else ".")
-         if v["passed"] else "**FLAGGED**: the verification of the optimum failed; see the verification section"
-         + (" and *The material*." if "transport" in v else ".")),
+        (
+            "**Verified**: the re-simulated optimum agrees with the optimizer's prediction and clears the frequency margin"
+            + (" and the particle simulation (b) confirms the material's transport." if "transport" in v else ".")
+            if v["passed"]
+            else "**FLAGGED**: the verification of the optimum failed; see the verification section"
+            + (" and *The material*." if "transport" in v else ".")
+        ),
         "",
         "| quantity | baseline | optimized |",
         "|---|---|---|",
@@ -212,12 +262,24 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
             f"{'meets' if v['frequency_margin']['passed'] else '**violates**'} it "
             f"(eigen-analysis of the final design: nearest {100 * min(v['frequency_margin']['relative_distance']):.1f} %).",
         ]
-    lines += ["", "## Design", "", "| variable | start | optimized | lower | upper | active bound |", "|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Design",
+        "",
+        "| variable | start | optimized | lower | upper | active bound |",
+        "|---|---|---|---|---|---|",
+    ]
     for n, d in s["design"].items():
         lines.append(
             f"| {n} [{d['unit']}] | {d['start']:.6g} | {d['value']:.6g} | {d['lower']:.6g} | {d['upper']:.6g} | {d['active_bound'] or '-'} |"
         )
-    lines += ["", "## Solver", "", "| path | status | iterations | time [s] | objective | starts |", "|---|---|---|---|---|---|"]
+    lines += [
+        "",
+        "## Solver",
+        "",
+        "| path | status | iterations | time [s] | objective | starts |",
+        "|---|---|---|---|---|---|",
+    ]
     for name, sv in s["solver"].items():
         lines.append(
             f"| {name} | {sv['status']} | {sv['iterations']} | {sv['time_s']:.3f} | {sv['objective']:.8g} | {len(sv['starts'])} |"
@@ -253,16 +315,24 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         "",
         *image(figures, "sieve_baseline", "baseline"),
         *image(figures, "sieve_optimized", "optimized"),
-        *(["The interactive report: [report.html](report.html) (both machines in 3D, every mode, convergence, "
-           "design within bounds).", ""] if "html" in figures else []),
+        *(
+            [
+                "The interactive report: [report.html](report.html) (both machines in 3D, every mode, convergence, "
+                "design within bounds).",
+                "",
+            ]
+            if "html" in figures
+            else []
+        ),
         "`optimized.yaml` is the optimized design as a complete config: `vsopt run optimized.yaml` analyses it.",
         "",
     ]
     return "\n".join(lines)
 
 
-def write_optimization(r: OptimizationResult, out_dir: str | Path, force: bool = False,
-                       figures: tuple[str, ...] = ("png", "html")) -> Path:
+def write_optimization(
+    r: OptimizationResult, out_dir: str | Path, force: bool = False, figures: tuple[str, ...] = ("png", "html")
+) -> Path:
     """Write the optimization's results folder whole (atomically; only over a folder vsopt wrote, unless
     ``force``); ``figures`` as for :func:`vsopt.report.write_analysis` (png: the static figures, html: report.html)."""
     summary = optimization_summary(r)
@@ -276,13 +346,21 @@ def write_optimization(r: OptimizationResult, out_dir: str | Path, force: bool =
 
             jobs["html"] = lambda: write_optimization_html(r, tmp / "report.html")
         if "png" in figures:
-            jobs.update({
-                "convergence": lambda: convergence(r, tmp / "convergence.png"),
-                "frequencies": lambda: frequencies(r, tmp / "natural_frequencies.png"),
-                "sieve_baseline": lambda: sieve_trajectories(r.baseline, tmp / "sieve_baseline.png", "baseline"),
-                "sieve_optimized": lambda: sieve_trajectories(r.optimized, tmp / "sieve_optimized.png", "optimized"),
-            })
+            jobs.update(
+                {
+                    "convergence": lambda: convergence(r, tmp / "convergence.png"),
+                    "frequencies": lambda: frequencies(r, tmp / "natural_frequencies.png"),
+                    "sieve_baseline": lambda: sieve_trajectories(r.baseline, tmp / "sieve_baseline.png", "baseline"),
+                    "sieve_optimized": lambda: sieve_trajectories(
+                        r.optimized, tmp / "sieve_optimized.png", "optimized"
+                    ),
+                }
+            )
         drawn = render(jobs)  # in parallel where it can (vsopt.report.parallel)
-        drawn = {k: drawn[k] for k in ("convergence", "frequencies", "sieve_baseline", "sieve_optimized", "html") if k in drawn}
+        drawn = {
+            k: drawn[k]
+            for k in ("convergence", "frequencies", "sieve_baseline", "sieve_optimized", "html")
+            if k in drawn
+        }
         (tmp / "report.md").write_text(optimization_report(summary, drawn), encoding="utf-8")
     return Path(out_dir)

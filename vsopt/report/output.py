@@ -101,19 +101,24 @@ class Owner:
     name: str
 
     @classmethod
-    def of_config(cls, kind: str, loaded) -> "Owner":
+    def of_config(cls, kind: str, loaded) -> Owner:
         return cls(kind, str(Path(loaded.source).resolve()), loaded.hash, loaded.name)
 
     @classmethod
-    def of_study(cls, ls) -> "Owner":
+    def of_study(cls, ls) -> Owner:
         blob = json.dumps(ls.study.model_dump(mode="json"), sort_keys=True) + ls.base.hash
         return cls("study", str(Path(ls.source).resolve()), hashlib.sha256(blob.encode()).hexdigest()[:16], ls.name)
 
     def marker(self, files: list[str] | None = None) -> bytes:
         """The marker's content; ``files``: the entries vsopt wrote (None for a folder written in place)."""
-        data = {"written_by": f"vsopt {__version__}", "command": self.kind, "name": self.name,
-                "source": self.source, "config_hash": self.digest,
-                "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+        data = {
+            "written_by": f"vsopt {__version__}",
+            "command": self.kind,
+            "name": self.name,
+            "source": self.source,
+            "config_hash": self.digest,
+            "written_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        }
         if files is not None:
             data["files"] = sorted(files)
         return (json.dumps(data, indent=2) + "\n").encode()
@@ -128,8 +133,9 @@ def results_folder(parent: str | Path, name: str) -> Path:
     """
     problem = plain_name_problem(name)
     if problem is not None:
-        raise OutputRefused(f"cannot name a results folder {name[:60]!r}: {problem}; "
-                            "give the config a name: (or the command --out DIR)")
+        raise OutputRefused(
+            f"cannot name a results folder {name[:60]!r}: {problem}; give the config a name: (or the command --out DIR)"
+        )
     return Path(parent) / name
 
 
@@ -158,8 +164,9 @@ def _never_replaced(target: Path, owner: Owner) -> str | None:
     return None
 
 
-def check_replaceable(target: str | Path, owner: Owner, force: bool = False,
-                      keep: tuple[str, ...] = OTHER_COMMANDS) -> None:
+def check_replaceable(
+    target: str | Path, owner: Owner, force: bool = False, keep: tuple[str, ...] = OTHER_COMMANDS
+) -> None:
     """Raise :class:`OutputRefused` unless ``owner`` may replace (or, for a study, write into) ``target``.
 
     Allowed: nothing there; an empty folder; a folder vsopt wrote for the same command and the same
@@ -174,8 +181,11 @@ def check_replaceable(target: str | Path, owner: Owner, force: bool = False,
         raise OutputRefused(f"{target} cannot be the output folder: {why}; choose another --out")
     if force:
         return
-    advice = "choose another --out, or add --force to replace it" if owner.kind != "study" else \
-        "choose another --out, or add --force to write the study into it"
+    advice = (
+        "choose another --out, or add --force to replace it"
+        if owner.kind != "study"
+        else "choose another --out, or add --force to write the study into it"
+    )
     if not target.is_dir():
         raise OutputRefused(f"{target} exists and is not a folder; vsopt does not replace it: {advice}")
     marker = read_marker(target)
@@ -185,28 +195,37 @@ def check_replaceable(target: str | Path, owner: Owner, force: bool = False,
         foreign = [e for e in entries if e not in ours]
         if foreign:
             shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
-            raise OutputRefused(f"{target} exists and was not written by vsopt (no {MARKER} marker; it holds "
-                                f"{len(entries)} {'entry' if len(entries) == 1 else 'entries'}: {shown}); "
-                                f"vsopt replaces only folders it wrote: {advice}")
+            raise OutputRefused(
+                f"{target} exists and was not written by vsopt (no {MARKER} marker; it holds "
+                f"{len(entries)} {'entry' if len(entries) == 1 else 'entries'}: {shown}); "
+                f"vsopt replaces only folders it wrote: {advice}"
+            )
         return
     if not marker:
-        raise OutputRefused(f"{target}: its {MARKER} marker is unreadable, so vsopt cannot tell what wrote it: "
-                            f"{advice}")
+        raise OutputRefused(
+            f"{target}: its {MARKER} marker is unreadable, so vsopt cannot tell what wrote it: {advice}"
+        )
     if marker.get("command") != owner.kind:
-        raise OutputRefused(f"{target} holds the output of `vsopt {marker.get('command')}` "
-                            f"({marker.get('source')}), not of `vsopt {owner.kind}`: {advice}")
+        raise OutputRefused(
+            f"{target} holds the output of `vsopt {marker.get('command')}` "
+            f"({marker.get('source')}), not of `vsopt {owner.kind}`: {advice}"
+        )
     # A study is written in place and its store knows cases by content: an edited study resumes.
     if owner.kind != "study" and marker.get("source") != owner.source and marker.get("config_hash") != owner.digest:
-        raise OutputRefused(f"{target} holds the results of another config ({marker.get('source')}, content hash "
-                            f"{marker.get('config_hash')}), not of {owner.source} (hash {owner.digest}); give this "
-                            f"config its own name: (or --out), or add --force to replace them")
+        raise OutputRefused(
+            f"{target} holds the results of another config ({marker.get('source')}, content hash "
+            f"{marker.get('config_hash')}), not of {owner.source} (hash {owner.digest}); give this "
+            f"config its own name: (or --out), or add --force to replace them"
+        )
     if isinstance(marker.get("files"), list):  # files put into vsopt's folder since: the user's
         known = {*marker["files"], *keep, MARKER}
         added = sorted(p.name for p in target.iterdir() if p.name not in known and not _OWN.fullmatch(p.name))
         if added:
             shown = ", ".join(added[:3]) + (", ..." if len(added) > 3 else "")
-            raise OutputRefused(f"{target} holds {len(added)} {'entry' if len(added) == 1 else 'entries'} that vsopt "
-                                f"did not write ({shown}); move them elsewhere, or add --force to replace the folder")
+            raise OutputRefused(
+                f"{target} holds {len(added)} {'entry' if len(added) == 1 else 'entries'} that vsopt "
+                f"did not write ({shown}); move them elsewhere, or add --force to replace the folder"
+            )
 
 
 #: vsopt's own lock files and temporaries (those of a subfolder's writer lie inside a run folder).
@@ -244,8 +263,10 @@ def folder_lock(target: str | Path, wait: float = LOCK_WAIT_S):
             except BlockingIOError:
                 if time.monotonic() >= deadline:
                     holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
-                    raise OutputBusy(f"another vsopt process (pid {holder}) is writing {target} (lock {path}); "
-                                     "wait for it to finish or choose another --out") from None
+                    raise OutputBusy(
+                        f"another vsopt process (pid {holder}) is writing {target} (lock {path}); "
+                        "wait for it to finish or choose another --out"
+                    ) from None
                 time.sleep(0.05)
         with _quiet():
             os.ftruncate(fd, 0)
@@ -299,8 +320,9 @@ def _remove(p: Path) -> None:
             os.unlink(p)
 
 
-def prepare_output(target: str | Path, owner: Owner, force: bool = False,
-                   keep: tuple[str, ...] = OTHER_COMMANDS) -> None:
+def prepare_output(
+    target: str | Path, owner: Owner, force: bool = False, keep: tuple[str, ...] = OTHER_COMMANDS
+) -> None:
     """Refuse early (before any computing) an output folder the writer would refuse at the end."""
     with folder_lock(target):
         recover(Path(target).resolve(), keep)

@@ -179,8 +179,9 @@ def time_history(ts: TimeSeries, title: str) -> dict:
     return {"data": data, "layout": six_panel_layout(title, "time [s]")}
 
 
-def spectrum_figure(spec: Spectrum, r: AnalysisResult, title: str, f_max: float = SPECTRUM_F_MAX,
-                    drive: bool = True) -> dict:
+def spectrum_figure(
+    spec: Spectrum, r: AnalysisResult, title: str, f_max: float = SPECTRUM_F_MAX, drive: bool = True
+) -> dict:
     """Six amplitude spectra, the natural frequencies (dashed) and, where it acts, the drive marked (hover names)."""
     keep = spec.frequency_hz <= f_max
     f = spec.frequency_hz[keep]

@@ -33,16 +33,22 @@ def particle_paths(r: AnalysisResult, path: Path) -> str:
         ax = axes[0, col]
         ax.plot(tt, res.path_deck[:, 0] * 1e3, "k-", lw=1.0, label="deck")
         ax.plot(tt, res.path_particle[:, 0] * 1e3, "C3-", lw=1.2, label="particle")
-        ax.set(xlabel="t / T", ylabel="normal position x [mm]",
-               title=f"y = {p.point[1] * 1e3:.0f}, z = {p.point[2] * 1e3:.0f} mm: Kv = {p.throw_index:.3f}\n"
-                     f"{p.regime}, flight {res.flight_fraction:.3f} T")
+        ax.set(
+            xlabel="t / T",
+            ylabel="normal position x [mm]",
+            title=f"y = {p.point[1] * 1e3:.0f}, z = {p.point[2] * 1e3:.0f} mm: Kv = {p.throw_index:.3f}\n"
+            f"{p.regime}, flight {res.flight_fraction:.3f} T",
+        )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
         ax = axes[1, col]
         ax.plot(res.path_deck[:, 1] * 1e3, res.path_deck[:, 0] * 1e3, "k-", lw=1.0, label="deck")
         ax.plot(res.path_particle[:, 1] * 1e3, res.path_particle[:, 0] * 1e3, "C3-", lw=1.2, label="particle")
-        ax.set(xlabel="along the deck y [mm]", ylabel="normal x [mm]",
-               title=f"transport {res.speed * 1e3:.1f} mm/s (advance over one period)")
+        ax.set(
+            xlabel="along the deck y [mm]",
+            ylabel="normal x [mm]",
+            title=f"transport {res.speed * 1e3:.1f} mm/s (advance over one period)",
+        )
         ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("one period of the steady motion: particle (event-driven simulation, method b) and deck point")
@@ -68,8 +74,9 @@ def transport_surface(r: AnalysisResult, path: Path) -> str:
     for p in pts:
         axes[1].annotate(p.regime[0], (p.point[1], p.point[2]), ha="center", va="center", fontsize=7)
     fig.colorbar(sc, ax=axes[1], label="throw index Kv")
-    axes[1].set(xlabel="y [m] (body)", ylabel="z [m] (body)",
-                title="throw index (r resting, s sliding, t throw, l long flight)")
+    axes[1].set(
+        xlabel="y [m] (body)", ylabel="z [m] (body)", title="throw index (r resting, s sliding, t throw, l long flight)"
+    )
     for ax in axes:
         ax.set_aspect("equal")
     agg = r.material.surface.aggregates()["transport_velocity"]
@@ -96,10 +103,18 @@ def regime_map_figure(r: AnalysisResult, path: Path) -> str:
     for i, name in enumerate(REGIMES):
         ax.plot([], [], "s", color=cmap(i), label=name, markersize=10)
     kvs = [p.throw_index for p in surf.points]
-    ax.plot(np.degrees(r.params.beta), stroke * 1e3, "r*", markersize=14,
-            label=f"design: stroke {stroke * 1e3:.3f} mm, Kv {min(kvs):.3f} to {max(kvs):.3f} over the surface")
-    ax.set(xlabel="beta [deg]", ylabel="stroke [mm]",
-           title=f"regime map (straight path; deck at {np.degrees(deck.inclination):.1f} deg, mu = {deck.friction:g})")
+    ax.plot(
+        np.degrees(r.params.beta),
+        stroke * 1e3,
+        "r*",
+        markersize=14,
+        label=f"design: stroke {stroke * 1e3:.3f} mm, Kv {min(kvs):.3f} to {max(kvs):.3f} over the surface",
+    )
+    ax.set(
+        xlabel="beta [deg]",
+        ylabel="stroke [mm]",
+        title=f"regime map (straight path; deck at {np.degrees(deck.inclination):.1f} deg, mu = {deck.friction:g})",
+    )
     ax.legend(fontsize=8, loc="upper left")
     return save_figure(fig, path)
 

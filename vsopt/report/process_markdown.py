@@ -31,7 +31,8 @@ def process_section(p: dict, figures: dict[str, str]) -> list[str]:
         f"| throw index Kv over the surface | {kv['min']:.4f} to {kv['max']:.4f} |",
         f"| regime | {p['regime']} ({counts}) |",
         f"| mean transport velocity | {_v(tv['mean'])} mm/s"
-        + ("" if tv["direction_deg"] is None else f", {tv['direction_deg']:.2f} deg from +y towards +z") + " |",
+        + ("" if tv["direction_deg"] is None else f", {tv['direction_deg']:.2f} deg from +y towards +z")
+        + " |",
         f"| transport speed over the surface | {_v(tv['min'])} to {_v(tv['max'])} mm/s |",
         f"| transport spread (max - min) / mean | {_spread(tv)} |",
         f"| every point's particle periodic | {'yes' if p['all_periodic'] else 'no'} |",

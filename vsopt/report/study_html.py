@@ -16,9 +16,17 @@ from .html import compact, environment, plotly_js
 from .plots import COLORS, grid
 
 #: Metrics plotted against a swept parameter: (column, title with unit, display factor), from the metric table.
-SWEPT = tuple((k, METRICS[k].heading, METRICS[k].scale) for k in (
-    "along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max",
-    "nearest_mode_relative"))
+SWEPT = tuple(
+    (k, METRICS[k].heading, METRICS[k].scale)
+    for k in (
+        "along_mean",
+        "along_spread",
+        "transverse_ratio_max",
+        "ellipticity_max",
+        "direction_error_max",
+        "nearest_mode_relative",
+    )
+)
 
 
 def cell(v) -> str:
@@ -81,7 +89,7 @@ def pareto_figure(rows: list[dict], criteria: list[tuple]) -> dict:
     """Every pair of criteria ((column, label, display factor, sense) each); the rows' ``pareto`` flag
     (True non-dominated, False dominated, None not taking part) marks the front."""
     part = [r for r in rows if r.get("pareto") is not None]
-    pairs = [(a, b) for i, a in enumerate(criteria) for b in criteria[i + 1:]]
+    pairs = [(a, b) for i, a in enumerate(criteria) for b in criteria[i + 1 :]]
     ncol = min(3, len(pairs))
     nrow = -(-len(pairs) // ncol)
     lay = grid(nrow, ncol, gap=0.1, height=380 * nrow)
@@ -92,15 +100,27 @@ def pareto_figure(rows: list[dict], criteria: list[tuple]) -> dict:
         xa.pop("matches", None)
         xa.update(showticklabels=True, title={"text": f"{a[1]} ({a[3]})", "font": {"size": 11}})
         lay[f"yaxis{sx}"]["title"] = {"text": f"{b[1]} ({b[3]})", "font": {"size": 11}}
-        for on, label, marker in ((False, "dominated", {"symbol": "circle-open", "size": 9, "color": "#7f7f7f"}),
-                                  (True, "non-dominated", {"symbol": "circle", "size": 10, "color": "#d62728"})):
+        for on, label, marker in (
+            (False, "dominated", {"symbol": "circle-open", "size": 9, "color": "#7f7f7f"}),
+            (True, "non-dominated", {"symbol": "circle", "size": 10, "color": "#d62728"}),
+        ):
             sel = [r for r in part if r["pareto"] is on]
-            data.append({
-                "type": "scatter", "mode": "markers", "x": [r[a[0]] * a[2] for r in sel], "y": [r[b[0]] * b[2] for r in sel],
-                "xaxis": f"x{sx}", "yaxis": f"y{sx}", "name": label, "showlegend": k == 0, "legendgroup": label,
-                "marker": marker, "hovertext": [f"case {r['id']} ({label})" for r in sel],
-                "hovertemplate": "%{x:.5g}, %{y:.5g}<br>%{hovertext}<extra></extra>",
-            })
+            data.append(
+                {
+                    "type": "scatter",
+                    "mode": "markers",
+                    "x": [r[a[0]] * a[2] for r in sel],
+                    "y": [r[b[0]] * b[2] for r in sel],
+                    "xaxis": f"x{sx}",
+                    "yaxis": f"y{sx}",
+                    "name": label,
+                    "showlegend": k == 0,
+                    "legendgroup": label,
+                    "marker": marker,
+                    "hovertext": [f"case {r['id']} ({label})" for r in sel],
+                    "hovertemplate": "%{x:.5g}, %{y:.5g}<br>%{hovertext}<extra></extra>",
+                }
+            )
     for ax in range(len(pairs), nrow * ncol):
         sx = "" if ax == 0 else str(ax + 1)
         lay[f"xaxis{sx}"]["visible"] = False
@@ -109,8 +129,14 @@ def pareto_figure(rows: list[dict], criteria: list[tuple]) -> dict:
     return {"data": data, "layout": lay}
 
 
-def study_html(name: str, header: list[str], rows: list[dict], counts: str, swept: tuple | None = None,
-               pareto: list[tuple] | None = None) -> str:
+def study_html(
+    name: str,
+    header: list[str],
+    rows: list[dict],
+    counts: str,
+    swept: tuple | None = None,
+    pareto: list[tuple] | None = None,
+) -> str:
     """The page; ``swept`` is (column, label with unit, display factor) of a one-parameter sweep, else None;
     ``pareto`` the study's criteria as (column, label with unit, display factor, min/max), else None."""
     t0 = time.perf_counter()
@@ -122,7 +148,7 @@ def study_html(name: str, header: list[str], rows: list[dict], counts: str, swep
                 "heading": "Pareto front",
                 "figure": compact(pareto_figure(rows, pareto)),
                 "note": "verified cases only; filled red: no other case is at least as good in every criterion and "
-                        "better in one (over all the criteria at once, not only the two of a panel).",
+                "better in one (over all the criteria at once, not only the two of a panel).",
             }
         )
     if swept is not None:

@@ -11,7 +11,7 @@ quantity is one more section.
 from __future__ import annotations
 
 import platform
-from typing import Callable, Optional
+from collections.abc import Callable
 
 import casadi
 import numpy as np
@@ -25,7 +25,7 @@ from ..reference import reference_applies
 from .units import units_block
 
 #: A method label: one key of METHODS, or {field: key} for a block whose fields come from several.
-Method = Optional[str | dict[str, str]]
+Method = str | dict[str, str] | None
 Section = Callable[[AnalysisResult], dict[str, tuple[object, Method]]]
 
 
@@ -48,11 +48,14 @@ def _inputs(r: AnalysisResult) -> dict:
         "parameters": (p.as_dict(), None),
         "parameter_units": (dict(PARAMETER_UNITS), None),
         "coupling_point": (dict(zip(("x5", "y5", "z5"), p.coupling_point)), None),
-        "excitation": ({
-            "force_amplitude_N": p.force_amplitude,
-            "frequency_hz": p.omega / (2 * np.pi),
-            "direction": [float(np.sin(p.beta)), float(np.cos(p.beta)), 0.0],
-        }, None),
+        "excitation": (
+            {
+                "force_amplitude_N": p.force_amplitude,
+                "frequency_hz": p.omega / (2 * np.pi),
+                "direction": [float(np.sin(p.beta)), float(np.cos(p.beta)), 0.0],
+            },
+            None,
+        ),
         "reference_applies": (reference_applies(p.as_dict()), None),
     }
 
@@ -87,23 +90,40 @@ def _steady(r: AnalysisResult) -> dict:
 def _spectra(r: AnalysisResult) -> dict:
     out = {}
     if r.free_spectrum is not None or r.forced_spectrum is not None:
-        out["spectrum_peaks_hz"] = ({
-            "free": r.free_spectrum.all_peaks_hz() if r.free_spectrum is not None else [],
-            "forced": r.forced_spectrum.all_peaks_hz() if r.forced_spectrum is not None else [],
-            "free_by_coordinate": {c: [f for f, _ in pk] for c, pk in r.free_spectrum.peaks.items()}
-            if r.free_spectrum is not None else {},
-        }, "fft")
-        out["spectrum_windows"] = ({
-            name: {"window": s.window, "resolution_hz": s.resolution_hz, "record": s.record}
-            for name, s in (("free", r.free_spectrum), ("forced", r.forced_spectrum)) if s is not None
-        }, None)
+        out["spectrum_peaks_hz"] = (
+            {
+                "free": r.free_spectrum.all_peaks_hz() if r.free_spectrum is not None else [],
+                "forced": r.forced_spectrum.all_peaks_hz() if r.forced_spectrum is not None else [],
+                "free_by_coordinate": {c: [f for f, _ in pk] for c, pk in r.free_spectrum.peaks.items()}
+                if r.free_spectrum is not None
+                else {},
+            },
+            "fft",
+        )
+        out["spectrum_windows"] = (
+            {
+                name: {"window": s.window, "resolution_hz": s.resolution_hz, "record": s.record}
+                for name, s in (("free", r.free_spectrum), ("forced", r.forced_spectrum))
+                if s is not None
+            },
+            None,
+        )
     if r.free_peaks_vs_modal is not None:
-        out["free_peaks_vs_modal"] = (r.free_peaks_vs_modal, {
-            "mode_hz": "modal", "damped_hz": "modal", "damping_ratio": "modal", "excited": "modal",
-            "peak_hz": "fft", "coordinate": "fft", "difference_hz": "fft",
-            "pencil_hz": "matrix pencil", "pencil_damping_ratio": "matrix pencil",
-            "pencil_difference_hz": "matrix pencil",
-        })
+        out["free_peaks_vs_modal"] = (
+            r.free_peaks_vs_modal,
+            {
+                "mode_hz": "modal",
+                "damped_hz": "modal",
+                "damping_ratio": "modal",
+                "excited": "modal",
+                "peak_hz": "fft",
+                "coordinate": "fft",
+                "difference_hz": "fft",
+                "pencil_hz": "matrix pencil",
+                "pencil_damping_ratio": "matrix pencil",
+                "pencil_difference_hz": "matrix pencil",
+            },
+        )
         out["free_decay_modes"] = (r.free_decay, "matrix pencil")
     line = r.drive_line()
     if line is not None:
@@ -121,8 +141,12 @@ def _machine_life(r: AnalysisResult) -> dict:
         out["transient"] = (r.transient.as_dict(r.loaded.config.transient.duration), "simulated")
     if r.springs is not None:
         block = r.springs.as_dict()
-        by_key = {"stiffness_check": "closed form", "peak_stress_transient_Pa": "simulated",
-                  "peak_stress_ratio": "simulated", "static_safety_at_transient_peak": "simulated"}
+        by_key = {
+            "stiffness_check": "closed form",
+            "peak_stress_transient_Pa": "simulated",
+            "peak_stress_ratio": "simulated",
+            "static_safety_at_transient_peak": "simulated",
+        }
         out["springs"] = (block, {k: by_key.get(k, "harmonic") for k in block if k != "geometry"})
     return out
 
@@ -132,12 +156,21 @@ def _process(r: AnalysisResult) -> dict:
         return {}
     block = r.material.as_dict()
     steady = r.steady_method  # stroke, machine factor and throw index come from the steady motion
-    by_key = {"transport_velocity": "particle simulation", "regime": "particle simulation",
-              "regime_counts": "particle simulation", "all_periodic": "particle simulation",
-              "per_point": "particle simulation",
-              "throw_solution_vs_simulation": "throw solution", "bed": "throw solution"}
-    return {"process": (block, {k: by_key.get(k, steady) for k in block
-                                if k not in ("deck", "motion", "method", "settings")})}
+    by_key = {
+        "transport_velocity": "particle simulation",
+        "regime": "particle simulation",
+        "regime_counts": "particle simulation",
+        "all_periodic": "particle simulation",
+        "per_point": "particle simulation",
+        "throw_solution_vs_simulation": "throw solution",
+        "bed": "throw solution",
+    }
+    return {
+        "process": (
+            block,
+            {k: by_key.get(k, steady) for k in block if k not in ("deck", "motion", "method", "settings")},
+        )
+    }
 
 
 #: The summary's sections, in order.

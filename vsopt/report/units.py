@@ -23,15 +23,43 @@ SPECTRUM_F_MAX = default(FrequencyResponse, "f_max")
 
 #: Units written in a key's name: ``force_amplitude_N``, ``frequency_hz``, ``speed_rad_s`` (longest first).
 SUFFIX_UNITS = (
-    ("_rad_s", "rad/s"), ("_rad_s2", "rad/s^2"), ("_m_s2", "m/s^2"), ("_m_s", "m/s"), ("_N_m", "N/m"), ("_Nm", "N*m"),
-    ("_hz", "Hz"), ("_Hz", "Hz"), ("_N", "N"), ("_Pa", "Pa"), ("_m", "m"), ("_s", "s"), ("_deg", "deg"),
-    ("_rad", "rad"), ("_kg", "kg"), ("_J", "J"), ("_W", "W"),
+    ("_rad_s", "rad/s"),
+    ("_rad_s2", "rad/s^2"),
+    ("_m_s2", "m/s^2"),
+    ("_m_s", "m/s"),
+    ("_N_m", "N/m"),
+    ("_Nm", "N*m"),
+    ("_hz", "Hz"),
+    ("_Hz", "Hz"),
+    ("_N", "N"),
+    ("_Pa", "Pa"),
+    ("_m", "m"),
+    ("_s", "s"),
+    ("_deg", "deg"),
+    ("_rad", "rad"),
+    ("_kg", "kg"),
+    ("_J", "J"),
+    ("_W", "W"),
 )
 
 #: Words in a key that make it a ratio (unit 1): relative differences, shares, ratios, counts of nothing.
-RATIO_WORDS = ("rel_diff", "_rel", "relative", "ratio", "share", "transmissibility", "safety", "fraction",
-               "spread", "ellipticity", "coefficient", "rtol", "atol", "excess",
-               "violation")  # an NLP's constraint violations are in its scaled (dimensionless) units
+RATIO_WORDS = (
+    "rel_diff",
+    "_rel",
+    "relative",
+    "ratio",
+    "share",
+    "transmissibility",
+    "safety",
+    "fraction",
+    "spread",
+    "ellipticity",
+    "coefficient",
+    "rtol",
+    "atol",
+    "excess",
+    "violation",
+)  # an NLP's constraint violations are in its scaled (dimensionless) units
 
 #: Keys whose unit their name does not say (SI); counts and mode numbers are "1".
 NAMED_UNITS = {
@@ -39,15 +67,36 @@ NAMED_UNITS = {
     "isolation_target": "1",
     "force_amplitude": "N",
     # what the material does (vsopt.analysis.material)
-    "stroke": "m", "point": "m", "transport_velocity": "m/s", "transport_speed": "m/s", "lift_off_phase": "rad",
-    "machine_factor": "1", "throw_index": "1", "bed_mass": "kg", "gravity": "m/s^2", "friction": "1",
-    "restitution": "1", "regime_counts": "1", "bed_force_method": "1", "points": "1",
+    "stroke": "m",
+    "point": "m",
+    "transport_velocity": "m/s",
+    "transport_speed": "m/s",
+    "lift_off_phase": "rad",
+    "machine_factor": "1",
+    "throw_index": "1",
+    "bed_mass": "kg",
+    "gravity": "m/s^2",
+    "friction": "1",
+    "restitution": "1",
+    "regime_counts": "1",
+    "bed_force_method": "1",
+    "points": "1",
     # the transient's time near each natural frequency
-    "mode": "1", "band": "1",
+    "mode": "1",
+    "band": "1",
     # the optimizer and the study: counts, scaled quantities, rates
-    "iterations": "1", "starts": "1", "starts_tried": "1", "side_choices": "1", "attempts": "1", "counts": "1",
-    "margin": "1", "design_scaled_max": "1", "time_s_all_starts": "s", "cases_per_s": "1/s",
-    "workers": "1", "missed": "1",  # an infeasible case's relative excess over each limit
+    "iterations": "1",
+    "starts": "1",
+    "starts_tried": "1",
+    "side_choices": "1",
+    "attempts": "1",
+    "counts": "1",
+    "margin": "1",
+    "design_scaled_max": "1",
+    "time_s_all_starts": "s",
+    "cases_per_s": "1/s",
+    "workers": "1",
+    "missed": "1",  # an infeasible case's relative excess over each limit
 }
 
 #: Mass-normalized mode shapes (v^T M v = 1): translations in kg^-1/2, rotations in kg^-1/2 m^-1.
@@ -82,7 +131,7 @@ def unit_of(path: tuple[str, ...]) -> str | None:
         return "m"
     dotted = next((i for i, k in enumerate(path) if "." in k), None)
     if dotted is not None:  # under a dotted config key (a study case's overrides): the config's unit
-        return config_key_unit((*path[dotted].split("."), *path[dotted + 1:]))
+        return config_key_unit((*path[dotted].split("."), *path[dotted + 1 :]))
     if key in COORDINATES:
         if parent == "shape":
             return SHAPE_UNITS[key]
@@ -111,8 +160,11 @@ def numeric_paths(data, path: tuple[str, ...] = (), unit: str | None = None):
 
 
 #: Summary blocks that hold config sections (their units are the config schema's): block path -> config path.
-CONFIG_BLOCKS = {("formulation",): ("optimize",), ("process", "settings"): ("process",),
-                 ("springs", "geometry"): ("springs",)}
+CONFIG_BLOCKS = {
+    ("formulation",): ("optimize",),
+    ("process", "settings"): ("process",),
+    ("springs", "geometry"): ("springs",),
+}
 
 
 def _config_block(path: tuple[str, ...]) -> tuple[str, ...] | None:
@@ -135,7 +187,7 @@ def config_key_unit(parts: tuple[str, ...]) -> str:
 
 def _config_unit(path: tuple[str, ...]) -> str:
     block = _config_block(path)
-    return config_key_unit((*CONFIG_BLOCKS[block], *path[len(block):]))
+    return config_key_unit((*CONFIG_BLOCKS[block], *path[len(block) :]))
 
 
 def units_block(summary: dict, skip: tuple[str, ...] = ("meta", "methods", "method_descriptions", "units")) -> dict:
@@ -149,6 +201,5 @@ def units_block(summary: dict, skip: tuple[str, ...] = ("meta", "methods", "meth
     for path, _, stated in numeric_paths(own):
         key = ".".join(path)
         if key not in out:
-            out[key] = stated if stated is not None else (
-                _config_unit(path) if _config_block(path) else unit_of(path))
+            out[key] = stated if stated is not None else (_config_unit(path) if _config_block(path) else unit_of(path))
     return out

@@ -16,7 +16,13 @@ from ..model.parameters import PARAMETER_NAMES, Parameters
 from .outputs import OutputModel
 
 #: parameters reported per unit instead of per relative change: (unit, size of the unit in SI)
-PER_UNIT = {"beta": ("deg", np.pi / 180), "x5": ("mm", 1e-3), "y5": ("mm", 1e-3), "z5": ("mm", 1e-3), "r_c": ("mm", 1e-3)}
+PER_UNIT = {
+    "beta": ("deg", np.pi / 180),
+    "x5": ("mm", 1e-3),
+    "y5": ("mm", 1e-3),
+    "z5": ("mm", 1e-3),
+    "r_c": ("mm", 1e-3),
+}
 
 
 def normalization(name: str, value: float) -> tuple[str, float]:

@@ -46,9 +46,13 @@ class OptimumSensitivity:
         """d ln v* / d ln p per design variable and the objective (per unit for angles/coordinates)."""
         sol = self.solution
         p = np.array([getattr(sol.design.fixed, n) for n in self.parameters])
-        out = {name: {pn: _norm(self.d_design[i, k], p[k], sol.values[i], pn) for k, pn in enumerate(self.parameters)}
-               for i, name in enumerate(sol.design.names)}
-        out["objective"] = {pn: _norm(self.d_objective[k], p[k], sol.best.objective, pn) for k, pn in enumerate(self.parameters)}
+        out = {
+            name: {pn: _norm(self.d_design[i, k], p[k], sol.values[i], pn) for k, pn in enumerate(self.parameters)}
+            for i, name in enumerate(sol.design.names)
+        }
+        out["objective"] = {
+            pn: _norm(self.d_objective[k], p[k], sol.best.objective, pn) for k, pn in enumerate(self.parameters)
+        }
         return out
 
     def as_dict(self) -> dict:
@@ -64,8 +68,10 @@ class OptimumSensitivity:
                 **{n: dict(zip(self.parameters, map(float, row))) for n, row in zip(sol.design.names, self.d_design)},
                 "objective": dict(zip(self.parameters, map(float, self.d_objective))),
             },
-            "method": {"objective": "envelope theorem (dL/dp at the solution)",
-                       "design": "central differences of warm-started re-optimizations"},
+            "method": {
+                "objective": "envelope theorem (dL/dp at the solution)",
+                "design": "central differences of warm-started re-optimizations",
+            },
         }
 
 
@@ -107,7 +113,9 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
         for sign in (1.0, -1.0):
             Pk = Pv.copy()
             Pk[c] += sign * h
-            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=Pk, **a.bounds)  # the solve's own (start-dependent) bounds
+            r = warm(
+                x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=Pk, **a.bounds
+            )  # the solve's own (start-dependent) bounds
             if warm.stats()["return_status"] not in SUCCESS:
                 break
             ends.append(np.array(r["x"]).ravel()[problem.design_slice])

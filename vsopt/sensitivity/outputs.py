@@ -45,7 +45,9 @@ class OutputModel:
         M, _C, K, _f = model.linear(p)
         self.steady_jacobian = ca.Function("steady_jacobian", [p], [y, ca.jacobian(y, p)])
         self.mass_stiffness = ca.Function("mk", [p], [ca.vec(M), ca.vec(K)])
-        self.mass_stiffness_jacobian = ca.Function("mk_jac", [p], [ca.jacobian(ca.vec(M), p), ca.jacobian(ca.vec(K), p)])
+        self.mass_stiffness_jacobian = ca.Function(
+            "mk_jac", [p], [ca.jacobian(ca.vec(M), p), ca.jacobian(ca.vec(K), p)]
+        )
         #: everything a sample needs, as one Function: steady outputs, then vec(M), vec(K)
         self.raw = ca.Function("sample_outputs", [p], [ca.densify(ca.cse(ca.vertcat(y, ca.vec(M), ca.vec(K))))])
         self._compiled = None

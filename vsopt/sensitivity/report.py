@@ -18,8 +18,10 @@ from .run import SensitivityResult
 
 KEY = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread")
 #: Words for each output: the metric table's labels, and the natural frequencies by number.
-LABEL = {**{k: METRICS[k].label for k in (*KEY, "objective")},
-         **{f"f{i}": f"natural frequency {i}" for i in range(1, 7)}}
+LABEL = {
+    **{k: METRICS[k].label for k in (*KEY, "objective")},
+    **{f"f{i}": f"natural frequency {i}" for i in range(1, 7)},
+}
 
 
 def key_outputs(r: SensitivityResult) -> list[str]:
@@ -33,17 +35,27 @@ def findings(r: SensitivityResult) -> list[str]:
     for o in key_outputs(r):
         if o in idx:
             st = sorted(idx[o]["ST"].items(), key=lambda kv: -kv[1])[:3]
-            out.append(f"The {LABEL[o]} varies mostly with " + ", ".join(f"{k} (total Sobol' index {v:.2f})" for k, v in st)
-                       + " over the ranges studied; its local elasticity is largest for "
-                       + ", ".join(f"{k} ({v:+.2f})" for k, v in r.local.top(o, 3)) + ".")
+            out.append(
+                f"The {LABEL[o]} varies mostly with "
+                + ", ".join(f"{k} (total Sobol' index {v:.2f})" for k, v in st)
+                + " over the ranges studied; its local elasticity is largest for "
+                + ", ".join(f"{k} ({v:+.2f})" for k, v in r.local.top(o, 3))
+                + "."
+            )
     if r.optimum is not None:
         e = r.optimum.elasticities()["objective"]
         top = sorted(((k, v) for k, v in e.items() if v is not None), key=lambda kv: -abs(kv[1]))[:3]
-        out.append("At the optimum, the objective's elasticity to the fixed parameters is largest for "
-                   + ", ".join(f"{k} ({v:+.3f})" for k, v in top) + ".")
+        out.append(
+            "At the optimum, the objective's elasticity to the fixed parameters is largest for "
+            + ", ".join(f"{k} ({v:+.3f})" for k, v in top)
+            + "."
+        )
         if r.optimum.undetermined:
-            out.append("Not determined by the optimum (neither objective nor constraints depend on them there): "
-                       + ", ".join(r.optimum.undetermined) + ".")
+            out.append(
+                "Not determined by the optimum (neither objective nor constraints depend on them there): "
+                + ", ".join(r.optimum.undetermined)
+                + "."
+            )
     return out
 
 
@@ -92,14 +104,30 @@ def sobol_figure(r: SensitivityResult, path: Path) -> str:
     x = np.arange(len(names))
     for ax, o in zip(axes[:, 0], outs):
         s = r.sobol["indices"][o]
-        ax.bar(x - 0.2, [s["S1"][n] for n in names], 0.4, yerr=[s["S1_conf"][n] for n in names], label="first order S1", capsize=2)
-        ax.bar(x + 0.2, [s["ST"][n] for n in names], 0.4, yerr=[s["ST_conf"][n] for n in names], label="total ST", capsize=2)
+        ax.bar(
+            x - 0.2,
+            [s["S1"][n] for n in names],
+            0.4,
+            yerr=[s["S1_conf"][n] for n in names],
+            label="first order S1",
+            capsize=2,
+        )
+        ax.bar(
+            x + 0.2,
+            [s["ST"][n] for n in names],
+            0.4,
+            yerr=[s["ST_conf"][n] for n in names],
+            label="total ST",
+            capsize=2,
+        )
         ax.set_xticks(x, names, rotation=60, fontsize=7)
         ax.set_ylabel(LABEL.get(o, o), fontsize=8)
         ax.grid(alpha=0.3, axis="y")
     axes[0, 0].legend(fontsize=8)
-    axes[0, 0].set_title(f"Sobol' indices with {100 * r.settings.confidence:.0f} % bootstrap intervals "
-                         f"({r.sobol['samples']} evaluations)")
+    axes[0, 0].set_title(
+        f"Sobol' indices with {100 * r.settings.confidence:.0f} % bootstrap intervals "
+        f"({r.sobol['samples']} evaluations)"
+    )
     return save_figure(fig, path)
 
 
@@ -131,7 +159,14 @@ def optimum_figure(r: SensitivityResult, path: Path) -> str:
     for i in range(len(rows)):
         for j in range(len(pars)):
             v = E[i, j]
-            ax.text(j, i, "undet." if not np.isfinite(v) else (f"{v:.2f}" if abs(v) >= 0.005 else ""), ha="center", va="center", fontsize=6)
+            ax.text(
+                j,
+                i,
+                "undet." if not np.isfinite(v) else (f"{v:.2f}" if abs(v) >= 0.005 else ""),
+                ha="center",
+                va="center",
+                fontsize=6,
+            )
     fig.colorbar(im, ax=ax, label="elasticity of the optimum")
     ax.set_title("how the optimum moves with the fixed parameters")
     return save_figure(fig, path)
@@ -146,21 +181,47 @@ def _csv(path: Path, header: list[str], rows: list[list]) -> None:
 
 def tables(r: SensitivityResult, folder: Path) -> list[str]:
     loc = r.local
-    _csv(folder / "elasticities.csv", ["parameter", "normalization", *loc.outputs],
-         [[p, u, *loc.normalized[:, k]] for k, (p, u) in enumerate(zip(loc.parameters, loc.units))])
-    _csv(folder / "tornado.csv", ["output", "parameter", "low", "high", "nominal", "y_at_low", "y_at_high"],
-         [[o, n, lo, hi, t["nominal"], t["low"][n], t["high"][n]] for o, t in r.tornado.items()
-          for n, (lo, hi) in zip(r.ranges.names, r.ranges.bounds)])
-    _csv(folder / "sobol.csv", ["output", "parameter", "S1", "S1_conf", "ST", "ST_conf"],
-         [[o, n, s["S1"][n], s["S1_conf"][n], s["ST"][n], s["ST_conf"][n]] for o, s in r.sobol["indices"].items() for n in r.ranges.names])
-    _csv(folder / "morris.csv", ["output", "parameter", "mu", "mu_star", "mu_star_conf", "sigma"],
-         [[o, n, s["mu"][n], s["mu_star"][n], s["mu_star_conf"][n], s["sigma"][n]] for o, s in r.morris["indices"].items() for n in r.ranges.names])
+    _csv(
+        folder / "elasticities.csv",
+        ["parameter", "normalization", *loc.outputs],
+        [[p, u, *loc.normalized[:, k]] for k, (p, u) in enumerate(zip(loc.parameters, loc.units))],
+    )
+    _csv(
+        folder / "tornado.csv",
+        ["output", "parameter", "low", "high", "nominal", "y_at_low", "y_at_high"],
+        [
+            [o, n, lo, hi, t["nominal"], t["low"][n], t["high"][n]]
+            for o, t in r.tornado.items()
+            for n, (lo, hi) in zip(r.ranges.names, r.ranges.bounds)
+        ],
+    )
+    _csv(
+        folder / "sobol.csv",
+        ["output", "parameter", "S1", "S1_conf", "ST", "ST_conf"],
+        [
+            [o, n, s["S1"][n], s["S1_conf"][n], s["ST"][n], s["ST_conf"][n]]
+            for o, s in r.sobol["indices"].items()
+            for n in r.ranges.names
+        ],
+    )
+    _csv(
+        folder / "morris.csv",
+        ["output", "parameter", "mu", "mu_star", "mu_star_conf", "sigma"],
+        [
+            [o, n, s["mu"][n], s["mu_star"][n], s["mu_star_conf"][n], s["sigma"][n]]
+            for o, s in r.morris["indices"].items()
+            for n in r.ranges.names
+        ],
+    )
     names = ["elasticities.csv", "tornado.csv", "sobol.csv", "morris.csv"]
     if r.optimum is not None:
         e = r.optimum.elasticities()
         d = r.optimum.as_dict()["derivatives_si"]
-        _csv(folder / "optimum.csv", ["quantity", "parameter", "normalized", "derivative_si"],
-             [[q, p, e[q][p], d[q][p]] for q in e for p in r.optimum.parameters])
+        _csv(
+            folder / "optimum.csv",
+            ["quantity", "parameter", "normalized", "derivative_si"],
+            [[q, p, e[q][p], d[q][p]] for q in e for p in r.optimum.parameters],
+        )
         names.append("optimum.csv")
     return names
 
@@ -185,9 +246,13 @@ def summary(r: SensitivityResult) -> dict:
 def markdown(r: SensitivityResult, s: dict, figures: list[str], csvs: list[str]) -> str:
     lines = [f"# vsopt sensitivity: {s['name']}", "", "## Main findings", ""]
     lines += [f"- {t}" for t in s["findings"]]
-    lines += ["", f"Steady outputs from the harmonic solution of the linearized model; natural frequencies from the "
-              f"eigen-analysis. Ranges: {', '.join(f'{n} [{lo:.4g}, {hi:.4g}]' for n, (lo, hi) in s['ranges'].items())}. "
-              f"Samples evaluated by {s['evaluation']}.", ""]
+    lines += [
+        "",
+        f"Steady outputs from the harmonic solution of the linearized model; natural frequencies from the "
+        f"eigen-analysis. Ranges: {', '.join(f'{n} [{lo:.4g}, {hi:.4g}]' for n, (lo, hi) in s['ranges'].items())}. "
+        f"Samples evaluated by {s['evaluation']}.",
+        "",
+    ]
     for f in figures:
         lines += [f"![{f}]({f})", ""]
     lines += ["Tables: " + ", ".join(f"`{c}`" for c in csvs) + ", and every number in `sensitivity.json`.", ""]
@@ -198,8 +263,11 @@ def write_sensitivity(r: SensitivityResult, out_dir: str | Path, force: bool = F
     """Write the sensitivity report folder whole (atomically; only over a folder vsopt wrote, unless ``force``)."""
     s = summary(r)
     with atomic_directory(out_dir, Owner.of_config("sensitivity", r.loaded), force, keep=()) as tmp:
-        jobs = {"elasticities": lambda: heatmap_figure(r, tmp / "elasticities.png"),
-                "sobol": lambda: sobol_figure(r, tmp / "sobol.png"), "morris": lambda: morris_figure(r, tmp / "morris.png")}
+        jobs = {
+            "elasticities": lambda: heatmap_figure(r, tmp / "elasticities.png"),
+            "sobol": lambda: sobol_figure(r, tmp / "sobol.png"),
+            "morris": lambda: morris_figure(r, tmp / "morris.png"),
+        }
         if r.optimum is not None:
             jobs["optimum"] = lambda: optimum_figure(r, tmp / "optimum.png")
         for o in key_outputs(r):

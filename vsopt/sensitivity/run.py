@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 from ..analysis.pipeline import build_model
 from ..analysis.sieve import surface_points
@@ -35,8 +35,9 @@ def stage_count(config) -> int:
     return 4 + (config.optimize is not None)
 
 
-def run_sensitivity(loaded: LoadedConfig, progress: Callable[[str], None] | None = None,
-                    settings: SensitivitySettings | None = None) -> SensitivityResult:
+def run_sensitivity(
+    loaded: LoadedConfig, progress: Callable[[str], None] | None = None, settings: SensitivitySettings | None = None
+) -> SensitivityResult:
     require_extra("sensitivity")  # before any work
     step = progress or (lambda _m: None)
     cfg = loaded.config
@@ -46,8 +47,11 @@ def run_sensitivity(loaded: LoadedConfig, progress: Callable[[str], None] | None
     t = time.perf_counter()
     step("building the output functions")
     model = build_model(loaded)
-    outputs = OutputModel(model, surface_points(params, cfg.sieve.grid, cfg.sieve.points),
-                          cfg.optimize.objective if cfg.optimize is not None else None)
+    outputs = OutputModel(
+        model,
+        surface_points(params, cfg.sieve.grid, cfg.sieve.points),
+        cfg.optimize.objective if cfg.optimize is not None else None,
+    )
     ranges = parameter_ranges(s, params, loaded.source)
     seconds["build"] = time.perf_counter() - t
     t = time.perf_counter()

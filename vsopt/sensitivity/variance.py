@@ -51,8 +51,13 @@ def parameter_ranges(settings, params: Parameters, source: str = "sensitivity") 
             continue
         v = getattr(params, n)
         if v == 0:
-            raise ConfigError(source, [f"sensitivity.parameters: {n} is 0, so +-{settings.relative:g} of it is no range; "
-                                       f"give sensitivity.ranges.{n}: [low, high]"])
+            raise ConfigError(
+                source,
+                [
+                    f"sensitivity.parameters: {n} is 0, so +-{settings.relative:g} of it is no range; "
+                    f"give sensitivity.ranges.{n}: [low, high]"
+                ],
+            )
         lo, hi = sorted((v * (1 - settings.relative), v * (1 + settings.relative)))
         bounds.append((lo, hi))
     return Ranges(tuple(names), np.asarray(bounds, dtype=float))
@@ -78,8 +83,8 @@ def sobol_first_total(Y: np.ndarray, d: int, resamples: int, confidence: float, 
         raise ValueError(f"expected a Sobol' sample of blocks of {step} outputs and a non-zero seed")
     n = Y.size // step
     Y = (Y - Y.mean()) / Y.std()
-    A, B = Y[0::step], Y[step - 1::step]
-    AB = np.column_stack([Y[j + 1::step] for j in range(d)]) if d else np.zeros((n, 0))
+    A, B = Y[0::step], Y[step - 1 :: step]
+    AB = np.column_stack([Y[j + 1 :: step] for j in range(d)]) if d else np.zeros((n, 0))
     r = np.random.default_rng(seed).integers(n, size=(n, resamples))
     z = norm.ppf(0.5 + confidence / 2)
     Ar, Br = A[r], B[r]
@@ -117,7 +122,9 @@ def sobol_indices(outputs: OutputModel, params: Parameters, ranges: Ranges, sett
         if constant[j]:
             continue
         Si = sobol_first_total(Y[:, j], len(ranges.names), settings.bootstrap, settings.confidence, _seed(settings))
-        out["indices"][name] = {k: dict(zip(ranges.names, map(float, Si[k]))) for k in ("S1", "S1_conf", "ST", "ST_conf")}
+        out["indices"][name] = {
+            k: dict(zip(ranges.names, map(float, Si[k]))) for k in ("S1", "S1_conf", "ST", "ST_conf")
+        }
     return out
 
 
@@ -126,16 +133,27 @@ def morris_screening(outputs: OutputModel, params: Parameters, ranges: Ranges, s
     from SALib.sample import morris as morris_sample
 
     problem = ranges.problem()
-    X = morris_sample.sample(problem, settings.morris_trajectories, num_levels=settings.morris_levels, seed=_seed(settings))
+    X = morris_sample.sample(
+        problem, settings.morris_trajectories, num_levels=settings.morris_levels, seed=_seed(settings)
+    )
     Y = outputs.evaluate(ranges.full(X, params))
     constant = _constant_outputs(outputs, Y)
     out = {"samples": int(X.shape[0]), "trajectories": settings.morris_trajectories, "indices": {}}
     for j, name in enumerate(outputs.names):
         if constant[j]:
             continue
-        Si = morris.analyze(problem, X, Y[:, j], num_resamples=settings.bootstrap, conf_level=settings.confidence,
-                            num_levels=settings.morris_levels, seed=_seed(settings))
-        out["indices"][name] = {k: dict(zip(ranges.names, map(float, Si[k]))) for k in ("mu", "mu_star", "mu_star_conf", "sigma")}
+        Si = morris.analyze(
+            problem,
+            X,
+            Y[:, j],
+            num_resamples=settings.bootstrap,
+            conf_level=settings.confidence,
+            num_levels=settings.morris_levels,
+            seed=_seed(settings),
+        )
+        out["indices"][name] = {
+            k: dict(zip(ranges.names, map(float, Si[k]))) for k in ("mu", "mu_star", "mu_star_conf", "sigma")
+        }
     return out
 
 
@@ -147,8 +165,10 @@ def tornado(outputs: OutputModel, params: Parameters, ranges: Ranges) -> dict:
         X[1 + 2 * j, j], X[2 + 2 * j, j] = ranges.bounds[j]
     Y = outputs.evaluate(ranges.full(X, params))
     return {
-        name: {"nominal": float(Y[0, i]),
-               "low": dict(zip(ranges.names, map(float, Y[1::2, i]))),
-               "high": dict(zip(ranges.names, map(float, Y[2::2, i])))}
+        name: {
+            "nominal": float(Y[0, i]),
+            "low": dict(zip(ranges.names, map(float, Y[1::2, i]))),
+            "high": dict(zip(ranges.names, map(float, Y[2::2, i]))),
+        }
         for i, name in enumerate(outputs.names)
     }

@@ -51,8 +51,9 @@ def load_study(path: str | Path) -> LoadedStudy:
     if not isinstance(data, dict):
         raise ConfigError(str(path), [f"expected a mapping at the top level, got {type(data).__name__}"])
     if "base" not in data and set(data) & (set(Config.model_fields) - set(Study.model_fields)):
-        raise ConfigError(str(path), ["this is a config file (config sections and no base:), not a study file: "
-                                      f"use vsopt run {path}"])
+        raise ConfigError(
+            str(path), [f"this is a config file (config sections and no base:), not a study file: use vsopt run {path}"]
+        )
     try:
         study = Study.model_validate(data)
     except ValidationError as exc:
@@ -65,7 +66,9 @@ def load_study(path: str | Path) -> LoadedStudy:
     name = study.name or path.stem
     mode = study.mode if study.mode != "auto" else ("optimize" if base.config.optimize is not None else "analysis")
     if mode == "optimize" and base.config.optimize is None:
-        raise ConfigError(str(path), [f"mode: optimize needs a base config with an optimize: section ({study.base} has none)"])
+        raise ConfigError(
+            str(path), [f"mode: optimize needs a base config with an optimize: section ({study.base} has none)"]
+        )
     cases = tuple(_expand(study, base, name, mode, str(path)))
     return LoadedStudy(study=study, name=name, source=str(path), base=base, cases=cases)
 
@@ -135,7 +138,11 @@ def _expand(study: Study, base: LoadedConfig, name: str, mode: str, source: str)
         if error is None and mode == "optimize" and config.optimize is None:
             error = "the case has no optimize: section"
         content = config.model_dump(mode="json") if config is not None else data
-        digest = hashlib.sha256(json.dumps({"mode": mode, "baseline": study.baseline, "config": content}, sort_keys=True, default=str).encode())
+        digest = hashlib.sha256(
+            json.dumps(
+                {"mode": mode, "baseline": study.baseline, "config": content}, sort_keys=True, default=str
+            ).encode()
+        )
         cid = digest.hexdigest()[:12]
         if cid in seen:
             continue  # the same content twice is one case

@@ -30,10 +30,10 @@ import sys
 import threading
 import time
 from collections import deque
+from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, ThreadPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
-from typing import Callable, Iterator
 
 from ..extras import require_extra
 
@@ -59,8 +59,14 @@ _PR_SET_PDEATHSIG = 1  # from <linux/prctl.h>
 
 
 def _outcome(payload: dict, status: str, error: str) -> dict:
-    return {"id": payload["id"], "status": status, "error": error, "result": None, "seconds": None,
-            "build_seconds": None}
+    return {
+        "id": payload["id"],
+        "status": status,
+        "error": error,
+        "result": None,
+        "seconds": None,
+        "build_seconds": None,
+    }
 
 
 def crashed(payload: dict, reason: str) -> dict:
@@ -146,8 +152,9 @@ class ProcessPool(Executor):
         nobody would take any more.
         """
         pids = self._context.SimpleQueue()
-        pool = ProcessPoolExecutor(max_workers=n, mp_context=self._context, initializer=_start_worker,
-                                   initargs=(os.getpid(), pids))
+        pool = ProcessPoolExecutor(
+            max_workers=n, mp_context=self._context, initializer=_start_worker, initargs=(os.getpid(), pids)
+        )
         try:
             yield pool
         except BaseException:
@@ -192,8 +199,11 @@ class ProcessPool(Executor):
                             in_flight.clear()
                             break
                 except KeyboardInterrupt:  # hand over what finished before the interrupt, then stop
-                    finished = [(in_flight[f], f.result()) for f in list(in_flight)
-                                if f.done() and not f.cancelled() and f.exception() is None]
+                    finished = [
+                        (in_flight[f], f.result())
+                        for f in list(in_flight)
+                        if f.done() and not f.cancelled() and f.exception() is None
+                    ]
                     in_flight.clear()
                     yield from finished
                     raise
@@ -236,8 +246,10 @@ def probe_scheduler(address: str, timeout: float = SCHEDULER_TIMEOUT_S) -> dict:
         try:
             info = ex.submit(asyncio.run, bounded()).result()
         except TimeoutError:
-            raise TimeoutError(f"it accepted the connection but gave no answer within {timeout + 1.0:g} s "
-                               "(not a Dask scheduler, or a hung one)") from None
+            raise TimeoutError(
+                f"it accepted the connection but gave no answer within {timeout + 1.0:g} s "
+                "(not a Dask scheduler, or a hung one)"
+            ) from None
         except OSError as exc:
             cause = re.sub(r"^in <[^>]*>: ", "", str(exc.__cause__ or ""))  # drop distributed's object repr
             raise OSError(f"{exc} ({cause})" if cause else str(exc)) from None
@@ -255,8 +267,13 @@ class DaskCluster(Executor):
 
     name = "dask"
 
-    def __init__(self, address: str | None = None, client=None, timeout: float = SCHEDULER_TIMEOUT_S,
-                 no_workers_s: float = NO_WORKERS_S):
+    def __init__(
+        self,
+        address: str | None = None,
+        client=None,
+        timeout: float = SCHEDULER_TIMEOUT_S,
+        no_workers_s: float = NO_WORKERS_S,
+    ):
         require_extra("dask")
         from distributed import Client
 
@@ -275,8 +292,10 @@ class DaskCluster(Executor):
         from distributed import as_completed
         from distributed.scheduler import KilledWorker
 
-        futures = {self.client.submit(fn, p, pure=False, key=f"vsopt-case-{p['id']}-{os.urandom(4).hex()}"): p
-                   for p in payloads}
+        futures = {
+            self.client.submit(fn, p, pure=False, key=f"vsopt-case-{p['id']}-{os.urandom(4).hex()}"): p
+            for p in payloads
+        }
         ac = as_completed(futures)
         no_workers_since, checked = None, time.monotonic()
         try:

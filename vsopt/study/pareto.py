@@ -15,8 +15,17 @@ from ..analysis.metrics import METRICS
 #: The columns are metrics every optimized or analysed case records (vsopt.study.worker, report.CASE_METRICS).
 CRITERIA = {
     name: (METRICS[name].heading, METRICS[name].scale)
-    for name in ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "foundation_force_N",
-                 "transmissibility", "passage_force_N", "passage_amplitude_m", "isolation_ratio_min")
+    for name in (
+        "along_mean",
+        "along_spread",
+        "transverse_ratio_max",
+        "ellipticity_max",
+        "foundation_force_N",
+        "transmissibility",
+        "passage_force_N",
+        "passage_amplitude_m",
+        "isolation_ratio_min",
+    )
 }
 SENSES = ("min", "max")
 
@@ -38,8 +47,10 @@ def non_dominated(values: np.ndarray, senses) -> np.ndarray:
 def pareto_mask(rows: list[dict], criteria: dict) -> list[bool | None]:
     """Per row: True on the front, False dominated, None when it takes no part (not ok, or a criterion missing)."""
     names = list(criteria)
-    usable = [r["status"] == "ok" and all(isinstance(r.get(n), (int, float)) and np.isfinite(r[n]) for n in names)
-              for r in rows]
+    usable = [
+        r["status"] == "ok" and all(isinstance(r.get(n), (int, float)) and np.isfinite(r[n]) for n in names)
+        for r in rows
+    ]
     idx = [i for i, u in enumerate(usable) if u]
     out: list[bool | None] = [None] * len(rows)
     if idx:

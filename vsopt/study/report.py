@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..config.schema import PROCESS_VARIABLES
 from ..analysis.metrics import METRICS, column
+from ..config.schema import PROCESS_VARIABLES
 from ..model.parameters import PARAMETER_UNITS
 from ..report.backend import plt
 from ..report.figures import save_figure
@@ -22,9 +22,21 @@ from .runner import StudyRun
 from .transport_plot import has_transport, plot_transport, transport_table
 
 #: The metric columns of cases.csv (named, unit and label from :data:`vsopt.analysis.metrics.METRICS`).
-CASE_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max",
-                "nearest_mode_relative", "foundation_force_N", "transmissibility", "isolation_ratio_min",
-                "passage_force_N", "passage_amplitude_m", "objective", "verified")
+CASE_METRICS = (
+    "along_mean",
+    "along_spread",
+    "transverse_ratio_max",
+    "ellipticity_max",
+    "direction_error_max",
+    "nearest_mode_relative",
+    "foundation_force_N",
+    "transmissibility",
+    "isolation_ratio_min",
+    "passage_force_N",
+    "passage_amplitude_m",
+    "objective",
+    "verified",
+)
 
 
 def _display(key: str, value):
@@ -40,16 +52,33 @@ def case_table(run: StudyRun) -> tuple[list[str], list[dict]]:
     cases = {c.id: c for c in run.study.cases}
     keys = sorted({k for c in run.study.cases for k in c.overrides})
     design = sorted({n for r in run.rows if r["result"] for n in r["result"].get("design", {})})
-    header = ["id", "status", "overrides", *keys, *CASE_METRICS, *[f"f{i + 1}_hz" for i in range(6)],
-              *[f"design.{n}" for n in design], "seconds", "session", "missed", "error"]
+    header = [
+        "id",
+        "status",
+        "overrides",
+        *keys,
+        *CASE_METRICS,
+        *[f"f{i + 1}_hz" for i in range(6)],
+        *[f"design.{n}" for n in design],
+        "seconds",
+        "session",
+        "missed",
+        "error",
+    ]
     if run.study.study.pareto:
         header.insert(header.index("status") + 1, "pareto")
     rows = []
     for r in run.rows:
         res = r["result"] or {}
         m = res.get("metrics", {})
-        row = {"id": r["id"], "status": r["status"], "overrides": json.dumps(r["overrides"], sort_keys=True),
-               "seconds": r["seconds"], "session": r["session"], "error": (r["error"] or "").splitlines()[0] if r["error"] else ""}
+        row = {
+            "id": r["id"],
+            "status": r["status"],
+            "overrides": json.dumps(r["overrides"], sort_keys=True),
+            "seconds": r["seconds"],
+            "session": r["session"],
+            "error": (r["error"] or "").splitlines()[0] if r["error"] else "",
+        }
         row.update({k: cases[r["id"]].values.get(k) for k in keys})
         row.update({k: m.get(k) for k in CASE_METRICS})
         row.update({f"f{i + 1}_hz": f for i, f in enumerate(m.get("natural_frequencies_hz", []))})
@@ -100,24 +129,50 @@ def _study_summary(run: StudyRun) -> dict:
         "study": run.study.source,
         "base": run.study.base.source,
         "mode": run.study.cases[0].mode if run.study.cases else None,
-        "counts": {"cases": len(run.study.cases), "stored": len(rows), "ok": sum(r["status"] == "ok" for r in rows),
-                   "infeasible": len(run.infeasible), "failed": len(run.failed), "ran_this_session": run.ran,
-                   "skipped_this_session": run.skipped},
+        "counts": {
+            "cases": len(run.study.cases),
+            "stored": len(rows),
+            "ok": sum(r["status"] == "ok" for r in rows),
+            "infeasible": len(run.infeasible),
+            "failed": len(run.failed),
+            "ran_this_session": run.ran,
+            "skipped_this_session": run.skipped,
+        },
         "stale_ids": run.stale,
         "session": run.session,
         "executor": {"kind": run.executor, "workers": run.workers},
-        "timing": {"wall_s": run.seconds, "worker_s": worker_s, "build_s": build_s,
-                   "build_share": build_s / worker_s if worker_s > 0 else None,
-                   "cases_per_s": run.ran / run.seconds if run.seconds > 0 and run.ran else None},
+        "timing": {
+            "wall_s": run.seconds,
+            "worker_s": worker_s,
+            "build_s": build_s,
+            "build_share": build_s / worker_s if worker_s > 0 else None,
+            "cases_per_s": run.ran / run.seconds if run.seconds > 0 and run.ran else None,
+        },
         "statistics": metric_statistics(run),
         **({"pareto": pareto_summary(run)} if run.study.study.pareto else {}),
-        "cases": [{"id": r["id"], "overrides": r["overrides"], "status": r["status"], "error": r["error"],
-                   "attempts": r["attempts"], "session": r["session"], **(r["result"] or {})} for r in rows],
+        "cases": [
+            {
+                "id": r["id"],
+                "overrides": r["overrides"],
+                "status": r["status"],
+                "error": r["error"],
+                "attempts": r["attempts"],
+                "session": r["session"],
+                **(r["result"] or {}),
+            }
+            for r in rows
+        ],
     }
 
 
-STAT_METRICS = ("along_mean", "along_spread", "transverse_ratio_max", "ellipticity_max", "direction_error_max",
-                "nearest_mode_relative")
+STAT_METRICS = (
+    "along_mean",
+    "along_spread",
+    "transverse_ratio_max",
+    "ellipticity_max",
+    "direction_error_max",
+    "nearest_mode_relative",
+)
 
 
 def metric_statistics(run: StudyRun) -> dict:
@@ -127,8 +182,14 @@ def metric_statistics(run: StudyRun) -> dict:
     for k, v in vals.items():
         if v:
             a = np.asarray(v, dtype=float)
-            out[k] = {"mean": a.mean(), "std": a.std(ddof=1) if a.size > 1 else 0.0, "min": a.min(),
-                      "p05": np.percentile(a, 5), "p95": np.percentile(a, 95), "max": a.max()}
+            out[k] = {
+                "mean": a.mean(),
+                "std": a.std(ddof=1) if a.size > 1 else 0.0,
+                "min": a.min(),
+                "p05": np.percentile(a, 5),
+                "p95": np.percentile(a, 95),
+                "max": a.max(),
+            }
     return out
 
 
@@ -162,19 +223,32 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
         if failed.any():
             ax.plot(x[failed], np.full(failed.sum(), ax.get_ylim()[0]), "x", color="C3", ms=9, label="failed case")
         if infeasible.any():
-            ax.plot(x[infeasible], np.full(infeasible.sum(), ax.get_ylim()[0]), "s", color="0.45", ms=7,
-                    label="infeasible case")
+            ax.plot(
+                x[infeasible],
+                np.full(infeasible.sum(), ax.get_ylim()[0]),
+                "s",
+                color="0.45",
+                ms=7,
+                label="infeasible case",
+            )
 
     fig, axes = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
+
     def shown(k):  # a case stored before a metric existed (or was renamed) leaves a gap, not a KeyError
         return series(lambda r: METRICS[k].display(r["metrics"].get(k, np.nan)))
 
-    for ax, k in ((axes[0, 0], "along_mean"), (axes[1, 0], "nearest_mode_relative"),
-                  (axes[1, 1], "direction_error_max")):
+    for ax, k in (
+        (axes[0, 0], "along_mean"),
+        (axes[1, 0], "nearest_mode_relative"),
+        (axes[1, 1], "direction_error_max"),
+    ):
         ax.plot(x, shown(k), "o-")
         ax.set_ylabel(METRICS[k].heading)
-    for k, mk, label in (("transverse_ratio_max", "o-", "transverse ratio"), ("ellipticity_max", "s-", "ellipticity"),
-                         ("along_spread", "^-", "along spread")):
+    for k, mk, label in (
+        ("transverse_ratio_max", "o-", "transverse ratio"),
+        ("ellipticity_max", "s-", "ellipticity"),
+        ("along_spread", "^-", "along spread"),
+    ):
         axes[0, 1].plot(x, shown(k), mk, label=label)
     axes[0, 1].set_ylabel("largest over the surface")
     for ax in axes.ravel():
@@ -208,9 +282,12 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
 def pareto_summary(run: StudyRun) -> dict:
     """The criteria and the ids of the non-dominated cases."""
     _, rows = case_table(run)
-    return {"criteria": dict(run.study.study.pareto), "front": [r["id"] for r in rows if r.get("pareto")],
-            "dominated": [r["id"] for r in rows if r.get("pareto") is False],
-            "method": "non-dominated among the verified cases, every criterion at once (vsopt.study.pareto)"}
+    return {
+        "criteria": dict(run.study.study.pareto),
+        "front": [r["id"] for r in rows if r.get("pareto")],
+        "dominated": [r["id"] for r in rows if r.get("pareto") is False],
+        "method": "non-dominated among the verified cases, every criterion at once (vsopt.study.pareto)",
+    }
 
 
 def plot_pareto(run: StudyRun, folder: Path) -> list[str]:
@@ -221,7 +298,7 @@ def plot_pareto(run: StudyRun, folder: Path) -> list[str]:
     if not part:
         return []
     names = list(crit)
-    pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1:]]
+    pairs = [(a, b) for i, a in enumerate(names) for b in names[i + 1 :]]
     ncol = min(3, len(pairs))
     nrow = -(-len(pairs) // ncol)
     fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 4.0 * nrow), squeeze=False)
@@ -238,11 +315,14 @@ def plot_pareto(run: StudyRun, folder: Path) -> list[str]:
         ax.set_ylabel(f"{lb} ({crit[b]})", fontsize=8)
         ax.ticklabel_format(useOffset=False, style="plain")
         ax.grid(alpha=0.3)
-    for ax in axes.ravel()[len(pairs):]:
+    for ax in axes.ravel()[len(pairs) :]:
         ax.set_visible(False)
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle(f"{run.study.name}: {front.sum()} of {len(part)} verified cases non-dominated over "
-                 + ", ".join(f"{n} ({s})" for n, s in crit.items()), fontsize=10)
+    fig.suptitle(
+        f"{run.study.name}: {front.sum()} of {len(part)} verified cases non-dominated over "
+        + ", ".join(f"{n} ({s})" for n, s in crit.items()),
+        fontsize=10,
+    )
     fig.tight_layout()
     return [save_figure(fig, folder / "pareto.png")]
 
@@ -252,8 +332,14 @@ def plot_histograms(run: StudyRun, folder: Path) -> list[str]:
     if not ok:
         return []
     nominal = next((r for c, r in ok if not c.overrides), None)
-    keys = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread", "nearest_mode_relative",
-            "direction_error_max")
+    keys = (
+        "along_mean",
+        "transverse_ratio_max",
+        "ellipticity_max",
+        "along_spread",
+        "nearest_mode_relative",
+        "direction_error_max",
+    )
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     for ax, k in zip(axes.ravel(), keys):
         s, label = METRICS[k].scale, METRICS[k].heading
@@ -278,12 +364,19 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
         f"{c['failed']} failed, {c['cases'] - c['stored']} not finished. This session ran {c['ran_this_session']} "
         f"(skipped {c['skipped_this_session']} finished earlier) on a {summary['executor']['kind']} with "
         f"{summary['executor']['workers']} workers in {t['wall_s']:.1f} s"
-        + (f"; {100 * t['build_share']:.0f} % of the workers' time went into building models and NLPs." if t["build_share"] is not None else "."),
+        + (
+            f"; {100 * t['build_share']:.0f} % of the workers' time went into building models and NLPs."
+            if t["build_share"] is not None
+            else "."
+        ),
         "",
     ]
     if run.stale:
-        lines += [f"Stored cases that no longer belong to the study (their content changed or they were removed): "
-                  f"{', '.join(run.stale)}.", ""]
+        lines += [
+            f"Stored cases that no longer belong to the study (their content changed or they were removed): "
+            f"{', '.join(run.stale)}.",
+            "",
+        ]
     for f in figures:
         lines += [f"![{f}]({f})", ""]
     st = summary["statistics"]
@@ -295,7 +388,16 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
         lines.append("")
     header, rows = case_table(run)
     keys = [k for k in header if k.startswith(("parameters.", "drive.", "optimize."))]
-    cols = ["id", *keys, "status", "along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread", "nearest_mode_relative"]
+    cols = [
+        "id",
+        *keys,
+        "status",
+        "along_mean",
+        "transverse_ratio_max",
+        "ellipticity_max",
+        "along_spread",
+        "nearest_mode_relative",
+    ]
     if len(rows) <= 60:
         lines += ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
         for r in rows:
@@ -309,10 +411,14 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
         lines.append("")
     if run.study.study.pareto and "pareto" in summary:
         crit = run.study.study.pareto
-        lines += ["## Pareto front", "",
-                  f"Non-dominated over {', '.join(f'{n} ({s})' for n, s in crit.items())}: no other verified case is at "
-                  f"least as good in every criterion and better in one ({len(summary['pareto']['front'])} of "
-                  f"{len(summary['pareto']['front']) + len(summary['pareto']['dominated'])}).", ""]
+        lines += [
+            "## Pareto front",
+            "",
+            f"Non-dominated over {', '.join(f'{n} ({s})' for n, s in crit.items())}: no other verified case is at "
+            f"least as good in every criterion and better in one ({len(summary['pareto']['front'])} of "
+            f"{len(summary['pareto']['front']) + len(summary['pareto']['dominated'])}).",
+            "",
+        ]
         cols = ["id", *keys, *crit]
         lines += ["| " + " | ".join(cols) + " | front |", "|" + "---|" * (len(cols) + 1)]
         for r in sorted((r for r in rows if r.get("pareto") is not None), key=lambda r: not r["pareto"]):
@@ -321,9 +427,13 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
             lines.append("| " + " | ".join(cells) + f" | {'yes' if r['pareto'] else 'no'} |")
         lines.append("")
     if run.infeasible:
-        lines += ["## Infeasible cases", "",
-                  "No design within the bounds meets every limit: every start of the case ended at a point of local "
-                  "infeasibility. The closest design found (smallest worst excess) misses:", ""]
+        lines += [
+            "## Infeasible cases",
+            "",
+            "No design within the bounds meets every limit: every start of the case ended at a point of local "
+            "infeasibility. The closest design found (smallest worst excess) misses:",
+            "",
+        ]
         for r in run.infeasible:
             res = r["result"] or {}
             miss = ", ".join(f"{k} by {100 * v:.3g} %" for k, v in res.get("missed", {}).items())
@@ -331,7 +441,9 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
         lines.append("")
     if run.failed:
         lines += ["## Failed cases", ""]
-        lines += [f"- `{r['id']}` {json.dumps(r['overrides'])}: {(r['error'] or '').splitlines()[0]}" for r in run.failed]
+        lines += [
+            f"- `{r['id']}` {json.dumps(r['overrides'])}: {(r['error'] or '').splitlines()[0]}" for r in run.failed
+        ]
         lines.append("")
     return "\n".join(lines)
 

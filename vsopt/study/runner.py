@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import time
 import uuid
+from collections.abc import Callable
 from contextlib import closing
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 from .cases import LoadedStudy
 from .executors import LOST, Executor
@@ -57,12 +57,19 @@ class StudyInterrupted(KeyboardInterrupt):
 
     def __init__(self, stored: int, remaining: int, store: Path):
         self.stored, self.remaining = stored, remaining
-        super().__init__(f"{stored} of the {stored + remaining} cases of this run were stored in {store}; "
-                         f"a rerun resumes with the other {remaining}")
+        super().__init__(
+            f"{stored} of the {stored + remaining} cases of this run were stored in {store}; "
+            f"a rerun resumes with the other {remaining}"
+        )
 
 
-def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_failed: bool = False,
-              progress: Progress | None = None) -> StudyRun:
+def run_study(
+    ls: LoadedStudy,
+    executor: Executor,
+    out_dir: str | Path,
+    retry_failed: bool = False,
+    progress: Progress | None = None,
+) -> StudyRun:
     out_dir = Path(out_dir)
     session = uuid.uuid4().hex[:12]
     t0 = time.perf_counter()
@@ -74,8 +81,14 @@ def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_fa
             if st in ("ok", "infeasible") or (st == "failed" and not retry_failed):
                 skipped += 1
             elif case.error is not None:  # invalid config: fails without a worker
-                store.record(case.id, ls.name, case.mode, case.overrides,
-                             {"status": "failed", "error": f"invalid case config: {case.error}"}, session)
+                store.record(
+                    case.id,
+                    ls.name,
+                    case.mode,
+                    case.overrides,
+                    {"status": "failed", "error": f"invalid case config: {case.error}"},
+                    session,
+                )
             else:
                 todo.append(case)
         payloads = [{"id": c.id, "mode": c.mode, "text": c.text, "baseline": ls.study.baseline} for c in todo]
@@ -103,7 +116,15 @@ def run_study(ls: LoadedStudy, executor: Executor, out_dir: str | Path, retry_fa
     ids = [c.id for c in ls.cases]
     stale = sorted(set(rows) - set(ids))
     return StudyRun(
-        study=ls, out_dir=out_dir, session=session, ran=len(payloads), skipped=skipped,
-        rows=[rows[i] for i in ids if i in rows], stale=stale, seconds=time.perf_counter() - t0,
-        executor=executor.name, workers=executor.workers, lost=tuple(lost),
+        study=ls,
+        out_dir=out_dir,
+        session=session,
+        ran=len(payloads),
+        skipped=skipped,
+        rows=[rows[i] for i in ids if i in rows],
+        stale=stale,
+        seconds=time.perf_counter() - t0,
+        executor=executor.name,
+        workers=executor.workers,
+        lost=tuple(lost),
     )

@@ -57,8 +57,9 @@ class Study(Strict):
     samples: Samples | None = None
     baseline: bool = Field(False, description="optimize mode: also analyse each case's starting design")
     pareto: dict[str, Literal["min", "max"]] = Field(
-        default_factory=dict, description="criteria traded in the report's Pareto front: metric -> min or max "
-        f"(metrics: {', '.join(CRITERIA)})"
+        default_factory=dict,
+        description="criteria traded in the report's Pareto front: metric -> min or max "
+        f"(metrics: {', '.join(CRITERIA)})",
     )
 
     @model_validator(mode="after")
@@ -67,7 +68,9 @@ class Study(Strict):
         if unknown:
             raise ValueError(f"pareto: unknown metric {unknown[0]!r}; expected some of {', '.join(CRITERIA)}")
         if len(self.pareto) == 1:
-            raise ValueError("pareto: give at least two criteria to trade (one criterion has no front, only a best case)")
+            raise ValueError(
+                "pareto: give at least two criteria to trade (one criterion has no front, only a best case)"
+            )
         for k, v in self.grid.items():
             if not v:
                 raise ValueError(f"grid.{k}: empty list of values")
@@ -78,8 +81,13 @@ class Study(Strict):
         samples = (self.samples.count + self.samples.nominal) if self.samples is not None else 0
         total = grid + len(self.cases) + samples
         if total > MAX_CASES:
-            parts = [f"grid {' x '.join(str(len(v)) for v in self.grid.values())} = {grid:,}" if self.grid else "",
-                     f"{len(self.cases):,} cases" if self.cases else "", f"{samples:,} samples" if samples else ""]
-            raise ValueError(f"the study has {total:,} cases ({', '.join(p for p in parts if p)}), more than the "
-                             f"{MAX_CASES:,} allowed; split it into several studies")
+            parts = [
+                f"grid {' x '.join(str(len(v)) for v in self.grid.values())} = {grid:,}" if self.grid else "",
+                f"{len(self.cases):,} cases" if self.cases else "",
+                f"{samples:,} samples" if samples else "",
+            ]
+            raise ValueError(
+                f"the study has {total:,} cases ({', '.join(p for p in parts if p)}), more than the "
+                f"{MAX_CASES:,} allowed; split it into several studies"
+            )
         return self

@@ -100,8 +100,12 @@ class Store:
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise StoreError(self.path, f"cannot be created: its folder cannot be made ({exc.strerror or exc})", 1,
-                             "choose another --out") from None
+            raise StoreError(
+                self.path,
+                f"cannot be created: its folder cannot be made ({exc.strerror or exc})",
+                1,
+                "choose another --out",
+            ) from None
         if self.path.is_dir():
             raise StoreError(self.path, "is a directory, not a study store")
         if not self.path.exists():
@@ -141,8 +145,9 @@ class Store:
         if size == 0:
             raise StoreError(self.path, "is empty (0 bytes), not a study store (vsopt never leaves an empty one)")
         if not os.access(self.path, os.W_OK):
-            raise StoreError(self.path, "is read-only (no write permission)", 1,
-                             "make it writable or choose another --out")
+            raise StoreError(
+                self.path, "is read-only (no write permission)", 1, "make it writable or choose another --out"
+            )
         try:
             conn = sqlite3.connect(self.path.resolve().as_uri() + "?mode=rw", uri=True, timeout=LOCK_TIMEOUT_S)
         except sqlite3.Error as exc:
@@ -156,8 +161,11 @@ class Store:
             columns = set(_columns(conn))
             missing = [c for c in _expected_columns() if c not in columns]  # more columns (a newer vsopt) may be fine
             if missing:
-                raise StoreError(self.path, f"has a 'cases' table without the columns {', '.join(missing)} "
-                                            f"(it has {', '.join(sorted(columns))}), so it is not a vsopt study store")
+                raise StoreError(
+                    self.path,
+                    f"has a 'cases' table without the columns {', '.join(missing)} "
+                    f"(it has {', '.join(sorted(columns))}), so it is not a vsopt study store",
+                )
             check = [r[0] for r in conn.execute("PRAGMA quick_check")]
             if check != ["ok"]:
                 raise StoreError(self.path, f"is damaged (SQLite's check: {check[0]})")
@@ -206,10 +214,18 @@ class Store:
                     "INSERT OR REPLACE INTO cases (id, study, mode, overrides, status, result, error, seconds,"
                     " build_seconds, session, attempts, finished_at) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     (
-                        case_id, study, mode, json.dumps(overrides, default=str), outcome["status"],
+                        case_id,
+                        study,
+                        mode,
+                        json.dumps(overrides, default=str),
+                        outcome["status"],
                         None if outcome.get("result") is None else json.dumps(outcome["result"], allow_nan=False),
-                        outcome.get("error"), outcome.get("seconds"), outcome.get("build_seconds"), session,
-                        (prev[0] + 1) if prev else 1, time.time(),
+                        outcome.get("error"),
+                        outcome.get("seconds"),
+                        outcome.get("build_seconds"),
+                        session,
+                        (prev[0] + 1) if prev else 1,
+                        time.time(),
                     ),
                 )
         except sqlite3.Error as exc:

@@ -31,7 +31,11 @@ def workspace() -> Workspace:
 def _analysis_metrics(result) -> dict:
     amp, sieve = result.steady()  # simulated with a forced: section, else harmonic
     f = result.modal.natural_frequencies_hz
-    out = {**sieve.as_dict(), "natural_frequencies_hz": list(f), "nearest_mode_relative": resonance_margin(f, result.params.omega / (2 * np.pi))["relative"]}
+    out = {
+        **sieve.as_dict(),
+        "natural_frequencies_hz": list(f),
+        "nearest_mode_relative": resonance_margin(f, result.params.omega / (2 * np.pi))["relative"],
+    }
     out["steady_amplitude"] = amp
     out.update(_life_metrics(result))
     return out
@@ -42,8 +46,11 @@ def _life_metrics(result, passage: dict | None = None) -> dict:
     transmissibility and isolation ratio at the drive and, when the optimization verified passage limits, their
     fine-sweep envelopes (the sweep is not repeated for cases without them: ~1 s each)."""
     iso = isolation_ratios(result.modal.natural_frequencies_hz, result.params.omega / (2 * np.pi))
-    out = {"foundation_force_N": result.foundation.resultant, "transmissibility": result.foundation.transmissibility,
-           "isolation_ratio_min": min(iso.values()) if iso else None}
+    out = {
+        "foundation_force_N": result.foundation.resultant,
+        "transmissibility": result.foundation.transmissibility,
+        "isolation_ratio_min": min(iso.values()) if iso else None,
+    }
     for q, v in (passage or {}).items():
         out[f"{q}_{QUANTITIES[q]}"] = v["fine_sweep"]["value"]
     return out
@@ -92,13 +99,24 @@ def _material_outcome(r) -> dict:
     t = r.verification.get("transport")
     if t is not None:
         speeds_b = np.array([p["speed_b"] for p in t["per_point"]])
-        out.update(transport_mean=th["mean"], transport_spread=th["spread"],
-                   transport_mean_speed_b=float(speeds_b.mean()),
-                   transport_spread_b=float((speeds_b.max() - speeds_b.min()) / speeds_b.mean()) if th["spread"] is not None else None,
-                   transport_rel_max=t["transport_rel_max"], flight_rel_max=t["flight_rel_max"],
-                   transport_verified=t["passed"], verdict=t["verdict"],
-                   methods={"transport_mean": "throw solution", "transport_spread": "throw solution",
-                            "transport_mean_speed_b": "particle simulation", "transport_spread_b": "particle simulation"})
+        out.update(
+            transport_mean=th["mean"],
+            transport_spread=th["spread"],
+            transport_mean_speed_b=float(speeds_b.mean()),
+            transport_spread_b=float((speeds_b.max() - speeds_b.min()) / speeds_b.mean())
+            if th["spread"] is not None
+            else None,
+            transport_rel_max=t["transport_rel_max"],
+            flight_rel_max=t["flight_rel_max"],
+            transport_verified=t["passed"],
+            verdict=t["verdict"],
+            methods={
+                "transport_mean": "throw solution",
+                "transport_spread": "throw solution",
+                "transport_mean_speed_b": "particle simulation",
+                "transport_spread_b": "particle simulation",
+            },
+        )
     return out
 
 
@@ -113,7 +131,9 @@ def run_case(payload: dict) -> dict:
     out = {"id": payload["id"], "worker": os.getpid()}
     try:
         source = f"case {payload['id']}"
-        loaded = LoadedConfig(validate(read_yaml(payload["text"], source), source), payload["id"], source, payload["text"])
+        loaded = LoadedConfig(
+            validate(read_yaml(payload["text"], source), source), payload["id"], source, payload["text"]
+        )
         if payload["mode"] == "optimize":
             r = run_optimization(loaded, workspace=ws, baseline=payload.get("baseline", False))
             status, error, result = _optimization_outcome(r)
@@ -127,7 +147,10 @@ def run_case(payload: dict) -> dict:
         status, result = "failed", None
         error = f"internal error: {exc!r}\n{traceback.format_exc(limit=5)}"
     out.update(
-        status=status, error=error, result=to_jsonable(result),
-        seconds=time.perf_counter() - t0, build_seconds=ws.build_seconds - built0,
+        status=status,
+        error=error,
+        result=to_jsonable(result),
+        seconds=time.perf_counter() - t0,
+        build_seconds=ws.build_seconds - built0,
     )
     return out

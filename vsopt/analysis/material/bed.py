@@ -81,8 +81,9 @@ class LoadedMachine:
     converged: bool
 
 
-def loaded_machine(M, C, K, f, omega: float, S: np.ndarray, deck: Deck, bed_mass: float,
-                   settings=None) -> LoadedMachine:
+def loaded_machine(
+    M, C, K, f, omega: float, S: np.ndarray, deck: Deck, bed_mass: float, settings=None
+) -> LoadedMachine:
     """Steady motion and natural frequencies with the bed; S (n, 3, 6) the points' Jacobians."""
     n = S.shape[0]
     share = bed_mass / n
@@ -112,8 +113,16 @@ def loaded_machine(M, C, K, f, omega: float, S: np.ndarray, deck: Deck, bed_mass
     w2, _ = undamped_modes(M + Ma, K)
     U = S @ X
     return LoadedMachine(
-        bed_mass=bed_mass, X=X, natural_hz=np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi), added_mass=Ma,
-        added_damping=Ca, a=U.real, b=-U.imag, methods=tuple(methods), iterations=it, converged=converged,
+        bed_mass=bed_mass,
+        X=X,
+        natural_hz=np.sqrt(np.clip(w2, 0, None)) / (2 * np.pi),
+        added_mass=Ma,
+        added_damping=Ca,
+        a=U.real,
+        b=-U.imag,
+        methods=tuple(methods),
+        iterations=it,
+        converged=converged,
     )
 
 

@@ -33,12 +33,12 @@ class Deck:
     restitution: float = 0.0
 
     @classmethod
-    def inclined(cls, alpha: float = 0.0, g: float = 9.81, friction: float = 0.5, restitution: float = 0.0) -> "Deck":
+    def inclined(cls, alpha: float = 0.0, g: float = 9.81, friction: float = 0.5, restitution: float = 0.0) -> Deck:
         """A deck inclined by ``alpha`` (rad) about z: gravity g (-cos alpha, sin alpha, 0)."""
         return cls((-g * np.cos(alpha), g * np.sin(alpha), 0.0), friction, restitution)
 
     @classmethod
-    def from_config(cls, process) -> "Deck":
+    def from_config(cls, process) -> Deck:
         """From a validated ``process:`` section (:class:`vsopt.config.schema.Process`)."""
         if process.gravity_direction is not None:
             d = np.asarray(process.gravity_direction, dtype=float)
@@ -97,7 +97,7 @@ class PointMotion:
         return self.omega * (-np.sin(wt) * self.a + np.cos(wt) * self.b)
 
     def acceleration(self, t) -> np.ndarray:
-        return -self.omega**2 * self.displacement(t)
+        return -(self.omega**2) * self.displacement(t)
 
 
 def throw_index(motion: PointMotion, deck: Deck) -> float:

@@ -90,7 +90,9 @@ class ParticleResult:
     path_t: np.ndarray = field(repr=False)  # one period's times (averaging window's last period)
     path_particle: np.ndarray = field(repr=False)  # (n, 3) particle position (its start on the deck point)
     path_deck: np.ndarray = field(repr=False)  # (n, 3) deck point position
-    slide_fraction: float = 0.0  # time sliding over the deck per period / period (the slip the throw solution (a) neglects)
+    slide_fraction: float = (
+        0.0  # time sliding over the deck per period / period (the slip the throw solution (a) neglects)
+    )
 
     @property
     def speed(self) -> float:
@@ -100,8 +102,14 @@ class ParticleResult:
 class ParticleSimulation:
     """The event-driven simulation of one particle on the periodic motion of one deck point."""
 
-    def __init__(self, motion: PointMotion, deck: Deck, max_periods: int = 200, average_periods: int = 1,
-                 periodic_tol: float = 1e-11):
+    def __init__(
+        self,
+        motion: PointMotion,
+        deck: Deck,
+        max_periods: int = 200,
+        average_periods: int = 1,
+        periodic_tol: float = 1e-11,
+    ):
         self.m = motion
         self.deck = deck
         self.w = motion.omega
@@ -130,7 +138,7 @@ class ParticleSimulation:
         return self.w * (-self.at * np.sin(self.w * t) + self.bt * np.cos(self.w * t))
 
     def acc_t(self, t):
-        return -self.w**2 * self.u_t(t)
+        return -(self.w**2) * self.u_t(t)
 
     def tau(self, t):
         return self.w * t + self.phi
@@ -156,6 +164,7 @@ class ParticleSimulation:
 
         The search runs in the offset s = t' - t, so that its resolution does not degrade with t.
         """
+
         def g(s):
             return f(t + s)
 
@@ -256,8 +265,12 @@ class ParticleSimulation:
         def drive(t):
             c, sn = math.cos(self.w * t), math.sin(self.w * t)
             w2 = self.w * self.w
-            ar = np.array([self._gt[0] + w2 * (self._a[1] * c + self._b[1] * sn),
-                           self._gt[1] + w2 * (self._a[2] * c + self._b[2] * sn)])
+            ar = np.array(
+                [
+                    self._gt[0] + w2 * (self._a[1] * c + self._b[1] * sn),
+                    self._gt[1] + w2 * (self._a[2] * c + self._b[2] * sn),
+                ]
+            )
             N = max(self.gn - w2 * (self._a[0] * c + self._b[0] * sn), 0.0)
             size = math.hypot(ar[0], ar[1])
             return ar - self.mu * N * ar / size if size > 0 else ar
@@ -299,24 +312,35 @@ class ParticleSimulation:
 
     def _integrate(self, t0, t_end, y0, method):
         """One piece of a slide; terminal events: the stop, and leaving (Radau) or entering (DOP853) the stiff band."""
+
         def stop(t, y):
             return np.hypot(y[0], y[1]) - STOP_SPEED
 
         stop.terminal, stop.direction = True, -1
         if method == "Radau":
+
             def band(t, y):
                 return np.hypot(y[0], y[1]) - 2 * STIFF_SPEED
 
             band.terminal, band.direction = True, 1
             extra = {"jac": self._jac, "rtol": 1e-6}  # |w| < 2 STIFF_SPEED: 2e-11 m/s absolute
         else:
+
             def band(t, y):
                 return np.hypot(y[0], y[1]) - STIFF_SPEED
 
             band.terminal, band.direction = True, -1
             extra = {"rtol": 1e-12}
-        sol = solve_ivp(self._rhs, (t0, t_end), y0, method=method, atol=[1e-14, 1e-14, 1e-17, 1e-17],
-                        events=[stop, band], dense_output=True, **extra)
+        sol = solve_ivp(
+            self._rhs,
+            (t0, t_end),
+            y0,
+            method=method,
+            atol=[1e-14, 1e-14, 1e-17, 1e-17],
+            events=[stop, band],
+            dense_output=True,
+            **extra,
+        )
         if sol.status < 0:
             raise RuntimeError(f"the slide integration failed: {sol.message}")
         return sol
@@ -417,9 +441,18 @@ class ParticleSimulation:
         W = _first_harmonic(segments, ta, tb, self.w)
         pt, pp, pd = self._path(segments, bounds[k1 - 1], bounds[k1])
         slide = sum(max(0.0, min(sg.t1, tb) - max(sg.t0, ta)) for sg in segments if sg.kind == "slide") / (tb - ta)
-        return ParticleResult(transport=transport, flight_fraction=flight, lift_off_phase=lift_phase,
-                              periodic=periodic, periods=checked, relative_velocity_harmonic=W,
-                              path_t=pt, path_particle=pp, path_deck=pd, slide_fraction=float(slide))
+        return ParticleResult(
+            transport=transport,
+            flight_fraction=flight,
+            lift_off_phase=lift_phase,
+            periodic=periodic,
+            periods=checked,
+            relative_velocity_harmonic=W,
+            path_t=pt,
+            path_particle=pp,
+            path_deck=pd,
+            slide_fraction=float(slide),
+        )
 
     def _period_stats(self, segments, ta, tb):
         s_a, w_a = _rel_at(segments, ta)
@@ -433,8 +466,11 @@ class ParticleSimulation:
             return None
         (d1, f1, w1), (d2, f2, w2) = per_period[-2], per_period[-1]
         vel = self.An * self.w + np.linalg.norm(self.v_t(0.0)) + np.linalg.norm(self.gt) / self.w
-        same = (np.linalg.norm(d2 - d1) <= self.tol * self.scale and abs(f2 - f1) <= self.tol
-                and np.linalg.norm(w2 - w1) <= self.tol * vel)
+        same = (
+            np.linalg.norm(d2 - d1) <= self.tol * self.scale
+            and abs(f2 - f1) <= self.tol
+            and np.linalg.norm(w2 - w1) <= self.tol * vel
+        )
         if not same:
             return None
         k = len(per_period)
@@ -512,6 +548,13 @@ def _first_harmonic(segments, ta, tb, omega):
 
 def simulate_particle(motion: PointMotion, deck: Deck, settings=None) -> ParticleResult:
     """Method (b) at one point; ``settings`` a :class:`vsopt.config.schema.ParticleSimulation` (or None)."""
-    kw = {} if settings is None else dict(max_periods=settings.max_periods, average_periods=settings.average_periods,
-                                          periodic_tol=settings.periodic_tol)
+    kw = (
+        {}
+        if settings is None
+        else dict(
+            max_periods=settings.max_periods,
+            average_periods=settings.average_periods,
+            periodic_tol=settings.periodic_tol,
+        )
+    )
     return ParticleSimulation(motion, deck, **kw).run()

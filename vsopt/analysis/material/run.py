@@ -75,8 +75,9 @@ def load_case(model, params: Parameters, points, deck: Deck, bed_mass: float, fr
     return LoadCase(fraction=fraction, machine=lm, surface=surf, along_mean=along)
 
 
-def run_material(process, model: SeparatorModel, params: Parameters, points, a, b, centre,
-                 source: str) -> MaterialResult:
+def run_material(
+    process, model: SeparatorModel, params: Parameters, points, a, b, centre, source: str
+) -> MaterialResult:
     """Section 2 on the analysis's steady motion (a, b per point, ``centre`` O1's); section 4 on the harmonic path."""
     deck = Deck.from_config(process)
     settings = process.particle

@@ -164,8 +164,9 @@ def point_process(point, a, b, omega: float, e: np.ndarray, deck: Deck, settings
     )
 
 
-def surface_process(points, a, b, omega: float, beta: float, deck: Deck, centre: tuple, source: str,
-                    settings=None) -> SurfaceProcess:
+def surface_process(
+    points, a, b, omega: float, beta: float, deck: Deck, centre: tuple, source: str, settings=None
+) -> SurfaceProcess:
     """Every point of the surface; a, b (n, 3) first-harmonic coefficients, ``centre`` = (a, b) of O1."""
     e = np.array([np.sin(beta), np.cos(beta), 0.0])
     along_c = PointMotion(np.asarray(centre[0], float), np.asarray(centre[1], float), omega).along_amplitude(e)

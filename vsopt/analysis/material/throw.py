@@ -108,7 +108,6 @@ def throw_expressions(a, b, omega, gravity, kappa=None, theta=None):
         kappa = ca.sqrt(kv**2 - 1)
     else:
         kv = ca.sqrt(1 + kappa**2)
-    s0 = 1 / kv
     c0 = kappa / kv
     if theta is None:
         theta = flight_angle_function()(kappa)
