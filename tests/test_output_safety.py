@@ -116,6 +116,11 @@ def test_a_file_stem_that_is_not_a_plain_name_is_refused_by_the_writer(tmp_path,
 def test_an_existing_folder_vsopt_did_not_write_is_refused(tmp_path, capsys, monkeypatch):
     import vsopt.analysis.pipeline
 
+    # the modules the commands import bind run_analysis when first loaded: load them before the patch, so
+    # that they keep the real function after this test (else a later test's optimizer meets not_now)
+    import vsopt.optimize.run
+    import vsopt.sensitivity.run  # noqa: F401
+
     def not_now(*args, **kwargs):
         raise AssertionError("the output should be refused before the analysis runs")
 
