@@ -289,3 +289,21 @@ def test_init_then_run_with_the_installed_package_only(tmp_path):
     summary = json.loads((out / "summary.json").read_text())
     assert summary["natural_frequencies_hz"][0] == pytest.approx(3.3066, abs=1e-4)  # the paper's machine
     assert sorted(p.name for p in work.iterdir()) == ["results", "x.yaml"]
+
+
+def test_a_closed_pipe_stops_the_output_quietly():
+    """`vsopt schema | head -1`: the reader leaves after one line; vsopt stops without a message (the status a
+    shell reports for a writer killed by SIGPIPE, 141), where it used to print "error: Broken pipe"."""
+    import os
+    import subprocess
+
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "vsopt", "schema"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env
+    )
+    first = proc.stdout.readline()
+    proc.stdout.close()  # the reader goes away before vsopt has written the rest
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=60) in (0, 141) and first.startswith(b"{")
+    assert err == "", err

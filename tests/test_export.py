@@ -42,7 +42,15 @@ def test_the_export_keeps_the_sources_comments_and_layout(export):
     source = OPTIMIZE.read_text()
     head, _, _ = source.partition("\noptimize:")
     kept = comments(head)
-    assert len(kept) > 10 and set(kept) <= set(comments(export.text))  # every comment outside the optimize section
+    written = comments(export.text)
+    # every comment outside the optimize section: as it was, or quoted on a design line, whose comment now says
+    # what the value is ("start; a design variable below" spoke of the start)
+    assert len(kept) > 10 and all(
+        c in written or any(w.endswith(f"the source's comment: {c}") for w in written) for c in kept
+    )
+    for line in export.text.splitlines():
+        if line.strip().startswith(("ky:", "kz:", "ky5:", "kz5:", "z5:", "beta:")):
+            assert "# optimized; the source had " in line, line
     assert "optimize" not in read_yaml(export.text, "x")
     assert export.text.startswith(f"# Optimized design from {OPTIMIZE} (config hash ")
     assert export.name == "optimize_amplitude_optimized"

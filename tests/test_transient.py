@@ -8,6 +8,8 @@ a motor of limited power is captured at a resonance where the vibration's mean r
 exceeds its spare torque, although a faster steady speed exists.
 """
 
+import csv
+
 import casadi as ca
 import numpy as np
 import pytest
@@ -220,7 +222,14 @@ def test_rundown_config_summary(tmp_path):
     for heading in ("## Forces on the foundation", "## Transient: the passage", "## Leaf springs"):
         assert heading in report, f"report.md lacks {heading!r}"
     assert (out / "transient.png").stat().st_size > 10000
-    assert np.load(out / "timeseries.npz")["transient_x"].shape == (10001, NXT)
+    z = np.load(out / "timeseries.npz")
+    assert z["transient_x"].shape == (10001, NXT)
+    # the same samples as named columns with units beside the npz, read back exactly
+    rows = list(csv.reader((out / "timeseries_transient.csv").open()))
+    assert rows[0][:3] == ["t [s]", "x [m]", "y [m]"] and rows[0][-2:] == ["shaft_angle [rad]", "shaft_speed [rad/s]"]
+    data = np.array(rows[1:], dtype=float)
+    np.testing.assert_array_equal(data[:, 0], z["transient_t"])
+    np.testing.assert_array_equal(data[:, 1:], z["transient_x"])
     tr = s["transient"]
     assert tr["profile"] == "ramp_down" and tr["duration_s"] == 10.0
     assert set(tr["peak_amplitude"]) == set(tr["peak_ratio"]) == {"x", "y", "z", "psi", "theta", "phi"}

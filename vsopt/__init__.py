@@ -96,5 +96,6 @@ def __getattr__(name: str):
     raise AttributeError(f"module 'vsopt' has no attribute {name!r}")
 
 
-def __dir__():
-    return sorted(set(globals()) | set(_FUNCTIONS) | set(_PLOTS) | set(_PACKAGES))
+def __dir__() -> list[str]:
+    """The facade (what ``__all__`` names), not the modules this file uses (``dir(vsopt)`` in a notebook)."""
+    return sorted(__all__)

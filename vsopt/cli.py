@@ -272,6 +272,8 @@ def _run(args) -> int:
 
 
 def _optimize(loaded, out: Path, quiet: bool, force: bool, figures: tuple[str, ...]) -> int:
+    from .config.units import written
+    from .optimize.design import variable_unit
     from .optimize.run import run_optimization, stage_count
     from .report.infeasible import write_infeasible
     from .report.optimization import write_optimization
@@ -305,7 +307,8 @@ def _optimize(loaded, out: Path, quiet: bool, force: bool, figures: tuple[str, .
             print(
                 f"{name} path: {s.best.status}, {s.best.iterations} iterations, {s.best.seconds:.2f} s, objective {s.best.objective:.6g}"
             )
-        print("design: " + ", ".join(f"{k} = {val:.6g}" for k, val in result.final.design_dict().items()))
+        design = result.final.design_dict()
+        print("design: " + ", ".join(f"{k} = {written(val, variable_unit(k))}" for k, val in design.items()))
         print(
             f"along amplitude {g0['along_mean'] * 1e3:.4f} -> {g1['along_mean'] * 1e3:.4f} mm, "
             f"transverse ratio {g0['transverse_ratio_max']:.4f} -> {g1['transverse_ratio_max']:.4f}"
@@ -485,6 +488,9 @@ def main(argv: list[str] | None = None) -> int:
     except VsoptError as exc:
         print(f"vsopt: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except BrokenPipeError:  # the reader went away (`vsopt schema | head`): stop quietly, as a Unix tool does
+        _silence_stdout()
+        return 141  # 128 + SIGPIPE, the status a shell reports for a writer killed by SIGPIPE
     except OSError as exc:  # disk full, permissions, ...: one line, no traceback
         where = f": {exc.filename}" if exc.filename else ""
         print(f"vsopt: error: {exc.strerror or exc}{where}", file=sys.stderr)
@@ -492,6 +498,16 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("vsopt: interrupted", file=sys.stderr)
         return 130
+
+
+def _silence_stdout() -> None:
+    """Point stdout at /dev/null, so that the interpreter's final flush of a closed pipe raises nothing."""
+    import os
+
+    try:
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    except (OSError, ValueError):  # no real file descriptor (a test's captured stdout)
+        pass
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -11,7 +11,7 @@ __all__ = ["EXTRAS", "require_extra"]
 #: extra -> (the module imported, what needs it). One table; pyproject.toml's extras name the same packages.
 EXTRAS = {
     "dask": ("distributed", "vsopt study --scheduler (a Dask cluster)"),
-    "sensitivity": ("SALib", "the global sensitivities (Sobol', Morris) of vsopt sensitivity"),
+    "sensitivity": ("SALib", "vsopt sensitivity (its global sensitivities: Sobol', Morris)"),
     "dataframe": ("pandas", "to_dataframe()"),
     "control": ("control", "to_state_space() (python-control)"),
 }

@@ -36,7 +36,9 @@ def analysis_rows(result) -> list[tuple[str, str]]:
         (f"sieve ({result.steady_method})", sieve_text(sieve.as_dict())),
     ]
     if result.warnings:
-        rows.append(("warnings", f"{len(result.warnings)}: {result.warnings[0][:120]}"))
+        first = result.warnings[0]
+        shown = first if len(first) <= 120 else first[:119].rsplit(" ", 1)[0] + " ..."  # whole words, cut marked
+        rows.append(("warnings", f"{len(result.warnings)}: {shown}"))
     return rows
 
 

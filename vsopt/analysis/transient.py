@@ -74,6 +74,14 @@ class TransientRun:
     def speed(self) -> np.ndarray:
         return self.x[:, I_SPEED]
 
+    def table(self) -> tuple[list[str], np.ndarray]:
+        """(header with units, one row per sample), as in timeseries_transient.csv: ``t [s]``, q and dq of
+        the six coordinates (SI), the shaft angle and the shaft speed."""
+        from .tables import timeseries_columns
+
+        header = ["t [s]", *timeseries_columns()[: 2 * NQ], "shaft_angle [rad]", "shaft_speed [rad/s]"]
+        return header, np.column_stack([self.t, self.x])
+
 
 def build_transient_integrator(
     model: SeparatorModel,

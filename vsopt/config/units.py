@@ -118,7 +118,10 @@ def table_si(magnitude: float, expression: str, unit: str) -> float | None:
     scale = given[0] / wanted[0]
     if unit == "rad/s" and not given[2]:
         scale *= 2 * math.pi  # Hz or 1/s on a shaft: cycles per second (as below)
-    out = magnitude * scale
+    # a submultiple (mm, g, ms, mN...) as a division by its whole divisor: "235 mm" is 235 / 1000 = 0.235,
+    # the float a person means, where 235 * 1e-3 is 0.23500000000000001 (1e-3 is not exact in binary)
+    divisor = round(1.0 / scale) if 0.0 < scale < 1.0 else 0
+    out = magnitude / divisor if divisor and abs(divisor * scale - 1.0) < 1e-12 else magnitude * scale
     return out if math.isfinite(out) else None  # beyond a float: pint words it
 
 

@@ -329,7 +329,12 @@ def _line_end(text: str, index: int) -> int:
     return len(text) if end < 0 else end
 
 
-def edit_yaml(text: str, values: dict[tuple[str, ...], str], delete: tuple[tuple[str, ...], ...] = ()) -> str:
+def edit_yaml(
+    text: str,
+    values: dict[tuple[str, ...], str],
+    delete: tuple[tuple[str, ...], ...] = (),
+    comments: dict[tuple[str, ...], str] | None = None,
+) -> str:
     """``text`` with scalars replaced and entries removed in place, every comment and layout kept.
 
     Parameters
@@ -341,6 +346,10 @@ def edit_yaml(text: str, values: dict[tuple[str, ...], str], delete: tuple[tuple
         last key is missing is added to its (block) mapping after the last entry.
     delete
         Key paths whose whole entry (key, value and their lines) is removed.
+    comments
+        Key path -> the comment that replaces the line's own after the new value (``{old}`` in it: the value
+        it replaces, as the text had it; the old comment is quoted after it); for an export, whose old
+        comments speak of the old values.
 
     Raises
     ------
@@ -374,7 +383,14 @@ def edit_yaml(text: str, values: dict[tuple[str, ...], str], delete: tuple[tuple
                 raise NotEditable(f"{'.'.join(path)} is not a single value")
             start, end = node.start_mark.index, node.end_mark.index
             gap = len(text[end : _line_end(text, end)]) - len(text[end : _line_end(text, end)].lstrip(" "))
-            if text[end + gap : end + gap + 1] == "#":  # keep the line's comment in its column (one space at least)
+            note = None if parent.flow_style else (comments or {}).get(path)  # a comment ends a flow mapping
+            if note is not None:  # the line's comment replaced (or one added), quoting the old one
+                rest = text[end : _line_end(text, end)].strip()
+                was = rest[1:].strip() if rest.startswith("#") else ""
+                note = note.replace("{old}", text[start:end]) + (f"; the source's comment: {was}" if was else "")
+                new = new + " " * max(2, gap) + "# " + note
+                end = _line_end(text, end)
+            elif text[end + gap : end + gap + 1] == "#":  # keep the line's comment in its column (one space at least)
                 new = new + " " * max(1, gap - (len(new) - (end - start)))
                 end += gap
             edits.append((start, end, new))

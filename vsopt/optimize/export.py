@@ -42,7 +42,9 @@ def optimized_text(loaded: LoadedConfig, design: dict[str, float], params: Param
         f"variables to {WRITTEN_DIGITS} significant digits,\n# everything else as the source has it.\n"
     )
     try:
-        body = edit_yaml(loaded.text, values, delete)
+        # a design value's own comment spoke of the start ("start; a design variable below"): say what it is now
+        notes = {path: "optimized; the source had {old}" for path in values if path != ("name",)}
+        body = edit_yaml(loaded.text, values, delete, comments=notes)
         if not _holds(read_yaml(body, loaded.source), values, delete):
             raise NotEditable("the edited text does not read back as the design")
     except NotEditable:  # a layout not edited in place (flow style, aliases): the same content written fresh

@@ -32,7 +32,8 @@ def write_analysis(
     figures: tuple[str, ...] = FIGURE_KINDS,
     model=None,
 ) -> Path:
-    """Write summary.json, timeseries.npz (and each simulation as timeseries_<name>.csv), sieve_points.csv,
+    """Write summary.json, timeseries.npz (and each simulation as timeseries_<name>.csv: free, forced,
+    transient), sieve_points.csv,
     report.md and the figures asked for; replaces ``out_dir`` whole.
 
     Only a folder vsopt wrote for this config is replaced (unless ``force``): see :mod:`vsopt.report.output`.
@@ -60,6 +61,9 @@ def write_analysis(
             ts = getattr(result, name)
             if ts is not None:
                 files[f"timeseries_{name}.csv"] = _csv_job(tmp / f"timeseries_{name}.csv", ts.table)
+        if result.transient is not None:
+            run = result.transient.run
+            files["timeseries_transient.csv"] = _csv_job(tmp / "timeseries_transient.csv", run.table)
         files["sieve_points.csv"] = _csv_job(tmp / "sieve_points.csv", lambda: sieve_points_table(result))
         jobs, first = {}, ()
         if "png" in figures:  # matplotlib only when drawing

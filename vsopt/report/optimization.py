@@ -8,6 +8,7 @@ import numpy as np
 
 from ..analysis.metrics import AGGREGATES, METRICS
 from ..analysis.pipeline import METHODS
+from ..config.units import WRITTEN_UNITS
 from ..optimize.design import variable_unit
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
 from .figures import ShownFigure, save_figure, sieve_trajectories
@@ -270,9 +271,10 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         "|---|---|---|---|---|---|",
     ]
     for n, d in s["design"].items():
-        lines.append(
-            f"| {n} [{d['unit']}] | {d['start']:.6g} | {d['value']:.6g} | {d['lower']:.6g} | {d['upper']:.6g} | {d['active_bound'] or '-'} |"
-        )
+        # as optimized.yaml writes it (mm, deg, kN/m; vsopt.config.units.WRITTEN_UNITS); summary.json stays SI
+        shown, factor = WRITTEN_UNITS.get(d["unit"], (d["unit"], 1.0))
+        cells = " | ".join(f"{d[k] * factor:.6g}" for k in ("start", "value", "lower", "upper"))
+        lines.append(f"| {n} [{shown}] | {cells} | {d['active_bound'] or '-'} |")
     lines += [
         "",
         "## Solver",
