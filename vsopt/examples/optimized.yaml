@@ -1,4 +1,4 @@
-# Optimized design from configs/optimize_amplitude.yaml (config hash 0c9474990c197721); written by vsopt: the design variables to 6 significant digits,
+# Optimized design from configs/optimize_amplitude.yaml (config hash b0bd00780ab5d0c5); written by vsopt: the design variables to 6 significant digits,
 # everything else as the source has it.
 # The pure-amplitude design problem (issue 3; configs/optimize.yaml before issue 12): tune beta, the leaf springs' y and z
 # stiffnesses, the coupling's y and z stiffnesses and its height z5 for straight, equal
@@ -16,22 +16,22 @@ parameters:                   # section 5 table
   Jy1: 1.77 kg*m^2
   Jz1: 2.89 kg*m^2
   kx: 882143.2 N/m
-  ky: 19.204 kN/m
-  kz: 757.831 kN/m
+  ky: 19.204 kN/m  # optimized; the source had 4801.0 N/m
+  kz: 757.831 kN/m  # optimized; the source had 189460.3 N/m
   bx: 273.5 N*s/m
   by: 63.5 N*s/m
   bz: 77.0 N*s/m
   kx5: 9996.7 N/m
-  ky5: 39.9868 kN/m
-  kz5: 116.34 kN/m
+  ky5: 39.9868 kN/m  # optimized; the source had 9996.7 N/m
+  kz5: 116.34 kN/m  # optimized; the source had 54699.9 N/m
   bx5: 126.4 N*s/m
   by5: 126.4 N*s/m
   bz5: 87.4 N*s/m
   y1: 235 mm
   z1: 290 mm
   r_c: 50 mm                  # coupling at (-r_c cos beta, r_c sin beta, z5) (README, point 1)
-  z5: -250.002 mm
-  beta: 0.0228585 deg         # the paper's range is 0 to 90 deg; its results are at 0
+  z5: -250.002 mm  # optimized; the source had -320 mm
+  beta: 0.0228585 deg                 # optimized; the source had 0 deg; the source's comment: the paper's range is 0 to 90 deg; its results are at 0
 
 drive:                        # section 6.2 (the table gives m_d = 9.1375 kg and e = 0 to 30 mm)
   m_d: 9.14 kg
