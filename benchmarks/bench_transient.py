@@ -23,7 +23,7 @@ from scipy.integrate import solve_ivp
 
 from vsopt.analysis.harmonic import build_harmonic_function, harmonic_response
 from vsopt.analysis.pipeline import build_model, integrator_settings
-from vsopt.analysis.transient import build_transient_integrator, profile_of, steady_start
+from vsopt.analysis.transient import build_transient_integrator, profile_of, steady_start, transient_dae
 from vsopt.config import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -97,8 +97,10 @@ def main():
 
 
 def where_the_time_goes(model, profile, duration, dt, s, x0, p):
-    """CPU split of one vsopt run (the integrator's own timers): the ODE's right-hand side, its Jacobian
-    (Newton's matrix), the rest (CVODES' steps and the output grid), and the same run with 11 outputs.
+    """CPU split of one run on the interpreted DAE (the integrator's own timers; vsopt's run above is on the
+    compiled right-hand side and Jacobian): the ODE's right-hand side, its Jacobian (Newton's matrix), the rest
+    (CVODES' steps and the output grid), and the same run with 11 outputs. What follows was measured before the
+    right-hand side was compiled:
 
     CPU (process) time, not wall: on a loaded machine the wall time of a 0.1 s run is mostly waiting.
     Measured (load 8 on 2 cores): 69 ms, of which the right-hand side 37 ms (6459 calls, 612 SX instructions,
@@ -112,8 +114,7 @@ def where_the_time_goes(model, profile, duration, dt, s, x0, p):
     import casadi as ca
 
     opts = {**s.options(), "record_time": True}
-    F, _ = build_transient_integrator(model, profile, duration, dt, s)
-    dae = _dae_of(F)
+    dae = transient_dae(model, profile)  # interpreted here: CVODES' timers split the RHS from the rest
     for label, m in (("the output grid", round(duration / dt)), ("11 outputs", 10)):
         G = ca.integrator("transient_timed", s.plugin, dae, 0.0, list(np.linspace(0, duration, m + 1)[1:]), opts)
         G(x0=x0, p=p.vector())
@@ -127,18 +128,6 @@ def where_the_time_goes(model, profile, duration, dt, s, x0, p):
             f"{rhs / st['nfevals'] * 1e6:.1f} us each), Jacobian {jac * 1e3:5.1f} ms ({st['nlinsetups']} setups), "
             f"rest {(cpu - rhs - jac) * 1e3:5.1f} ms; {st['nsteps']} steps"
         )
-
-
-def _dae_of(F):
-    """The DAE dict behind an integrator built by build_transient_integrator (rebuilt with its ODE)."""
-    import casadi as ca
-
-    dae = F.oracle()
-    names = dae.name_in()
-    x, t, p = (ca.SX.sym(n, dae.size1_in(names.index(n))) for n in ("x", "t", "p"))
-    args = {n: ca.SX(dae.sparsity_in(i)) for i, n in enumerate(names)}
-    args.update(x=x, t=t, p=p)
-    return {"x": x, "t": t, "p": p, "ode": dae(**args)["ode"]}
 
 
 if __name__ == "__main__":

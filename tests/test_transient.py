@@ -310,3 +310,24 @@ def test_piecewise_profile_speed_and_acceleration():
         assert a == pytest.approx(slope, abs=1e-12), f"acceleration at t = {tv}"
     with pytest.raises(ValueError, match="increase"):
         SpeedProfile((0.0, 2.0, 2.0), (1.0, 2.0, 3.0))
+
+
+def test_compiled_transient_is_the_interpreted_one(model, params, monkeypatch):
+    """The transient's right-hand side and Jacobian compiled (vsopt.cache, where a C compiler works) give the
+    run the interpreted expression gives, within the integration error: 100 x reltol of the largest
+    displacement, velocity and shaft state (the convention of the forced simulation's check). The steps differ
+    (CVODES takes the Jacobian from the library instead of differentiating the expression); against a run at
+    1000x tighter tolerances both are within that, the roll rate dphi the farthest (4e-8 rad/s of 0.126)."""
+    from vsopt.analysis.transient import build_transient_integrator
+
+    p = params.replace(beta=np.radians(20.0))
+    profile = SpeedProfile((0.0, 1.0), (p.omega, 0.0))
+    x0 = steady_start(harmonic_response(build_harmonic_function(model), p))
+    F, _ = build_transient_integrator(model, profile, 1.0, 1e-3, SETTINGS)
+    compiled = np.array(F(x0=x0, p=p.vector())["xf"])
+    monkeypatch.setenv("VSOPT_CACHE", "off")
+    G, _ = build_transient_integrator(model, profile, 1.0, 1e-3, SETTINGS)
+    interpreted = np.array(G(x0=x0, p=p.vector())["xf"])
+    for rows in (slice(0, NQ), slice(NQ, 2 * NQ), slice(2 * NQ, NXT)):
+        largest = np.abs(interpreted[rows]).max()
+        assert np.abs(compiled[rows] - interpreted[rows]).max() <= 100 * SETTINGS.reltol * largest

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..cache import cached_function
 from ..errors import SimulationError
 from ..model.parameters import COORDINATES, PARAMETER_INDEX, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
@@ -83,6 +84,21 @@ class TransientRun:
         return header, np.column_stack([self.t, self.x])
 
 
+def transient_dae(
+    model: SeparatorModel,
+    drive,
+    d: np.ndarray | None = None,
+    excitation: str = "unbalance",
+) -> dict:
+    """The transient equations as an SX DAE dict {x, t, p, ode}, the drive column ``d`` baked in."""
+    f = transient_ode(model, drive, excitation)
+    x = ca.SX.sym("x", NXT)
+    t = ca.SX.sym("t")
+    p = ca.SX.sym("p", f.size1_in(2))
+    dv = ca.DM(d if d is not None else drive_vector(None))
+    return {"x": x, "t": t, "p": p, "ode": ca.cse(f(x, t, p, dv))}
+
+
 def build_transient_integrator(
     model: SeparatorModel,
     drive,
@@ -92,17 +108,28 @@ def build_transient_integrator(
     d: np.ndarray | None = None,
     excitation: str = "unbalance",
 ):
-    """(integrator F(x0, p) -> xf (14 x n), output grid) of the transient equations; the drive column d baked in."""
-    f = transient_ode(model, drive, excitation)
-    x = ca.SX.sym("x", NXT)
-    t = ca.SX.sym("t")
-    p = ca.SX.sym("p", f.size1_in(2))
-    dv = ca.DM(d if d is not None else drive_vector(None))
+    """(integrator F(x0, p) -> xf (14 x n), output grid) of the transient equations; the drive column d baked in.
+
+    With cvodes the right-hand side and its Jacobian are compiled and cached (:mod:`vsopt.cache`: one
+    library per drive profile, built on first use), as the forced simulation's are; the other plugins
+    keep the symbolic DAE they build on.
+    """
     n = int(round(duration / step))
     if n < 2:
         raise ValueError(f"transient duration {duration} s must hold at least two output steps of {step} s")
     grid = np.linspace(0.0, duration, n + 1)
-    dae = {"x": x, "t": t, "p": p, "ode": ca.cse(f(x, t, p, dv))}
+    dae = transient_dae(model, drive, d, excitation)
+    if settings.plugin == "cvodes":
+        none = ca.SX(0, 1)
+        fn = ca.Function(
+            "transient_dae",
+            [dae["t"], dae["x"], none, dae["p"], none],
+            [dae["ode"], none, none, none],
+            ca.dyn_in(),
+            ca.dyn_out(),
+        )
+        fn, _ = cached_function(fn, jacobian=True)
+        return ca.integrator("transient", "cvodes", fn, 0.0, list(grid[1:]), settings.options()), grid
     return ca.integrator("transient", settings.plugin, dae, 0.0, list(grid[1:]), settings.options()), grid
 
 
@@ -329,6 +356,7 @@ def run_transient(
 __all__ = [
     "analyse_run",
     "build_transient_integrator",
+    "transient_dae",
     "profile_of",
     "run_transient",
     "simulate_transient",
