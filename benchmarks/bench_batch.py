@@ -20,14 +20,17 @@ All three must give the same numbers (checked). The machine's load is printed be
 from __future__ import annotations
 
 import argparse
-import os
+import sys
 import time
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from vsopt.analysis.pipeline import build_model
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the shared timer and load line beside it
+from bench_simulation import best_of, load  # noqa: E402
+
+from vsopt.analysis.pipeline import build_model  # noqa: E402
 from vsopt.analysis.sieve import surface_points
 from vsopt.config import load_config
 from vsopt.model.parameters import PARAMETER_INDEX as I
@@ -128,24 +131,6 @@ def evaluate_before(out: OutputModel, f, P, chunk=8192):
     return np.vstack(
         [out._finish(np.array(f.map(len(Q))(Q.T)).T) for Q in (P[s : s + chunk] for s in range(0, len(P), chunk))]
     )
-
-
-def load() -> str:
-    """The load average, and the BLAS threads numpy may use: on a busy machine OpenBLAS's threads thrash
-    (the exact discretization took 36 ms instead of 0.7 ms at load 9 on 2 cores); OPENBLAS_NUM_THREADS=1 avoids it."""
-    return (
-        "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
-        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})"
-    )
-
-
-def best_of(fn, repeat):
-    times, out = [], None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def main():

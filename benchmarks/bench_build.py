@@ -38,17 +38,9 @@ from vsopt.optimize.problem import DesignProblem
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_optimize import UserProblem, harmonic_numpy
+from bench_simulation import load
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def load() -> str:
-    """The load average, and the BLAS threads numpy may use: on a busy machine OpenBLAS's threads thrash
-    (the exact discretization took 36 ms instead of 0.7 ms at load 9 on 2 cores); OPENBLAS_NUM_THREADS=1 avoids it."""
-    return (
-        "load average " + " ".join(f"{v:.2f}" for v in os.getloadavg()) + f" ({os.cpu_count()} cores; "
-        f"OPENBLAS_NUM_THREADS={os.environ.get('OPENBLAS_NUM_THREADS', 'unset')})"
-    )
 
 
 def timed(fn, repeat):

@@ -12,6 +12,7 @@ from vsopt.cli import main
 from vsopt.config import load_config
 from vsopt.config.schema import SensitivitySettings
 from vsopt.model.parameters import PARAMETER_INDEX, PARAMETER_NAMES
+from vsopt.optimize.ipopt import warm_restart_options
 from vsopt.sensitivity.local import local_sensitivity
 from vsopt.sensitivity.outputs import OutputModel
 from vsopt.sensitivity.variance import parameter_ranges, sobol_indices
@@ -149,20 +150,7 @@ def test_optimum_objective_sensitivity_matches_reoptimization(model):
     pr = DesignProblem(
         model, sol.design, loaded.config.optimize, HarmonicPath(model, surface_points(sol.design.fixed, (5, 5)))
     )
-    warm = ca.nlpsol(
-        "warm",
-        "ipopt",
-        pr.nlp_dict,
-        {
-            **pr.options,
-            "ipopt.warm_start_init_point": "yes",
-            "ipopt.mu_init": 1e-9,
-            "ipopt.warm_start_bound_push": 1e-9,
-            "ipopt.warm_start_mult_bound_push": 1e-9,
-            "ipopt.bound_mult_init_method": "constant",
-            "ipopt.tol": 1e-12,
-        },
-    )
+    warm = ca.nlpsol("warm", "ipopt", pr.nlp_dict, warm_restart_options(pr.options))
     a = sol.best
     for name in ("M", "m_d", "by", "omega"):
         k = PARAMETER_INDEX[name]

@@ -27,37 +27,13 @@ __version__ = "0.1.0"
 
 #: Facade functions that are plain functions of :mod:`vsopt.api`.
 _FUNCTIONS = ("analyse", "build_model", "load", "run_study")
-#: The figures of :mod:`vsopt.plotting` (matplotlib imported by the first call).
-_PLOTS = (
-    "plot_convergence",
-    "plot_frequencies",
-    "plot_modes",
-    "plot_response",
-    "plot_sieve",
-    "plot_spectrum",
-    "plot_time",
-    "plot_transient",
-)
+#: The figures of :mod:`vsopt.plotting` (a light module: matplotlib imported by the first call).
+from .plotting import __all__ as _PLOTS  # noqa: E402 (after __version__)
+
 #: Facade functions that share their name with a subpackage: the package is made callable.
 _PACKAGES = ("optimize", "sensitivity")
 
-__all__ = [
-    "__version__",
-    "analyse",
-    "build_model",
-    "load",
-    "optimize",
-    "plot_convergence",
-    "plot_frequencies",
-    "plot_modes",
-    "plot_response",
-    "plot_sieve",
-    "plot_spectrum",
-    "plot_time",
-    "plot_transient",
-    "run_study",
-    "sensitivity",
-]
+__all__ = ["__version__", *sorted((*_FUNCTIONS, *_PACKAGES, *_PLOTS))]
 
 
 class _CallablePackage(types.ModuleType):

@@ -13,7 +13,16 @@ from dataclasses import dataclass
 
 from ..model.parameters import COORDINATE_UNITS, COORDINATES
 
-__all__ = ["AGGREGATES", "COORDINATE_DISPLAY", "METRICS", "PER_POINT", "Metric", "column", "display_text"]
+__all__ = [
+    "AGGREGATES",
+    "COORDINATE_DISPLAY",
+    "DESIGN_METRICS",
+    "METRICS",
+    "PER_POINT",
+    "Metric",
+    "column",
+    "display_text",
+]
 
 
 @dataclass(frozen=True)
@@ -112,6 +121,10 @@ AGGREGATES: tuple[str, ...] = (
     "ellipticity_max",
     "direction_error_max",
 )
+
+#: What every analysed or optimized design reports beside its own figures: the sieve aggregates and the
+#: nearest mode (a study's statistics and its plots against a swept key).
+DESIGN_METRICS: tuple[str, ...] = (*AGGREGATES, "nearest_mode_relative")
 
 #: The coordinates as the reports show them: SI (m, rad) x 1e3 -> (mm, mrad).
 COORDINATE_DISPLAY: dict[str, Metric] = {

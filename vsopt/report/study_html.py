@@ -11,22 +11,12 @@ import time
 
 import numpy as np
 
-from ..analysis.metrics import METRICS
+from ..analysis.metrics import DESIGN_METRICS, METRICS
 from .html import compact, environment, plotly_js
 from .plots import COLORS, grid
 
 #: Metrics plotted against a swept parameter: (column, title with unit, display factor), from the metric table.
-SWEPT = tuple(
-    (k, METRICS[k].heading, METRICS[k].scale)
-    for k in (
-        "along_mean",
-        "along_spread",
-        "transverse_ratio_max",
-        "ellipticity_max",
-        "direction_error_max",
-        "nearest_mode_relative",
-    )
-)
+SWEPT = tuple((k, METRICS[k].heading, METRICS[k].scale) for k in DESIGN_METRICS)
 
 
 def cell(v) -> str:

@@ -41,7 +41,8 @@ def write_json(path: Path, data) -> None:
 
 def write_csv(path: Path, header: list[str], rows) -> None:
     """A CSV table: ``header`` (each numeric column named with its unit, ``along [m]``) and ``rows`` (a 2-D
-    float array, or lists mixing text and numbers); floats in their shortest form that reads back exactly."""
+    float array, or lists mixing text and numbers; None an empty cell); floats in their shortest form that reads
+    back exactly."""
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(header)
@@ -49,5 +50,5 @@ def write_csv(path: Path, header: list[str], rows) -> None:
         buf.write("".join(",".join(map(repr, row)) + "\n" for row in rows.astype(float).tolist()))
     else:
         for row in rows:
-            w.writerow([repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row])
+            w.writerow(["" if v is None else repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row])
     Path(path).write_text(buf.getvalue(), encoding="utf-8")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +12,7 @@ from ..report.figures import save_figure
 from ..report.output import Owner, atomic_directory, write_atomic
 from ..report.parallel import render
 from ..report.summary import meta
-from ..report.writing import to_jsonable, write_json
+from ..report.writing import to_jsonable, write_csv, write_json
 from .run import SensitivityResult
 
 KEY = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread")
@@ -172,21 +171,14 @@ def optimum_figure(r: SensitivityResult, path: Path) -> str:
     return save_figure(fig, path)
 
 
-def _csv(path: Path, header: list[str], rows: list[list]) -> None:
-    with path.open("w", newline="", encoding="utf-8") as f:
-        w = csv.writer(f)
-        w.writerow(header)
-        w.writerows([[("" if v is None else v) for v in row] for row in rows])
-
-
 def tables(r: SensitivityResult, folder: Path) -> list[str]:
     loc = r.local
-    _csv(
+    write_csv(
         folder / "elasticities.csv",
         ["parameter", "normalization", *loc.outputs],
         [[p, u, *loc.normalized[:, k]] for k, (p, u) in enumerate(zip(loc.parameters, loc.units))],
     )
-    _csv(
+    write_csv(
         folder / "tornado.csv",
         ["output", "parameter", "low", "high", "nominal", "y_at_low", "y_at_high"],
         [
@@ -195,7 +187,7 @@ def tables(r: SensitivityResult, folder: Path) -> list[str]:
             for n, (lo, hi) in zip(r.ranges.names, r.ranges.bounds)
         ],
     )
-    _csv(
+    write_csv(
         folder / "sobol.csv",
         ["output", "parameter", "S1", "S1_conf", "ST", "ST_conf"],
         [
@@ -204,7 +196,7 @@ def tables(r: SensitivityResult, folder: Path) -> list[str]:
             for n in r.ranges.names
         ],
     )
-    _csv(
+    write_csv(
         folder / "morris.csv",
         ["output", "parameter", "mu", "mu_star", "mu_star_conf", "sigma"],
         [
@@ -217,7 +209,7 @@ def tables(r: SensitivityResult, folder: Path) -> list[str]:
     if r.optimum is not None:
         e = r.optimum.elasticities()
         d = r.optimum.as_dict()["derivatives_si"]
-        _csv(
+        write_csv(
             folder / "optimum.csv",
             ["quantity", "parameter", "normalized", "derivative_si"],
             [[q, p, e[q][p], d[q][p]] for q in e for p in r.optimum.parameters],

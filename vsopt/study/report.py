@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..analysis.metrics import METRICS, column
+from ..analysis.metrics import DESIGN_METRICS, METRICS, column
 from ..config.schema import PROCESS_VARIABLES
 from ..model.parameters import PARAMETER_UNITS
 from ..report.backend import plt
@@ -23,12 +23,7 @@ from .transport_plot import has_transport, plot_transport, transport_table
 
 #: The metric columns of cases.csv (named, unit and label from :data:`vsopt.analysis.metrics.METRICS`).
 CASE_METRICS = (
-    "along_mean",
-    "along_spread",
-    "transverse_ratio_max",
-    "ellipticity_max",
-    "direction_error_max",
-    "nearest_mode_relative",
+    *DESIGN_METRICS,
     "foundation_force_N",
     "transmissibility",
     "isolation_ratio_min",
@@ -165,19 +160,11 @@ def _study_summary(run: StudyRun) -> dict:
     }
 
 
-STAT_METRICS = (
-    "along_mean",
-    "along_spread",
-    "transverse_ratio_max",
-    "ellipticity_max",
-    "direction_error_max",
-    "nearest_mode_relative",
-)
-
-
 def metric_statistics(run: StudyRun) -> dict:
     """Mean, spread and range of each metric over the study's successful cases."""
-    vals = {k: [r["metrics"][k] for _, r in _ok(run) if r.get("metrics", {}).get(k) is not None] for k in STAT_METRICS}
+    vals = {
+        k: [r["metrics"][k] for _, r in _ok(run) if r.get("metrics", {}).get(k) is not None] for k in DESIGN_METRICS
+    }
     out = {}
     for k, v in vals.items():
         if v:
