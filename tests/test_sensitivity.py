@@ -5,16 +5,17 @@ import json
 
 import numpy as np
 import pytest
-from conftest import OPTIMIZE, write_config
+from conftest import OPTIMIZE, unit_problems, write_config
 
 from vsopt.analysis.sieve import surface_points
 from vsopt.cli import main
 from vsopt.config import load_config
 from vsopt.config.schema import SensitivitySettings
-from vsopt.model.parameters import PARAMETER_INDEX, PARAMETER_NAMES
+from vsopt.model.parameters import PARAMETER_INDEX, PARAMETER_NAMES, PARAMETER_UNITS
 from vsopt.optimize.ipopt import warm_restart_options
-from vsopt.sensitivity.local import local_sensitivity
-from vsopt.sensitivity.outputs import OutputModel
+from vsopt.sensitivity.local import local_sensitivity, normalization
+from vsopt.sensitivity.outputs import UNITS, OutputModel
+from vsopt.sensitivity.units import normalized_unit
 from vsopt.sensitivity.variance import parameter_ranges, sobol_indices
 
 STIFFNESS = ("kx", "ky", "kz", "kx5", "ky5", "kz5")
@@ -167,9 +168,16 @@ def test_optimum_objective_sensitivity_matches_reoptimization(model):
         assert got == pytest.approx(fd, rel=1e-5, abs=1e-10), name
 
 
-def test_cli_writes_a_self_contained_report(tmp_path):
-    out = tmp_path / "sens"
+@pytest.fixture(scope="module")
+def sensitivity_report(tmp_path_factory):
+    """`vsopt sensitivity` of the optimize config, small: its report folder."""
+    out = tmp_path_factory.mktemp("sensitivity") / "sens"
     assert main(["sensitivity", str(OPTIMIZE), "--samples", "64", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_cli_writes_a_self_contained_report(sensitivity_report):
+    out = sensitivity_report
     for f in (
         "report.md",
         "report.html",
@@ -213,3 +221,38 @@ def test_bad_sensitivity_input_exits_2(tmp_path, capsys, section, args, expected
     for text in expected:
         assert text in err, (text, err)
     assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_every_number_of_sensitivity_json_has_a_unit(sensitivity_report):
+    from vsopt.config.units import registry
+
+    s = json.loads((sensitivity_report / "sensitivity.json").read_text())
+    assert unit_problems(s) == []
+    units = s["units"]
+    # an output per a parameter, from the metric and parameter tables
+    assert units["local.derivatives_si.f2.ky"] == "Hz/(N/m)" and units["local.derivatives_si.along_mean.M"] == "m/kg"
+    assert units["local.derivatives_si.along_mean.Jx1"] == "m/(kg*m^2)"
+    assert (
+        units["optimum.derivatives_si.ky.M"] == "N/m/kg" and units["optimum.derivatives_si.objective.kx"] == "1/(N/m)"
+    )
+    # normalized: elasticities are dimensionless, angles and coordinates per degree and per millimetre
+    assert units["local.normalized.along_mean.ky"] == "1" and units["local.normalized.f2.beta"] == "1/deg"
+    assert units["local.normalized.along_mean.z5"] == "1/mm" and units["optimum.normalized.objective.M"] == "1"
+    assert units["tornado.f2.low.ky"] == "Hz" and units["morris.indices.along_mean.mu_star.ky"] == "m"
+    assert units["sobol.indices.f2.ST.ky"] == "1" and units["ranges.ky"] == "N/m" and units["optimum.design.z5"] == "m"
+    assert units["settings.samples"] == "1" and units["time_s.optimum"] == "s"
+    # dimensional analysis: derivative x parameter / quantity is a plain number, for every derivative
+    ureg = registry()
+    for key, unit in units.items():
+        block, kind, *rest = key.split(".")
+        if kind == "derivatives_si":
+            quantity, parameter = rest
+            q_unit = UNITS.get(quantity) or PARAMETER_UNITS[quantity]
+            ratio = ureg.Quantity(1, unit) * ureg.Quantity(1, PARAMETER_UNITS[parameter]) / ureg.Quantity(1, q_unit)
+            assert ratio.dimensionless, (key, unit)
+
+
+def test_a_sensitivity_to_a_zero_parameter_is_per_its_si_unit():
+    label, size = normalization("bx", 0.0)  # a damping of zero: no relative change of it
+    assert size == 1.0 and normalized_unit("bx", label) == "1/(N*s/m)"
+    assert normalized_unit("ky", normalization("ky", 1e5)[0]) == "1"

@@ -103,6 +103,21 @@ NAMED_UNITS = {
 SHAPE_UNITS = {c: ("kg^-1/2" if u == "m" else "kg^-1/2*m^-1") for c, u in zip(COORDINATES, COORDINATE_UNITS)}
 
 
+def per(numerator: str, denominator: str) -> str:
+    """The unit of a quotient as the ``units`` blocks write it.
+
+    Examples
+    --------
+    >>> per("Hz", "N/m"), per("1", "deg"), per("m", "m"), per("m/s", "1")
+    ('Hz/(N/m)', '1/deg', '1', 'm/s')
+    """
+    if denominator == "1":
+        return numerator
+    if numerator == denominator:
+        return "1"
+    return f"{numerator}/({denominator})" if any(c in denominator for c in "*/^") else f"{numerator}/{denominator}"
+
+
 def _from_name(key: str) -> str | None:
     if key in NAMED_UNITS:
         return NAMED_UNITS[key]
@@ -179,6 +194,8 @@ def config_key_unit(parts: tuple[str, ...]) -> str:
 
     if "variables" in parts[:-1]:
         return PARAMETER_UNITS.get(parts[parts.index("variables") + 1], "1")
+    if parts[:2] == ("sensitivity", "ranges") and len(parts) > 2:  # [low, high] of a parameter
+        return PARAMETER_UNITS.get(parts[2], "1")
     unit = config_unit(tuple(parts))
     if unit is None and parts[-1] in COORDINATES:
         return dict(zip(COORDINATES, COORDINATE_UNITS))[parts[-1]]

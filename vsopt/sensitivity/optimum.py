@@ -57,12 +57,14 @@ class OptimumSensitivity:
 
     def as_dict(self) -> dict:
         sol = self.solution
+        fixed = {n: getattr(sol.design.fixed, n) for n in self.parameters}
         return {
             "design": sol.design_dict(),
             "objective": sol.best.objective,
             "active_bounds": dict(zip(sol.design.names, sol.active)),
             "status": sol.best.status,
             "undetermined": list(self.undetermined),
+            "normalization": {n: normalization(n, v)[0] for n, v in fixed.items()},
             "normalized": self.elasticities(),
             "derivatives_si": {
                 **{n: dict(zip(self.parameters, map(float, row))) for n, row in zip(sol.design.names, self.d_design)},

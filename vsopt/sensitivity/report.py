@@ -14,6 +14,7 @@ from ..report.parallel import render
 from ..report.summary import meta
 from ..report.writing import to_jsonable, write_csv, write_json
 from .run import SensitivityResult
+from .units import sensitivity_units
 
 KEY = ("along_mean", "transverse_ratio_max", "ellipticity_max", "along_spread")
 #: Words for each output: the metric table's labels, and the natural frequencies by number.
@@ -219,7 +220,8 @@ def tables(r: SensitivityResult, folder: Path) -> list[str]:
 
 
 def summary(r: SensitivityResult) -> dict:
-    return {
+    """Every number of the sensitivity (SI), with its unit in ``units`` (dotted path -> unit)."""
+    out = {
         "name": r.loaded.name,
         "settings": r.settings.model_dump(),
         "ranges": {n: list(b) for n, b in zip(r.ranges.names, r.ranges.bounds)},
@@ -233,6 +235,8 @@ def summary(r: SensitivityResult) -> dict:
         "time_s": r.seconds,
         "meta": meta(r.loaded.hash, r.loaded.source),
     }
+    out["units"] = sensitivity_units(to_jsonable(out))  # as written: an undetermined (NaN) derivative is null
+    return out
 
 
 def markdown(r: SensitivityResult, s: dict, figures: list[str], csvs: list[str]) -> str:
