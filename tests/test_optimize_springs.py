@@ -153,3 +153,28 @@ def test_unreachable_goodman_limit_is_refused_on_the_command_line(tmp_path, caps
     assert "goodman_safety (3) cannot be met by any design" in err and "2.5" in err, err
     assert "Traceback" not in err
     assert not out.exists(), "nothing written for a refused config"
+
+
+def test_reports_show_the_nlp_stress_beside_the_analysis(tmp_path):
+    """report.md and report.html show verification.spring_stress: the NLP's value and the analysis' of the exported
+    design, each with its method, in the same words (vsopt.report.verification)."""
+    import json
+
+    from markupsafe import escape  # the page's escaping (jinja2's)
+
+    out = tmp_path / "out"
+    assert (
+        main(["run", str(_config(tmp_path, {"spring_stress": "60 MPa"})), "-o", str(out), "--figures", "html", "-q"])
+        == 0
+    )
+    v = json.loads((out / "summary.json").read_text())["verification"]["spring_stress"]
+    nlp, ana = v["nlp"]["stress_amplitude_Pa"], v["analysis"]["stress_amplitude_Pa"]
+    row = f"| largest stress amplitude [MPa] | {nlp / 1e6:.4f} | {ana / 1e6:.4f} | {v['relative_difference']:.2e} |"
+    report = (out / "report.md").read_text()
+    assert "## The leaf springs' stress" in report and row in report, report
+    assert v["nlp"]["method"] in report and v["analysis"]["method"] in report
+    assert "stress amplitude at most 60 MPa" in report and "relative): yes." in report
+    page = (out / "report.html").read_text()
+    cells = "".join(f"<td>{c}</td>" for c in row.strip("| ").split(" | ")[1:])
+    assert escape("The leaf springs' stress") in page and cells in page
+    assert escape(v["nlp"]["method"]) in page and escape(v["analysis"]["method"]) in page

@@ -17,6 +17,7 @@ from .output import Owner, atomic_directory
 from .parallel import render
 from .summary import analysis_summary, meta
 from .units import units_block
+from .verification import section_markdown, stress_section
 from .writing import write_json
 
 
@@ -311,6 +312,7 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         f"Metrics agree: {'yes' if v['metrics_agree'] else 'NO'}; frequency margin by eigen-analysis: "
         f"{'met' if v['frequency_margin']['passed'] else 'NOT met'}; angles within the limit: {'yes' if v['angles_within_limit'] else 'NO'}.",
         "",
+        *section_markdown(stress_section(s)),
         *image(figures, "frequencies", "natural frequencies"),
         *material_report(s),
         "## Sieve motion before and after",
@@ -346,7 +348,7 @@ def write_optimization(
         if "html" in figures:
             from .optimization_html import write_optimization_html  # plotly and jinja2 only for a page
 
-            jobs["html"] = lambda: write_optimization_html(r, tmp / "report.html")
+            jobs["html"] = lambda: write_optimization_html(r, summary, tmp / "report.html")
         if "png" in figures:
             jobs.update(
                 {

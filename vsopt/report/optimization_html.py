@@ -17,6 +17,7 @@ from .output import write_atomic
 from .plots import COLORS, grid
 from .scene import build_scene
 from .units import SCALE
+from .verification import verification_sections
 
 
 def convergence_figure(r: OptimizationResult) -> dict:
@@ -175,7 +176,9 @@ def share_view(a: dict, b: dict) -> None:
             m["scale"] = scale
 
 
-def optimization_html(r: OptimizationResult) -> str:
+def optimization_html(r: OptimizationResult, summary: dict) -> str:
+    """The page of ``r``; its checks against a second method are written from ``summary`` (the summary.json
+    content, :func:`vsopt.report.optimization.optimization_summary`) in report.md's words."""
     t0 = time.perf_counter()
     views = []
     for sid, label, res in (
@@ -233,12 +236,13 @@ def optimization_html(r: OptimizationResult) -> str:
         + ["design: " + ", ".join(f"{k} = {v:.6g} {variable_unit(k)}" for k, v in r.final.design_dict().items())],
         "warnings": list(r.optimized.warnings),
         "views": views,
+        "sections": verification_sections(summary),
         "plots": plots,
     }
     context["build_note"] = f"page data built in {time.perf_counter() - t0:.2f} s"
     return environment().get_template("optimization.html.j2").render(**context)
 
 
-def write_optimization_html(r: OptimizationResult, path: Path) -> str:
-    write_atomic(path, optimization_html(r).encode("utf-8"))
+def write_optimization_html(r: OptimizationResult, summary: dict, path: Path) -> str:
+    write_atomic(path, optimization_html(r, summary).encode("utf-8"))
     return path.name
