@@ -20,6 +20,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from markupsafe import escape
 
 import vsopt
 from vsopt.analysis.material.deck import KV_ONE_PERIOD, Deck, PointMotion
@@ -250,7 +251,7 @@ def test_optimize_throw_run_writes_the_verification_with_its_methods(tmp_path):
     out = tmp_path / "out"
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     r = subprocess.run(
-        [sys.executable, "-m", "vsopt", "run", str(cfg), "-o", str(out), "--figures", "png"],
+        [sys.executable, "-m", "vsopt", "run", str(cfg), "-o", str(out), "--figures", "png,html"],
         capture_output=True,
         text=True,
         env=env,
@@ -266,6 +267,16 @@ def test_optimize_throw_run_writes_the_verification_with_its_methods(tmp_path):
     assert s["predicted_material"]["transport_velocity"]["mean"] == pytest.approx(t["mean_speed"]["nlp"], rel=1e-12)
     report = (out / "report.md").read_text()
     assert "## The material" in report and t["verdict"][1:] in report
+    # report.html has the same section: its verdict and every row of its table, in report.md's words
+    page = (out / "report.html").read_text()
+    section = report[report.index("## The material") : report.index("## Sieve motion")]
+    rows = [
+        line.strip("| ").split(" | ") for line in section.splitlines() if line.startswith("| ") and "point" not in line
+    ]
+    assert len(rows) == 4 and escape(t["verdict"][1:]) in page and "<h2>The material</h2>" in page
+    for cells in rows:
+        tds = [f'<td class="text">{escape(cells[0])}</td>', *(f"<td>{escape(c)}</td>" for c in cells[1:])]
+        assert "".join(tds) in page, cells
     assert r.returncode == (0 if t["passed"] else 1)
     if not t["passed"]:
         assert "slip" in r.stderr and "Traceback" not in r.stderr

@@ -17,7 +17,7 @@ from .output import Owner, atomic_directory
 from .parallel import render
 from .summary import analysis_summary, meta
 from .units import units_block
-from .verification import section_markdown, stress_section
+from .verification import material_section, section_markdown, stress_section
 from .writing import write_json
 
 
@@ -109,58 +109,6 @@ def material_summary(r: OptimizationResult) -> dict:
         "methods": methods,
         "method_descriptions": {m: METHODS[m] for m in sorted(used)},
     }
-
-
-def material_report(s: dict) -> list[str]:
-    """report.md's section on the material: the NLP's prediction by (a) and its verification by (b)."""
-    if "predicted_material" not in s:
-        return []
-    pm = s["predicted_material"]
-    kv = pm["throw_index"]
-    lines = [
-        "## The material",
-        "",
-        f"Throw index Kv over the surface (the optimum's steady motion, {s['methods']['predicted_material']['throw_index']} "
-        f"path): {kv['min']:.4f} to {kv['max']:.4f}, held in the band "
-        f"{s['formulation']['limits']['throw_index']} by the NLP.",
-        "",
-    ]
-    t = s["verification"].get("transport")
-    if "transport_velocity" not in pm or t is None:
-        return lines
-    tv = pm["transport_velocity"]
-    spread = "none (no transport)" if tv["spread"] is None else f"{tv['spread']:.4f}"
-    lines += [
-        f"Mean transport velocity {tv['mean'] * 1e3:.2f} mm/s, spread (max - min)/mean {spread}, by the "
-        "throw solution (a) inside the NLP. Checked at every sieve point by the particle simulation (b) on the same "
-        "motion (and by (b) with ample friction, the no-slip case (a) assumes):",
-        "",
-        f"**{t['verdict'][0].upper() + t['verdict'][1:]}.**",
-        "",
-        "| point | Kv | speed NLP [mm/s] | speed (a) [mm/s] | speed (b) [mm/s] | (b) vs (a) | flight (a) | "
-        "flight (b) vs (a) | sliding (b) | (b), ample friction, vs (a) |",
-        "|---|---|---|---|---|---|---|---|---|---|",
-    ]
-    for i, p in enumerate(t["per_point"]):
-
-        def f(v, scale=1.0, fmt=".3f"):
-            return "-" if v is None else f"{v * scale:{fmt}}"
-
-        lines.append(
-            f"| {i} | {p['throw_index_nlp']:.4f} | {f(p['speed_nlp'], 1e3, '.2f')} | {f(p['speed_a'], 1e3, '.2f')} | "
-            f"{f(p['speed_b'], 1e3, '.2f')} | {f(p['transport_rel'], 1, '.2e')} | {f(p['flight_fraction_a'], 1, '.4f')} | "
-            f"{f(p['flight_rel'], 1, '.1e')} | {f(p['slide_fraction_b'], 100, '.1f')} % | {f(p['ample_rel'], 1, '.1e')} |"
-        )
-    tol = t["tolerances"]
-    lines += [
-        "",
-        f"Tolerances: transport {100 * tol['transport_rtol']:g} % (optimize.verification.transport_rtol: (a) neglects "
-        f"slip in contact, which (b) models), flight time {tol['flight_rtol']:g}, NLP vs (a) {tol['nlp_vs_a']:g}, "
-        f"(b) at ample friction (mu = {t['ample_friction']:g}) vs (a) {tol['ample_friction']:g}. Sliding: (b)'s time "
-        "sliding over the deck per period.",
-        "",
-    ]
-    return lines
 
 
 def _baseline_margin(r: OptimizationResult) -> dict:
@@ -314,7 +262,7 @@ def optimization_report(s: dict, figures: dict[str, str]) -> str:
         "",
         *section_markdown(stress_section(s)),
         *image(figures, "frequencies", "natural frequencies"),
-        *material_report(s),
+        *section_markdown(material_section(s)),
         "## Sieve motion before and after",
         "",
         *image(figures, "sieve_baseline", "baseline"),

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["Section", "section_markdown", "stress_section", "verification_sections"]
+__all__ = ["Section", "material_section", "section_markdown", "stress_section", "verification_sections"]
 
 
 @dataclass(frozen=True)
@@ -86,6 +86,68 @@ def stress_section(s: dict) -> Section | None:
     )
 
 
+def material_section(s: dict) -> Section | None:
+    """The material: the NLP's prediction by (a) and its verification by (b) (None without a Kv band)."""
+    if "predicted_material" not in s:
+        return None
+    pm = s["predicted_material"]
+    kv = pm["throw_index"]
+    kv_text = (
+        f"Throw index Kv over the surface (the optimum's steady motion, "
+        f"{s['methods']['predicted_material']['throw_index']} path): {kv['min']:.4f} to {kv['max']:.4f}, held in "
+        f"the band {s['formulation']['limits']['throw_index']} by the NLP."
+    )
+    t = s["verification"].get("transport")
+    if "transport_velocity" not in pm or t is None:
+        return Section("The material", intro=(kv_text,))
+    tv = pm["transport_velocity"]
+    spread = "none (no transport)" if tv["spread"] is None else f"{tv['spread']:.4f}"
+    tol = t["tolerances"]
+    return Section(
+        heading="The material",
+        intro=(
+            kv_text,
+            f"Mean transport velocity {tv['mean'] * 1e3:.2f} mm/s, spread (max - min)/mean {spread}, by the throw "
+            "solution (a) inside the NLP. Checked at every sieve point by the particle simulation (b) on the same "
+            "motion (and by (b) with ample friction, the no-slip case (a) assumes):",
+        ),
+        verdict=f"{t['verdict'][0].upper() + t['verdict'][1:]}.",
+        header=(
+            "point",
+            "Kv",
+            "speed NLP [mm/s]",
+            "speed (a) [mm/s]",
+            "speed (b) [mm/s]",
+            "(b) vs (a)",
+            "flight (a)",
+            "flight (b) vs (a)",
+            "sliding (b)",
+            "(b), ample friction, vs (a)",
+        ),
+        rows=tuple(
+            (
+                str(i),
+                f"{p['throw_index_nlp']:.4f}",
+                _cell(p["speed_nlp"], 1e3, ".2f"),
+                _cell(p["speed_a"], 1e3, ".2f"),
+                _cell(p["speed_b"], 1e3, ".2f"),
+                _cell(p["transport_rel"], 1, ".2e"),
+                _cell(p["flight_fraction_a"], 1, ".4f"),
+                _cell(p["flight_rel"], 1, ".1e"),
+                f"{_cell(p['slide_fraction_b'], 100, '.1f')} %",
+                _cell(p["ample_rel"], 1, ".1e"),
+            )
+            for i, p in enumerate(t["per_point"])
+        ),
+        notes=(
+            f"Tolerances: transport {100 * tol['transport_rtol']:g} % (optimize.verification.transport_rtol: (a) "
+            f"neglects slip in contact, which (b) models), flight time {tol['flight_rtol']:g}, NLP vs (a) "
+            f"{tol['nlp_vs_a']:g}, (b) at ample friction (mu = {t['ample_friction']:g}) vs (a) "
+            f"{tol['ample_friction']:g}. Sliding: (b)'s time sliding over the deck per period.",
+        ),
+    )
+
+
 def verification_sections(s: dict) -> list[Section]:
     """The sections an optimization's summary has, in the reports' order."""
-    return [x for x in (stress_section(s),) if x is not None]
+    return [x for x in (stress_section(s), material_section(s)) if x is not None]
