@@ -332,3 +332,22 @@ def test_no_axis_shows_an_offset(tmp_path):
     ax.plot(np.arange(10), values)
     save_figure(fig, tmp_path / "constant.png")
     assert offset_shown(fig) == [""]
+
+
+def test_simulation_noise_reads_as_zero_to_the_integrators_precision(tmp_path, models):
+    """At beta = 0 the drive does not move x, z and theta (harmonic solution: exactly 0). The simulation leaves
+    round-off in x and theta, far below the integrator's absolute tolerance: report.md shows them as 0 to that
+    precision and says why. z, 3 s after the start, still moves by some 5e-10 m, above the tolerance: shown as it is,
+    as is phi's small real motion."""
+    s, report = _analyse(tmp_path, models, "noise", free=None, forced={"duration": "3 s", "settle": "2 s"})
+    floor = s["simulation"]["abstol"]
+    assert floor == load_config(BASELINE).config.simulation.abstol
+    amp, harm = s["steady_amplitude"], s["steady_amplitude_harmonic"]
+    floored = [c for c in amp if amp[c] < floor]
+    assert floored and all(harm[c] == 0 for c in floored)  # only what the drive does not move
+    assert any(harm[c] == 0 and amp[c] >= floor for c in amp), "a small motion above the tolerance is kept"
+    for c, v in amp.items():
+        unit = "mm" if c in ("x", "y", "z") else "mrad"
+        cell = f"0 (below {floor * 1e3:g} {unit})" if c in floored else f"{v * 1e3:.4g} {unit}"
+        assert f"| {c} | {cell} | {harm[c] * 1e3:.4g} {unit} |" in report, c
+    assert f"absolute tolerance (simulation.abstol = {floor:g}" in report

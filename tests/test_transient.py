@@ -221,6 +221,9 @@ def test_rundown_config_summary(tmp_path):
     report = (out / "report.md").read_text()
     for heading in ("## Forces on the foundation", "## Transient: the passage", "## Leaf springs"):
         assert heading in report, f"report.md lacks {heading!r}"
+    # x's small peak (second order in the large motion) is 50 x the integrator's abstol: real, shown as it is
+    x = s["transient"]["peak_amplitude"]["x"]
+    assert x > 10 * s["simulation"]["abstol"] and f"| x | {x * 1e3:.4g} mm |" in report
     assert (out / "transient.png").stat().st_size > 10000
     z = np.load(out / "timeseries.npz")
     assert z["transient_x"].shape == (10001, NXT)

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from .units import amplitude_text, below_tolerance
+
 
 def foundation_section(s: dict) -> list[str]:
     """Forces on the foundation and isolation, from summary["foundation"]."""
@@ -63,10 +65,10 @@ def transient_section(s: dict, figures: dict) -> list[str]:
     if "transient" in figures:
         lines += [f"![transient]({figures['transient']})", ""]
     lines += ["| quantity | peak | multiple of steady |", "|---|---|---|"]
+    floor = s["simulation"]["abstol"]
     for c, v in tr["peak_amplitude"].items():
         ratio = tr["peak_ratio"][c]
-        unit = "mm" if c in ("x", "y", "z") else "mrad"
-        lines.append(f"| {c} | {v * 1e3:.4g} {unit} | {'-' if ratio is None else f'{ratio:.3f}'} |")
+        lines.append(f"| {c} | {amplitude_text(v, c, floor)} | {'-' if ratio is None else f'{ratio:.3f}'} |")
     lines.append(
         f"| sieve point travel | {tr['peak_sieve_travel_m'] * 1e3:.4g} mm | {tr['peak_sieve_travel_ratio']:.3f} |"
     )
@@ -75,6 +77,8 @@ def transient_section(s: dict, figures: dict) -> list[str]:
     lines.append(
         f"| force on the foundation | {tr['peak_foundation_force_N']:.4g} N | {tr['peak_foundation_force_ratio']:.3f} |"
     )
+    if any(abs(v) < floor for v in tr["peak_amplitude"].values()):
+        lines += ["", below_tolerance(s["simulation"])]
     near = [row for row in tr["time_near_natural_frequencies"] if row["time_s"] > 0]
     lines += [
         "",

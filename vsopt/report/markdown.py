@@ -10,7 +10,7 @@ from ..model.parameters import COORDINATES, Parameters
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
 from .machine_life import foundation_section, springs_section, transient_section
 from .process_markdown import process_section
-from .units import DISPLAY_UNIT, SCALE
+from .units import DISPLAY_UNIT, SCALE, amplitude_text, below_tolerance
 
 
 def _fmt(v: float, digits: int = 4) -> str:
@@ -156,10 +156,13 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         ]
     for c in COORDINATES:
         unit = DISPLAY_UNIT[c]
-        cells = ([f"{_fmt(amp[c] * SCALE)} {unit}"] if simulated else []) + [f"{_fmt(harm[c] * SCALE)} {unit}"]
+        floor = s["simulation"]["abstol"]
+        cells = ([amplitude_text(amp[c], c, floor)] if simulated else []) + [f"{_fmt(harm[c] * SCALE)} {unit}"]
         if ref_a:
             cells.append(" ".join(STEADY_AMPLITUDE[c]) if c in STEADY_AMPLITUDE else "-")
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    if simulated and any(abs(amp[c]) < s["simulation"]["abstol"] for c in COORDINATES):
+        lines += ["", below_tolerance(s["simulation"])]
     if not ref_a:
         lines += ["", "The paper's reference amplitudes are for its own machine and drive, not this one: not shown."]
     params = Parameters.from_mapping(p)

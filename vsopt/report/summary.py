@@ -57,6 +57,8 @@ def _inputs(r: AnalysisResult) -> dict:
             None,
         ),
         "reference_applies": (reference_applies(p.as_dict()), None),
+        # the time integrator's settings: its tolerances are the precision of every simulated number
+        "simulation": (r.loaded.config.simulation.model_dump(), None),
     }
 
 

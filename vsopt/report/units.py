@@ -15,6 +15,33 @@ DISPLAY_UNIT = {c: m.display_unit for c, m in COORDINATE_DISPLAY.items()}
 
 SYMBOL = {"x": "x", "y": "y", "z": "z", "psi": "ψ", "theta": "θ", "phi": "φ"}
 
+
+def amplitude_text(value: float, coordinate: str, floor: float | None = None, fmt: str = ".4g") -> str:
+    """A coordinate's simulated amplitude (SI) as report.md shows it, in mm or mrad.
+
+    Below ``floor`` (SI: the integrator's absolute tolerance, the error it allows a state that is near zero) the
+    simulation cannot tell the motion from zero, so it reads as zero to that precision, with the precision; a
+    value above it, however small, is shown as it is.
+
+    Examples
+    --------
+    >>> amplitude_text(1.656e-18, "x", 1e-10), amplitude_text(5.3e-9, "x", 1e-10), amplitude_text(5.9e-6, "phi")
+    ('0 (below 1e-07 mm)', '5.3e-06 mm', '0.0059 mrad')
+    """
+    m = COORDINATE_DISPLAY[coordinate]
+    if floor is not None and abs(value) < floor:
+        return f"0 (below {m.display(floor):g} {m.display_unit})"
+    return f"{m.display(value):{fmt}} {m.display_unit}"
+
+
+def below_tolerance(simulation: dict) -> str:
+    """The sentence that says why a simulated amplitude reads as zero (:func:`amplitude_text`)."""
+    return (
+        f"A simulated amplitude below the integrator's absolute tolerance (simulation.abstol = {simulation['abstol']:g} "
+        "in the states' SI units, m and rad) is zero to the simulation's precision and shown as 0."
+    )
+
+
 #: The highest frequency a spectrum figure shows unless told: the config's default frequency_response.f_max, Hz.
 SPECTRUM_F_MAX = default(FrequencyResponse, "f_max")
 
@@ -177,6 +204,7 @@ def numeric_paths(data, path: tuple[str, ...] = (), unit: str | None = None):
 #: Summary blocks that hold config sections (their units are the config schema's): block path -> config path.
 CONFIG_BLOCKS = {
     ("formulation",): ("optimize",),
+    ("simulation",): ("simulation",),
     ("process", "settings"): ("process",),
     ("springs", "geometry"): ("springs",),
 }
