@@ -154,11 +154,18 @@ def test_init_refuses_to_overwrite(tmp_path, capsys):
     path = tmp_path / "mine.yaml"
     path.write_text("my own notes\n")
     assert main(["init", str(path)]) == 2
-    assert "exists already; vsopt init never overwrites" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    # it says the file exists and what to do (init has no --force: the file is the user's), not "invalid config"
+    assert err.startswith(f"vsopt: error: {path} exists already, so nothing was written.") and err.count("\n") == 1
+    assert "has no --force" in err and "remove or rename it yourself" in err and "choose another NAME.yaml" in err
+    assert "invalid configuration" not in err and "Traceback" not in err
     assert path.read_text() == "my own notes\n"
-    # a study starter whose base exists writes neither file
+    assert main(["init", str(path), "--force"]) == 2  # no such option: refused by the parser, the file untouched
+    assert "unrecognized arguments: --force" in capsys.readouterr().err and path.read_text() == "my own notes\n"
+    # a study starter whose base exists writes neither file, and says which file is in the way
     (tmp_path / "s_base.yaml").write_text("keep\n")
     assert main(["init", str(tmp_path / "s.yaml"), "--from", "study"]) == 2
+    assert f"{tmp_path / 's_base.yaml'} (the base config of s.yaml) exists already" in capsys.readouterr().err
     assert not (tmp_path / "s.yaml").exists() and (tmp_path / "s_base.yaml").read_text() == "keep\n"
 
 

@@ -18,6 +18,12 @@ class ConfigError(VsoptError):
         super().__init__(f"invalid configuration {source}:\n" + "\n".join(f"  - {p}" for p in self.problems))
 
 
+class FileExistsRefused(VsoptError):
+    """A file the command would create exists already; it is the user's, and left as it is."""
+
+    exit_code = 2
+
+
 class SimulationError(VsoptError):
     """An integration that failed or diverged."""
 

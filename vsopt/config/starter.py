@@ -10,7 +10,7 @@ import re
 from importlib import resources
 from pathlib import Path
 
-from ..errors import ConfigError
+from ..errors import ConfigError, FileExistsRefused
 
 __all__ = ["EXAMPLES", "STARTERS", "example_text", "starter_files", "write_starter"]
 
@@ -33,7 +33,15 @@ EXAMPLES = (
 #: ``vsopt init --from KIND``: the example each starter is made from.
 STARTERS = {"baseline": "baseline.yaml", "optimize": "optimize.yaml", "study": "studies/beta_sweep.yaml"}
 
-EXISTS = "exists already; vsopt init never overwrites a file: choose another name"
+
+def exists_message(path: Path, role: str = "") -> str:
+    """Why ``vsopt init`` writes nothing over ``path``, and what to do instead."""
+    return (
+        f"{path}{role} exists already, so nothing was written. vsopt init does not overwrite a file and has no "
+        "--force (a config you may have edited is yours): remove or rename it yourself to write a fresh starter "
+        "there, or choose another NAME.yaml"
+    )
+
 
 _NAME_LINE = re.compile(r"^name:.*$", re.MULTILINE)
 _BASE_LINE = re.compile(r"^base:.*$", re.MULTILINE)
@@ -106,18 +114,22 @@ def write_starter(path: str | Path, kind: str = "baseline") -> list[Path]:
     Raises
     ------
     ConfigError
-        If a file exists already (exit code 2), or for a bad name or kind.
+        For a bad name or kind (exit code 2).
+    FileExistsRefused
+        If a file exists already (exit code 2); then none is written.
     """
     files = starter_files(path, kind)
+    first = next(iter(files))
+    roles = {p: "" if p == first else f" (the base config of {first.name})" for p in files}
     existing = [p for p in files if p.exists() or p.is_symlink()]
     if existing:
-        raise ConfigError(str(existing[0]), [EXISTS])
+        raise FileExistsRefused(exists_message(existing[0], roles[existing[0]]))
     written = []
     for p, text in files.items():
         try:
             with open(p, "x", encoding="utf-8") as fh:
                 fh.write(text)
         except FileExistsError:
-            raise ConfigError(str(p), [EXISTS]) from None
+            raise FileExistsRefused(exists_message(p, roles[p])) from None
         written.append(p)
     return written
