@@ -55,6 +55,26 @@ def test_case_ids_are_stable_and_follow_the_content(tmp_path):
     assert a.cases[1].values["parameters.beta"] == pytest.approx(np.radians(20))
 
 
+def test_a_case_config_keeps_the_base_configs_comments(tmp_path):
+    """A case's config is the base's text with the overrides written in (vsopt.config.yaml_io.edit_yaml, as
+    `vsopt run --set`): the base's comments stay, and the text reads back as the overridden data; a list override,
+    not edited in place, is written fresh, the same data."""
+    from vsopt.config.overrides import apply_overrides
+    from vsopt.config.yaml_io import read_yaml
+
+    base_text = OPTIMIZE.read_text()
+    comments = [line.split("#", 1)[1] for line in base_text.splitlines() if "#" in line]
+    assert len(comments) > 20
+    grids = {"cm": {"parameters.beta": ["20 deg"]}, "fresh": {"parameters.beta": ["20 deg"], "sieve.grid": [[3, 3]]}}
+    for name, grid in grids.items():
+        (case,) = load_study(study_file(tmp_path, name, grid=grid)).cases
+        expected = apply_overrides(read_yaml(base_text, "base"), {**FAST, **case.overrides}, "base")
+        assert read_yaml(case.text, "case") == {**expected, "name": f"{name}-{case.id}"}
+        kept = [c for c in comments if c in case.text]
+        assert kept == (comments if name == "cm" else []), name
+    assert "  beta: 20 deg " in load_study(tmp_path / "cm.yaml").cases[0].text  # written in place, in its line
+
+
 def test_samples_are_reproducible_and_within_their_ranges(tmp_path):
     spec = {
         "method": "lhs",

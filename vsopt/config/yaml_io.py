@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from functools import lru_cache
 from itertools import pairwise
 from typing import Any
 
@@ -329,6 +330,19 @@ def _line_end(text: str, index: int) -> int:
     return len(text) if end < 0 else end
 
 
+@lru_cache(maxsize=8)
+def _composed(text: str):
+    """The node tree of ``text``, marks in characters; cached, as a study edits one base text for every case
+    (the tree is only read)."""
+    composer = _MarkComposer(text)
+    try:
+        return composer.get_single_node()
+    except yaml.YAMLError as exc:
+        raise NotEditable(str(exc)) from None
+    finally:
+        composer.dispose()
+
+
 def edit_yaml(
     text: str,
     values: dict[tuple[str, ...], str],
@@ -361,13 +375,7 @@ def edit_yaml(
     >>> edit_yaml("a: 1  # one\\nb:\\n  c: 2\\n", {("a",): "3 mm"}, delete=(("b",),))
     'a: 3 mm # one\\n'
     """
-    composer = _MarkComposer(text)
-    try:
-        root = composer.get_single_node()
-    except yaml.YAMLError as exc:
-        raise NotEditable(str(exc)) from None
-    finally:
-        composer.dispose()
+    root = _composed(text)
     edits = []  # (start, end, replacement), character offsets into text
     for path, new in values.items():
         parent = root

@@ -13,7 +13,15 @@ from typing import Any
 import numpy as np
 from pydantic import ValidationError
 
-from ..config.loader import LoadedConfig, format_validation_error, load_config, read_file, read_yaml, validate
+from ..config.loader import (
+    LoadedConfig,
+    edited_text,
+    format_validation_error,
+    load_config,
+    read_file,
+    read_yaml,
+    validate,
+)
 from ..config.overrides import set_dotted
 from ..config.schema import Config
 from ..config.text import excerpt
@@ -150,4 +158,7 @@ def _expand(study: Study, base: LoadedConfig, name: str, mode: str, source: str)
         dump = config.model_dump() if config is not None else {}
         values = {k: _get_si(dump, k) for k in combo}
         data["name"] = f"{name}-{cid}"
-        yield Case(id=cid, overrides=combo, values=values, mode=mode, text=dump_yaml(data), error=error)
+        # the base's text with the overrides written in, its comments kept (as `vsopt run --set` does); where an
+        # edit is not in place or does not read back as the data (a section or list set), the data written fresh
+        text = edited_text(base.text, data, {**overrides, "name": data["name"]}) if error is None else None
+        yield Case(id=cid, overrides=combo, values=values, mode=mode, text=text or dump_yaml(data), error=error)
