@@ -256,3 +256,66 @@ def test_a_sensitivity_to_a_zero_parameter_is_per_its_si_unit():
     label, size = normalization("bx", 0.0)  # a damping of zero: no relative change of it
     assert size == 1.0 and normalized_unit("bx", label) == "1/(N*s/m)"
     assert normalized_unit("ky", normalization("ky", 1e5)[0]) == "1"
+
+
+THROW = OPTIMIZE.parent / "optimize_throw.yaml"
+#: optimize_throw.yaml made small: 2 x 2 sieve points, one start, few samples (the settings by --set)
+THROW_SMALL = {
+    "sieve.grid": "[2, 2]",
+    "optimize.solver.multistart": "0",
+    "sensitivity.morris_trajectories": "4",
+    "sensitivity.bootstrap": "10",
+}
+
+
+def test_sensitivity_of_a_transport_problem(tmp_path, capsys):
+    """`vsopt sensitivity` of optimize_throw.yaml (objective max_transport): the transport objective is the throw
+    solution's, held by the NLP's unknowns, so it is left out of the local and global outputs, and the report says
+    why; the optimum's sensitivity covers it, the deck's inclination among the design variables."""
+    out = tmp_path / "sens"
+    sets = [a for k, v in THROW_SMALL.items() for a in ("--set", f"{k}={v}")]
+    assert main(["sensitivity", str(THROW), "--samples", "64", *sets, "--out", str(out), "--quiet"]) == 0
+    assert "Traceback" not in capsys.readouterr().err
+    s = json.loads((out / "sensitivity.json").read_text())
+    assert "objective" not in s["local"]["outputs"] and "objective" not in s["sobol"]["indices"]
+    assert any("max_transport" in f and "not among the local and global outputs" in f for f in s["findings"])
+    opt = s["optimum"]
+    assert "inclination" in opt["design"] and s["units"]["optimum.design.inclination"] == "rad"
+    assert opt["objective"] < 0 and s["units"]["optimum.derivatives_si.objective.M"] == "1/kg"
+    assert unit_problems(s) == []
+    assert "not among the local and global outputs" in (out / "report.md").read_text()
+
+
+def test_transport_optimum_objective_sensitivity_matches_reoptimization(model):
+    """The envelope theorem's dJ*/dp on the transport NLP (its throw unknowns and landing equalities) vs warm
+    re-optimizations with p perturbed, as for the amplitude problem."""
+    from vsopt.config.overrides import parse_assignment
+    from vsopt.optimize.paths import HarmonicPath
+    from vsopt.optimize.problem import DesignProblem
+    from vsopt.sensitivity.optimum import optimum_sensitivity
+
+    loaded = load_config(THROW).with_overrides(dict(parse_assignment(f"{k}={v}") for k, v in THROW_SMALL.items()))
+    sens = optimum_sensitivity(loaded, model)
+    sol, opt = sens.solution, loaded.config.optimize
+    points = surface_points(loaded.parameters(), loaded.config.sieve.grid, loaded.config.sieve.points)
+    pr = DesignProblem(model, sol.design, opt, HarmonicPath(model, points), springs=loaded.config.springs)
+    warm = pr.solver_with("check_warm", **warm_restart_options({}))
+    a = sol.best
+    for name in ("M", "y1", "kx", "omega"):
+        k = PARAMETER_INDEX[name]
+        h = 1e-4 * getattr(sol.design.fixed, name)
+        J = []
+        for s in (1, -1):
+            P = sol.design.nlp_parameters()
+            P[k] += s * h
+            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=P, **a.bounds)
+            assert warm.stats()["success"]
+            J.append(float(r["f"]))
+        fd = (J[0] - J[1]) / (2 * h)
+        got = sens.d_objective[sens.parameters.index(name)]
+        assert got == pytest.approx(fd, rel=1e-5, abs=1e-10), name
+    # closed form: the eccentricity e is free (off its bounds) and the force is m_d e omega^2, so the optimum takes
+    # any m_d by its e and J* does not depend on m_d: zero, to the solver's tolerance (an elasticity below tol)
+    assert dict(zip(sol.design.names, sol.active))["e"] is None
+    k = sens.parameters.index("m_d")
+    assert abs(sens.d_objective[k] * sol.design.fixed.m_d / a.objective) < opt.solver.tol

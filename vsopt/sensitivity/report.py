@@ -42,6 +42,8 @@ def findings(r: SensitivityResult) -> list[str]:
                 + ", ".join(f"{k} ({v:+.2f})" for k, v in r.local.top(o, 3))
                 + "."
             )
+    if r.objective_left_out is not None:
+        out.append(r.objective_left_out)
     if r.optimum is not None:
         e = r.optimum.elasticities()["objective"]
         top = sorted(((k, v) for k, v in e.items() if v is not None), key=lambda kv: -abs(kv[1]))[:3]

@@ -29,6 +29,29 @@ class SensitivityResult:
     optimum: OptimumSensitivity | None
     seconds: dict
     evaluation: str  # how the samples were evaluated (compiled or interpreted)
+    objective_left_out: str | None = None  # why the objective is not a local and global output, where it is not
+
+
+def objective_output(config) -> tuple[object | None, str | None]:
+    """The objective settings the local and global analyses differentiate and sample, and why not, where not.
+
+    The along objective is a closed expression of the parameters. A transport objective is not: it is the throw
+    solution (a) of the material, which the NLP holds through unknowns and equalities (lift-off and landing,
+    :mod:`vsopt.optimize.transport`) and which holds only inside the throw regime (1 < Kv <= sqrt(1 + pi^2)),
+    that samples over the ranges may leave. Its sensitivity is that of the optimum (the envelope theorem on the
+    NLP), which needs neither.
+    """
+    if config.optimize is None:
+        return None, None
+    obj = config.optimize.objective
+    if not obj.transport:
+        return obj, None
+    return None, (
+        f"The objective (kind {obj.kind}: the material's transport by the throw solution (a)) is not among the "
+        "local and global outputs: it is defined through the NLP's lift-off and landing unknowns and only inside "
+        "the throw regime, which samples over the ranges may leave; its sensitivity to the fixed parameters is the "
+        "optimum's (envelope theorem on the NLP)."
+    )
 
 
 def stage_count(config) -> int:
@@ -47,11 +70,8 @@ def run_sensitivity(
     t = time.perf_counter()
     step("building the output functions")
     model = build_model(loaded)
-    outputs = OutputModel(
-        model,
-        surface_points(params, cfg.sieve.grid, cfg.sieve.points),
-        cfg.optimize.objective if cfg.optimize is not None else None,
-    )
+    objective, left_out = objective_output(cfg)
+    outputs = OutputModel(model, surface_points(params, cfg.sieve.grid, cfg.sieve.points), objective)
     ranges = parameter_ranges(s, params, loaded.source)
     seconds["build"] = time.perf_counter() - t
     t = time.perf_counter()
@@ -73,4 +93,6 @@ def run_sensitivity(
         step("sensitivity of the optimum")
         opt = optimum_sensitivity(loaded, model)
         seconds["optimum"] = time.perf_counter() - t
-    return SensitivityResult(loaded, s, loc, ranges, tor, sob, mor, opt, seconds, outputs.compiled_with or "")
+    return SensitivityResult(
+        loaded, s, loc, ranges, tor, sob, mor, opt, seconds, outputs.compiled_with or "", objective_left_out=left_out
+    )

@@ -11,14 +11,16 @@ changes of the output over the range scaled to [0, 1] (SALib's unscaled effects)
 from __future__ import annotations
 
 from ..model.parameters import PARAMETER_UNITS
+from ..optimize.design import variable_unit
 from ..report.units import config_key_unit, numeric_paths, per
 from .local import PER_UNIT
 from .outputs import UNITS
 
 
 def quantity_unit(name: str) -> str:
-    """The SI unit of an output (a metric or a natural frequency) or of a design variable (a parameter)."""
-    return UNITS[name] if name in UNITS else PARAMETER_UNITS[name]
+    """The SI unit of an output (a metric or a natural frequency) or of a design variable (a parameter, or the
+    deck's inclination)."""
+    return UNITS[name] if name in UNITS else variable_unit(name)
 
 
 def normalized_unit(parameter: str, label: str) -> str:
