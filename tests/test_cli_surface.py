@@ -215,6 +215,19 @@ def test_schema_is_json_with_quantities_number_or_string(capsys):
     assert schema["$defs"]["MachineParameters"]["additionalProperties"] is False
 
 
+def test_schema_declares_its_draft_and_is_valid_under_it(capsys):
+    """`$schema` names the draft the schema follows (pydantic writes 2020-12); a validator chosen by it accepts the
+    schema against that draft's meta-schema."""
+    import jsonschema
+
+    assert main(["schema"]) == 0
+    schema = json.loads(capsys.readouterr().out)
+    assert next(iter(schema)) == "$schema" and schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+    validator = jsonschema.validators.validator_for(schema, default=None)
+    assert validator is jsonschema.Draft202012Validator
+    validator.check_schema(schema)
+
+
 def _missing(monkeypatch, module):
     monkeypatch.setitem(sys.modules, module, None)  # import raises ImportError
 

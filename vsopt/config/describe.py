@@ -16,11 +16,18 @@ __all__ = ["config_schema", "resolved_data", "resolved_text"]
 
 @lru_cache(maxsize=1)
 def _schema() -> dict:
-    return Config.model_json_schema()
+    from pydantic.json_schema import GenerateJsonSchema
+
+    # the draft pydantic's generator writes (2020-12), declared so that validators read the schema by its rules
+    return {
+        "$schema": GenerateJsonSchema.schema_dialect,
+        **Config.model_json_schema(schema_generator=GenerateJsonSchema),
+    }
 
 
 def config_schema() -> dict:
-    """The JSON Schema of a config file (a fresh copy; quantities are a number in SI or a string with a unit)."""
+    """The JSON Schema of a config file (a fresh copy; quantities are a number in SI or a string with a unit), with
+    the ``$schema`` of the draft it follows."""
     import copy
 
     return copy.deepcopy(_schema())
