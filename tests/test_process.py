@@ -267,7 +267,8 @@ def test_run_writes_the_process_section(tmp_path):
     data["process"]["bed_mass"] = "5 kg"
     path = tmp_path / "small.yaml"
     path.write_text(yaml.safe_dump(data))
-    out = write_analysis(run_analysis(load_config(path)), tmp_path / "out")
+    result = run_analysis(load_config(path))
+    out = write_analysis(result, tmp_path / "out")
     whole = json.loads((out / "summary.json").read_text())
     assert unit_problems(whole) == []
     s = whole["process"]
@@ -282,6 +283,9 @@ def test_run_writes_the_process_section(tmp_path):
     assert "## What the material does" in report
     for fig in ("particle_paths.png", "transport_surface.png", "regime_map.png"):
         assert (out / fig).stat().st_size > 0 and fig in report
+    # without figures (--no-figures, --figures html) the section is written and links no image (it raised KeyError)
+    bare = (write_analysis(result, tmp_path / "nofig", figures=()) / "report.md").read_text()
+    assert "## What the material does" in bare and "![" not in bare and "Regimes: resting" in bare
 
 
 def test_throw_transport_is_differentiable_in_the_motion():

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from .units import amplitude_text, below_tolerance
+from .writing import image
 
 
 def foundation_section(s: dict) -> list[str]:
@@ -62,8 +63,7 @@ def transient_section(s: dict, figures: dict) -> list[str]:
         f"{sp['start']:.2f} to {sp['end']:.2f} rad/s (max {sp['max']:.2f}).",
         "",
     ]
-    if "transient" in figures:
-        lines += [f"![transient]({figures['transient']})", ""]
+    lines += image(figures, "transient", "transient")
     lines += ["| quantity | peak | multiple of steady |", "|---|---|---|"]
     floor = s["simulation"]["abstol"]
     for c, v in tr["peak_amplitude"].items():

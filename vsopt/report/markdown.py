@@ -11,6 +11,7 @@ from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
 from .machine_life import foundation_section, springs_section, transient_section
 from .process_markdown import process_section
 from .units import DISPLAY_UNIT, SCALE, amplitude_text, below_tolerance
+from .writing import image
 
 
 def _fmt(v: float, digits: int = 4) -> str:
@@ -23,11 +24,6 @@ def _rel(value: float, reference: float) -> str:
 
 def _ratio(a: float, b: float) -> str:
     return f"{a / b:.3g}" if b > 0 else "-"
-
-
-def image(figures: dict[str, str], key: str, alt: str) -> list[str]:
-    """A Markdown image and a blank line, or nothing where the figure was not drawn (``--no-figures``)."""
-    return [f"![{alt}]({figures[key]})", ""] if key in figures else []
 
 
 def analysis_report(summary: dict, figures: dict[str, str]) -> str:

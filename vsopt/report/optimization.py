@@ -12,13 +12,12 @@ from ..config.units import WRITTEN_UNITS
 from ..optimize.design import variable_unit
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
 from .figures import ShownFigure, save_figure, sieve_trajectories
-from .markdown import image
 from .output import Owner, atomic_directory
 from .parallel import render
 from .summary import analysis_summary, meta
 from .units import units_block
 from .verification import material_section, section_markdown, stress_section
-from .writing import write_json
+from .writing import image, write_json
 
 
 def design_block(r: OptimizationResult) -> dict:

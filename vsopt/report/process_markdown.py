@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..analysis.material.deck import KV_ONE_PERIOD
+from .writing import image
 
 
 def _v(x, scale=1e3, digits=4):
@@ -62,12 +63,9 @@ def process_section(p: dict, figures: dict[str, str]) -> list[str]:
             "",
         ]
     lines += [
-        f"![particle paths]({figures['particle_paths']})",
-        "",
-        f"![transport over the surface]({figures['transport_surface']})",
-        "",
-        f"![regime map]({figures['regime_map']})",
-        "",
+        *image(figures, "particle_paths", "particle paths"),
+        *image(figures, "transport_surface", "transport over the surface"),
+        *image(figures, "regime_map", "regime map"),
         f"Regimes: resting (Kv <= 1, friction carries the material), sliding (Kv <= 1, the deck's tangential "
         f"acceleration beats friction), throw (1 < Kv <= {KV_ONE_PERIOD:.3f}, flights shorter than a period), "
         "long flight (beyond: flights of more than one period, where screens run rough).",

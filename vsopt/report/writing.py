@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["to_jsonable", "write_csv", "write_json"]
+__all__ = ["image", "to_jsonable", "write_csv", "write_json"]
 
 
 def to_jsonable(obj):
@@ -52,3 +52,9 @@ def write_csv(path: Path, header: list[str], rows) -> None:
         for row in rows:
             w.writerow(["" if v is None else repr(float(v)) if isinstance(v, (float, np.floating)) else v for v in row])
     Path(path).write_text(buf.getvalue(), encoding="utf-8")
+
+
+def image(figures: dict[str, str], key: str, alt: str) -> list[str]:
+    """A Markdown image and a blank line, or nothing where the figure was not drawn (``--no-figures``, or
+    ``--figures html``)."""
+    return [f"![{alt}]({figures[key]})", ""] if key in figures else []
