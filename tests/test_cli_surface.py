@@ -11,8 +11,9 @@ from conftest import BASELINE, OPTIMIZE, ROOT
 import vsopt
 from vsopt.cli import main
 from vsopt.config import load_config
-from vsopt.config.loader import load_text
+from vsopt.config.loader import load_data, load_text
 from vsopt.config.starter import EXAMPLES, example_text
+from vsopt.errors import ConfigError
 
 STUDY = ROOT / "configs" / "studies" / "beta_sweep.yaml"
 FAST = ["--set", "free=null", "--set", "forced=null"]  # harmonic steady state only: a run in about a second
@@ -226,6 +227,35 @@ def test_schema_declares_its_draft_and_is_valid_under_it(capsys):
     validator = jsonschema.validators.validator_for(schema, default=None)
     assert validator is jsonschema.Draft202012Validator
     validator.check_schema(schema)
+
+
+def test_every_shipped_config_is_valid_under_the_schema():
+    """What the loader reads, the schema admits: every example config (quantities with units also where a
+    before-validator converts per key: free.initial, optimize.variables, limits.amplitude, sensitivity.ranges);
+    and it refuses what the loader refuses (an unknown coordinate, a bound without its upper)."""
+    import copy
+
+    import jsonschema
+
+    from vsopt.config.describe import config_schema
+    from vsopt.config.yaml_io import read_yaml
+
+    schema = config_schema()
+    validator = jsonschema.validators.validator_for(schema)(schema)
+    for rel in EXAMPLES:
+        if not rel.startswith("studies/"):
+            data = read_yaml(example_text(rel), rel)
+            assert list(validator.iter_errors(data)) == [], rel
+    data = read_yaml(example_text("optimize.yaml"), "optimize.yaml")
+    data["sensitivity"] = {"ranges": {"ky": ["1 kN/m", "2 kN/m"]}}
+    data["free"] = {"initial": {"y": "5 mm", "psi": "1 deg"}, "duration": "1 s"}
+    assert list(validator.iter_errors(data)) == []
+    for path, bad in ((("free", "initial"), {"w": "5 mm"}), (("optimize", "variables", "ky"), {"lower": "1 N/m"})):
+        wrong = copy.deepcopy(data)
+        wrong[path[0]][path[1]] = bad if len(path) == 2 else {**wrong[path[0]][path[1]], path[2]: bad}
+        assert not validator.is_valid(wrong), path
+        with pytest.raises(ConfigError):
+            load_data(wrong, "bad")
 
 
 def _missing(monkeypatch, module):

@@ -41,18 +41,35 @@ def _quantity(unit: str, *, positive: bool = False, nonnegative: bool = False, n
     return Annotated[float, BeforeValidator(lambda v: to_si(v, unit)), AfterValidator(check), quantity_json(unit)]
 
 
-def quantity_json(unit: str) -> WithJsonSchema:
+def quantity_schema(unit: str) -> dict:
     """A quantity's JSON Schema: a number in SI (``unit``) or a string with a unit, as the loader reads."""
     example = {"m": "235 mm", "rad": "30 deg", "rad/s": "1000 rpm", "s": "2 s", "1": "1.5"}.get(unit, f"1 {unit}")
-    return WithJsonSchema(
-        {
-            "anyOf": [
-                {"type": "number", "description": f"SI value in {unit}"},
-                {"type": "string", "description": f"a value with a unit, e.g. {example!r}"},
-            ],
-            "x-unit": unit,
-        }
-    )
+    return {
+        "anyOf": [
+            {"type": "number", "description": f"SI value in {unit}"},
+            {"type": "string", "description": f"a value with a unit, e.g. {example!r}"},
+        ],
+        "x-unit": unit,
+    }
+
+
+def quantity_json(unit: str) -> WithJsonSchema:
+    """:func:`quantity_schema` for a field."""
+    return WithJsonSchema(quantity_schema(unit))
+
+
+def coordinate_map_json(units: dict[str, str], meaning: str) -> WithJsonSchema:
+    """The JSON Schema of a mapping of coordinates to quantities, each in its own unit (``units``), as a config
+    writes it (pydantic's own schema would say the converted floats); ``meaning`` describes an entry, ``{c}`` the
+    coordinate. An entry left out is absent (null: an empty mapping)."""
+    mapping = {
+        "type": "object",
+        "properties": {
+            c: {**quantity_schema(u), "description": meaning.format(c=c), "default": None} for c, u in units.items()
+        },
+        "additionalProperties": False,
+    }
+    return WithJsonSchema({"anyOf": [mapping, {"type": "null"}]})
 
 
 #: The longest results-folder name (well inside every file system's 255 bytes).
@@ -182,7 +199,7 @@ Drive = create_model(
 )
 
 
-def _state_map(unit_for: dict[str, str]):
+def _state_map(unit_for: dict[str, str], meaning: str):
     def convert(v):
         if v is None:
             return {}
@@ -200,7 +217,7 @@ def _state_map(unit_for: dict[str, str]):
                 raise ValueError(f"{k}: {exc}") from None
         return out
 
-    return Annotated[dict[str, float], BeforeValidator(convert)]
+    return Annotated[dict[str, float], BeforeValidator(convert), coordinate_map_json(unit_for, meaning)]
 
 
 _POS_UNITS = dict(zip(COORDINATES, ("m", "m", "m", "rad", "rad", "rad")))
@@ -210,8 +227,12 @@ _VEL_UNITS = dict(zip(COORDINATES, ("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/
 class FreeVibration(Strict):
     """Section 6.1: release from an initial displacement, no drive."""
 
-    initial: _state_map(_POS_UNITS) = Field(default_factory=dict, description="initial displacement per coordinate")
-    initial_velocity: _state_map(_VEL_UNITS) = Field(default_factory=dict, description="initial velocity")
+    initial: _state_map(_POS_UNITS, "initial {c} (0 where absent)") = Field(
+        default_factory=dict, description="initial displacement per coordinate"
+    )
+    initial_velocity: _state_map(_VEL_UNITS, "initial velocity of {c} (0 where absent)") = Field(
+        default_factory=dict, description="initial velocity"
+    )
     duration: Duration = Field(description="simulated time, s")
 
 
@@ -392,12 +413,26 @@ def _material_rules(opt, process) -> None:
 # -- the design problem (issue 3) ------------------------------------------------
 
 
+#: A value in the unit of the key it is under (a design variable's bound, a parameter's range): a number in that SI
+#: unit or a string with a unit; the unit depends on the key, so the schema states none.
+KEYED_QUANTITY = {
+    "anyOf": [
+        {"type": "number", "description": "SI value in the unit of the parameter it bounds"},
+        {"type": "string", "description": "a value with a unit, e.g. '20 kN/m'"},
+    ]
+}
+
+
 class DesignVariable(Strict):
     """One model parameter set free between bounds (SI after loading)."""
 
-    lower: float = Field(description="lower bound, in the parameter's unit (units allowed)")
-    upper: float = Field(description="upper bound, in the parameter's unit (units allowed)")
-    initial: Optional[float] = Field(
+    lower: Annotated[float, WithJsonSchema(KEYED_QUANTITY)] = Field(
+        description="lower bound, in the parameter's unit (units allowed)"
+    )
+    upper: Annotated[float, WithJsonSchema(KEYED_QUANTITY)] = Field(
+        description="upper bound, in the parameter's unit (units allowed)"
+    )
+    initial: Optional[Annotated[float, WithJsonSchema(KEYED_QUANTITY)]] = Field(
         None, description="start value (default: the config's value, clipped to the bounds)"
     )
 
@@ -412,6 +447,26 @@ class DesignVariable(Strict):
 
 #: Design variables that are not model parameters: the deck's inclination (``process.inclination``), rad.
 PROCESS_VARIABLES = {"inclination": "rad"}
+
+
+#: A parameter's [low, high] (``sensitivity.ranges``), as a config writes it.
+RANGE_JSON = WithJsonSchema(
+    {
+        "anyOf": [
+            {
+                "type": "object",
+                "additionalProperties": {
+                    "type": "array",
+                    "prefixItems": [KEYED_QUANTITY, KEYED_QUANTITY],
+                    "minItems": 2,
+                    "maxItems": 2,
+                },
+            },
+            {"type": "null"},
+        ]
+    }
+)
+
 
 #: The throw index at which a flight lasts exactly one period, sqrt(1 + pi^2) (the same value as
 #: :data:`vsopt.analysis.material.deck.KV_ONE_PERIOD`, which the config may not import; a test keeps them equal).
@@ -554,7 +609,9 @@ class Limits(Strict):
     max_angle: Optional[_quantity("rad", positive=True)] = Field(
         0.08726646259971647, description="|psi|, |theta|, |phi| on the orbit (small-angle assumption), rad"
     )
-    amplitude: _state_map(_POS_UNITS) = Field(default_factory=dict, description="max amplitude per coordinate")
+    amplitude: _state_map(_POS_UNITS, "max amplitude of {c} (none where absent)") = Field(
+        default_factory=dict, description="max amplitude per coordinate"
+    )
     foundation_force: Optional[_quantity("N", positive=True)] = Field(
         None, description="max resultant dynamic force of the springs and coupling on the foundation, N"
     )
@@ -721,7 +778,7 @@ class SensitivitySettings(Strict):
         None, description="parameters of the global analysis (default: every parameter whose value is not zero)"
     )
     relative: Annotated[float, Field(gt=0, lt=1)] = Field(0.2, description="default range: nominal x (1 +- relative)")
-    ranges: Annotated[dict[str, tuple[float, float]], BeforeValidator(_ranges)] = Field(
+    ranges: Annotated[dict[str, tuple[float, float]], BeforeValidator(_ranges), RANGE_JSON] = Field(
         default_factory=dict, description="explicit [low, high] per parameter, in its unit"
     )
     samples: Annotated[int, Field(ge=64, le=65536)] = Field(
