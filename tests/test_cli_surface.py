@@ -11,8 +11,9 @@ from conftest import BASELINE, OPTIMIZE, ROOT
 import vsopt
 from vsopt.cli import main
 from vsopt.config import load_config
-from vsopt.config.loader import load_text
+from vsopt.config.loader import load_data, load_text
 from vsopt.config.starter import EXAMPLES, example_text
+from vsopt.errors import ConfigError
 
 STUDY = ROOT / "configs" / "studies" / "beta_sweep.yaml"
 FAST = ["--set", "free=null", "--set", "forced=null"]  # harmonic steady state only: a run in about a second
@@ -154,11 +155,18 @@ def test_init_refuses_to_overwrite(tmp_path, capsys):
     path = tmp_path / "mine.yaml"
     path.write_text("my own notes\n")
     assert main(["init", str(path)]) == 2
-    assert "exists already; vsopt init never overwrites" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    # it says the file exists and what to do (init has no --force: the file is the user's), not "invalid config"
+    assert err.startswith(f"vsopt: error: {path} exists already, so nothing was written.") and err.count("\n") == 1
+    assert "has no --force" in err and "remove or rename it yourself" in err and "choose another NAME.yaml" in err
+    assert "invalid configuration" not in err and "Traceback" not in err
     assert path.read_text() == "my own notes\n"
-    # a study starter whose base exists writes neither file
+    assert main(["init", str(path), "--force"]) == 2  # no such option: refused by the parser, the file untouched
+    assert "unrecognized arguments: --force" in capsys.readouterr().err and path.read_text() == "my own notes\n"
+    # a study starter whose base exists writes neither file, and says which file is in the way
     (tmp_path / "s_base.yaml").write_text("keep\n")
     assert main(["init", str(tmp_path / "s.yaml"), "--from", "study"]) == 2
+    assert f"{tmp_path / 's_base.yaml'} (the base config of s.yaml) exists already" in capsys.readouterr().err
     assert not (tmp_path / "s.yaml").exists() and (tmp_path / "s_base.yaml").read_text() == "keep\n"
 
 
@@ -206,6 +214,48 @@ def test_schema_is_json_with_quantities_number_or_string(capsys):
     omega = schema["$defs"]["Drive"]["properties"]["omega"]
     assert omega["x-unit"] == "rad/s"
     assert schema["$defs"]["MachineParameters"]["additionalProperties"] is False
+
+
+def test_schema_declares_its_draft_and_is_valid_under_it(capsys):
+    """`$schema` names the draft the schema follows (pydantic writes 2020-12); a validator chosen by it accepts the
+    schema against that draft's meta-schema."""
+    import jsonschema
+
+    assert main(["schema"]) == 0
+    schema = json.loads(capsys.readouterr().out)
+    assert next(iter(schema)) == "$schema" and schema["$schema"] == "https://json-schema.org/draft/2020-12/schema"
+    validator = jsonschema.validators.validator_for(schema, default=None)
+    assert validator is jsonschema.Draft202012Validator
+    validator.check_schema(schema)
+
+
+def test_every_shipped_config_is_valid_under_the_schema():
+    """What the loader reads, the schema admits: every example config (quantities with units also where a
+    before-validator converts per key: free.initial, optimize.variables, limits.amplitude, sensitivity.ranges);
+    and it refuses what the loader refuses (an unknown coordinate, a bound without its upper)."""
+    import copy
+
+    import jsonschema
+
+    from vsopt.config.describe import config_schema
+    from vsopt.config.yaml_io import read_yaml
+
+    schema = config_schema()
+    validator = jsonschema.validators.validator_for(schema)(schema)
+    for rel in EXAMPLES:
+        if not rel.startswith("studies/"):
+            data = read_yaml(example_text(rel), rel)
+            assert list(validator.iter_errors(data)) == [], rel
+    data = read_yaml(example_text("optimize.yaml"), "optimize.yaml")
+    data["sensitivity"] = {"ranges": {"ky": ["1 kN/m", "2 kN/m"]}}
+    data["free"] = {"initial": {"y": "5 mm", "psi": "1 deg"}, "duration": "1 s"}
+    assert list(validator.iter_errors(data)) == []
+    for path, bad in ((("free", "initial"), {"w": "5 mm"}), (("optimize", "variables", "ky"), {"lower": "1 N/m"})):
+        wrong = copy.deepcopy(data)
+        wrong[path[0]][path[1]] = bad if len(path) == 2 else {**wrong[path[0]][path[1]], path[2]: bad}
+        assert not validator.is_valid(wrong), path
+        with pytest.raises(ConfigError):
+            load_data(wrong, "bad")
 
 
 def _missing(monkeypatch, module):

@@ -5,16 +5,17 @@ import json
 
 import numpy as np
 import pytest
-from conftest import OPTIMIZE, write_config
+from conftest import OPTIMIZE, unit_problems, write_config
 
 from vsopt.analysis.sieve import surface_points
 from vsopt.cli import main
 from vsopt.config import load_config
 from vsopt.config.schema import SensitivitySettings
-from vsopt.model.parameters import PARAMETER_INDEX, PARAMETER_NAMES
+from vsopt.model.parameters import PARAMETER_INDEX, PARAMETER_NAMES, PARAMETER_UNITS
 from vsopt.optimize.ipopt import warm_restart_options
-from vsopt.sensitivity.local import local_sensitivity
-from vsopt.sensitivity.outputs import OutputModel
+from vsopt.sensitivity.local import local_sensitivity, normalization
+from vsopt.sensitivity.outputs import UNITS, OutputModel
+from vsopt.sensitivity.units import normalized_unit
 from vsopt.sensitivity.variance import parameter_ranges, sobol_indices
 
 STIFFNESS = ("kx", "ky", "kz", "kx5", "ky5", "kz5")
@@ -167,9 +168,16 @@ def test_optimum_objective_sensitivity_matches_reoptimization(model):
         assert got == pytest.approx(fd, rel=1e-5, abs=1e-10), name
 
 
-def test_cli_writes_a_self_contained_report(tmp_path):
-    out = tmp_path / "sens"
+@pytest.fixture(scope="module")
+def sensitivity_report(tmp_path_factory):
+    """`vsopt sensitivity` of the optimize config, small: its report folder."""
+    out = tmp_path_factory.mktemp("sensitivity") / "sens"
     assert main(["sensitivity", str(OPTIMIZE), "--samples", "64", "--out", str(out), "--quiet"]) == 0
+    return out
+
+
+def test_cli_writes_a_self_contained_report(sensitivity_report):
+    out = sensitivity_report
     for f in (
         "report.md",
         "report.html",
@@ -213,3 +221,101 @@ def test_bad_sensitivity_input_exits_2(tmp_path, capsys, section, args, expected
     for text in expected:
         assert text in err, (text, err)
     assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_every_number_of_sensitivity_json_has_a_unit(sensitivity_report):
+    from vsopt.config.units import registry
+
+    s = json.loads((sensitivity_report / "sensitivity.json").read_text())
+    assert unit_problems(s) == []
+    units = s["units"]
+    # an output per a parameter, from the metric and parameter tables
+    assert units["local.derivatives_si.f2.ky"] == "Hz/(N/m)" and units["local.derivatives_si.along_mean.M"] == "m/kg"
+    assert units["local.derivatives_si.along_mean.Jx1"] == "m/(kg*m^2)"
+    assert (
+        units["optimum.derivatives_si.ky.M"] == "N/m/kg" and units["optimum.derivatives_si.objective.kx"] == "1/(N/m)"
+    )
+    # normalized: elasticities are dimensionless, angles and coordinates per degree and per millimetre
+    assert units["local.normalized.along_mean.ky"] == "1" and units["local.normalized.f2.beta"] == "1/deg"
+    assert units["local.normalized.along_mean.z5"] == "1/mm" and units["optimum.normalized.objective.M"] == "1"
+    assert units["tornado.f2.low.ky"] == "Hz" and units["morris.indices.along_mean.mu_star.ky"] == "m"
+    assert units["sobol.indices.f2.ST.ky"] == "1" and units["ranges.ky"] == "N/m" and units["optimum.design.z5"] == "m"
+    assert units["settings.samples"] == "1" and units["time_s.optimum"] == "s"
+    # dimensional analysis: derivative x parameter / quantity is a plain number, for every derivative
+    ureg = registry()
+    for key, unit in units.items():
+        block, kind, *rest = key.split(".")
+        if kind == "derivatives_si":
+            quantity, parameter = rest
+            q_unit = UNITS.get(quantity) or PARAMETER_UNITS[quantity]
+            ratio = ureg.Quantity(1, unit) * ureg.Quantity(1, PARAMETER_UNITS[parameter]) / ureg.Quantity(1, q_unit)
+            assert ratio.dimensionless, (key, unit)
+
+
+def test_a_sensitivity_to_a_zero_parameter_is_per_its_si_unit():
+    label, size = normalization("bx", 0.0)  # a damping of zero: no relative change of it
+    assert size == 1.0 and normalized_unit("bx", label) == "1/(N*s/m)"
+    assert normalized_unit("ky", normalization("ky", 1e5)[0]) == "1"
+
+
+THROW = OPTIMIZE.parent / "optimize_throw.yaml"
+#: optimize_throw.yaml made small: 2 x 2 sieve points, one start, few samples (the settings by --set)
+THROW_SMALL = {
+    "sieve.grid": "[2, 2]",
+    "optimize.solver.multistart": "0",
+    "sensitivity.morris_trajectories": "4",
+    "sensitivity.bootstrap": "10",
+}
+
+
+def test_sensitivity_of_a_transport_problem(tmp_path, capsys):
+    """`vsopt sensitivity` of optimize_throw.yaml (objective max_transport): the transport objective is the throw
+    solution's, held by the NLP's unknowns, so it is left out of the local and global outputs, and the report says
+    why; the optimum's sensitivity covers it, the deck's inclination among the design variables."""
+    out = tmp_path / "sens"
+    sets = [a for k, v in THROW_SMALL.items() for a in ("--set", f"{k}={v}")]
+    assert main(["sensitivity", str(THROW), "--samples", "64", *sets, "--out", str(out), "--quiet"]) == 0
+    assert "Traceback" not in capsys.readouterr().err
+    s = json.loads((out / "sensitivity.json").read_text())
+    assert "objective" not in s["local"]["outputs"] and "objective" not in s["sobol"]["indices"]
+    assert any("max_transport" in f and "not among the local and global outputs" in f for f in s["findings"])
+    opt = s["optimum"]
+    assert "inclination" in opt["design"] and s["units"]["optimum.design.inclination"] == "rad"
+    assert opt["objective"] < 0 and s["units"]["optimum.derivatives_si.objective.M"] == "1/kg"
+    assert unit_problems(s) == []
+    assert "not among the local and global outputs" in (out / "report.md").read_text()
+
+
+def test_transport_optimum_objective_sensitivity_matches_reoptimization(model):
+    """The envelope theorem's dJ*/dp on the transport NLP (its throw unknowns and landing equalities) vs warm
+    re-optimizations with p perturbed, as for the amplitude problem."""
+    from vsopt.config.overrides import parse_assignment
+    from vsopt.optimize.paths import HarmonicPath
+    from vsopt.optimize.problem import DesignProblem
+    from vsopt.sensitivity.optimum import optimum_sensitivity
+
+    loaded = load_config(THROW).with_overrides(dict(parse_assignment(f"{k}={v}") for k, v in THROW_SMALL.items()))
+    sens = optimum_sensitivity(loaded, model)
+    sol, opt = sens.solution, loaded.config.optimize
+    points = surface_points(loaded.parameters(), loaded.config.sieve.grid, loaded.config.sieve.points)
+    pr = DesignProblem(model, sol.design, opt, HarmonicPath(model, points), springs=loaded.config.springs)
+    warm = pr.solver_with("check_warm", **warm_restart_options({}))
+    a = sol.best
+    for name in ("M", "y1", "kx", "omega"):
+        k = PARAMETER_INDEX[name]
+        h = 1e-4 * getattr(sol.design.fixed, name)
+        J = []
+        for s in (1, -1):
+            P = sol.design.nlp_parameters()
+            P[k] += s * h
+            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=P, **a.bounds)
+            assert warm.stats()["success"]
+            J.append(float(r["f"]))
+        fd = (J[0] - J[1]) / (2 * h)
+        got = sens.d_objective[sens.parameters.index(name)]
+        assert got == pytest.approx(fd, rel=1e-5, abs=1e-10), name
+    # closed form: the eccentricity e is free (off its bounds) and the force is m_d e omega^2, so the optimum takes
+    # any m_d by its e and J* does not depend on m_d: zero, to the solver's tolerance (an elasticity below tol)
+    assert dict(zip(sol.design.names, sol.active))["e"] is None
+    k = sens.parameters.index("m_d")
+    assert abs(sens.d_objective[k] * sol.design.fixed.m_d / a.objective) < opt.solver.tol
