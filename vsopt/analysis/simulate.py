@@ -71,6 +71,69 @@ class TimeSeries:
         return {f"{prefix}_t": self.t, f"{prefix}_q": self.q, f"{prefix}_dq": self.dq, f"{prefix}_ddq": self.ddq}
 
 
+#: The names cvodes asks its DAE for (CasADi's SundialsInterface: ``oracle.factory("daeF", ...)`` and
+#: ``("jacF", ...)``), with their inputs and outputs, colons as underscores. A compiled library that holds
+#: Functions of these names serves them directly (``External::factory``); without them CasADi wraps the
+#: compiled DAE in an MX Function, whose per-call overhead was 18 % of a 10 s forced run.
+CVODES_ENTRIES = {
+    "daeF": (("t", "x", "z", "p", "u"), ("ode", "alg")),
+    "jacF": (("t", "x", "z", "p", "u"), ("jac_ode_x", "jac_alg_x", "jac_ode_z", "jac_alg_z")),
+}
+
+
+def cvodes_entries(dae: ca.Function) -> tuple[ca.Function, ca.Function]:
+    """cvodes' ``daeF`` and ``jacF`` (see :data:`CVODES_ENTRIES`) of the SX ``dae`` (inputs t, x, z, p, u;
+    outputs ode, alg, quad, zero; no algebraic states). The Jacobian is ``dae.jacobian()``'s ``jac_ode_x``,
+    the expression CasADi differentiates when it builds ``jacF`` itself: the same operations, so a run on
+    these entries takes the same steps to the last bit."""
+    names_in, (ode_name, alg_name) = CVODES_ENTRIES["daeF"]
+    args = [ca.SX.sym(n, dae.sparsity_in(i)) for i, n in enumerate(dae.name_in())]
+    out = dae(*args)
+    nx = dae.size1_in("x")
+    daef = ca.Function("daeF", args, [out[0], ca.SX(0, 1)], names_in, (ode_name, alg_name))
+    jac = dae.jacobian()
+    jacobian = jac(*args, *out)[jac.index_out("jac_ode_x")]
+    jacf = ca.Function(
+        "jacF", args, [jacobian, ca.SX(0, nx), ca.SX(nx, 0), ca.SX(0, 0)], names_in, CVODES_ENTRIES["jacF"][1]
+    )
+    return daef, jacf
+
+
+def cvodes_dae(name: str, t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, extra=()):
+    """The DAE Function of dx/dt = ``ode``(t, x, p) for ``ca.integrator(..., "cvodes", ...)``: compiled and
+    cached (:func:`vsopt.cache.cached_function`) with cvodes' entry points (:func:`cvodes_entries`) and the
+    ``extra`` Functions in one library; interpreted where nothing compiles. Returns (Function, Lookup)."""
+    none = ca.SX(0, 1)
+    dae = ca.Function(name, [t, x, none, p, none], [ode, none, none, none], ca.dyn_in(), ca.dyn_out())
+    return cached_function(dae, extra=(*cvodes_entries(dae), *extra))
+
+
+def integrate(F: ca.Function, x0: np.ndarray, p: np.ndarray, stats: dict | None = None) -> np.ndarray:
+    """The states (n, nx) of the integrator ``F`` (``xf``, nx x n, dense) from ``x0`` with parameters ``p``,
+    written by CasADi straight into a numpy array (a FunctionBuffer: no CasADi matrix, no conversion, which
+    took 8 ms of a 45 ms forced run for 10,000 samples). ``stats``: a dict to update with the run's
+    statistics (steps, right-hand side calls ...). Raises RuntimeError with CasADi's message on failure."""
+    i_x0, i_p, i_xf = F.index_in("x0"), F.index_in("p"), F.index_out("xf")
+    sp = F.sparsity_out(i_xf)
+    if not sp.is_dense():
+        raise ValueError(f"{F.name()}: xf is not dense")
+    x0 = np.ascontiguousarray(x0, dtype=float).ravel()
+    p = np.ascontiguousarray(p, dtype=float).ravel()
+    if x0.size != F.nnz_in(i_x0) or p.size != F.nnz_in(i_p):
+        raise ValueError(f"{F.name()} takes x0 ({F.nnz_in(i_x0)},) and p ({F.nnz_in(i_p)},), got {x0.shape}, {p.shape}")
+    out = np.empty((sp.size2(), sp.size1()))  # column-major nx x n: the rows of a C-ordered (n, nx) array
+    buffer, evaluate = F.buffer()  # one per call: its own memory, nothing shared between callers
+    buffer.set_arg(i_x0, memoryview(x0))
+    buffer.set_arg(i_p, memoryview(p))
+    buffer.set_res(i_xf, memoryview(out))
+    evaluate()
+    if buffer.ret() != 0:
+        raise RuntimeError(f"{F.name()} failed (return value {buffer.ret()})")
+    if stats is not None:
+        stats.update(buffer.stats())
+    return out
+
+
 def _time_grid(duration: float, step: float) -> np.ndarray:
     n = int(round(duration / step))
     if n < 2 or abs(n * step - duration) > 1e-9 * duration:
@@ -93,25 +156,18 @@ class Simulator:
         self._compiled = None  # (DAE Function, accelerations batch or None, method), on first use
 
     def _compiled_parts(self):
-        """The right-hand side as a DAE Function for cvodes (compiled with its Jacobian where a compiler
-        works, :mod:`vsopt.cache`), the accelerations' compiled batch (or None) and how the RHS is evaluated."""
+        """The right-hand side as a DAE Function for cvodes (compiled with cvodes' own entry points where a
+        compiler works, :func:`cvodes_dae`), the accelerations' compiled batch (or None) and how the RHS is
+        evaluated."""
         if self._compiled is None:
             x, t = ca.SX.sym("x", NX), ca.SX.sym("t")
             p = ca.SX.sym("p", self.model.ode.size1_in(2))
-            none = ca.SX(0, 1)
-            dae = ca.Function(
-                "separator_dae",
-                [t, x, none, p, none],
-                [ca.cse(self.model.ode(x, t, p)), none, none, none],
-                ca.dyn_in(),
-                ca.dyn_out(),
-            )
             # one row [x, t, p] per sample: the samples' accelerations in one C loop from numpy
             row = ca.SX.sym("row", NX + 1 + p.numel())
             rows = batched(
                 ca.Function("separator_rhs_rows", [row], [ca.densify(self.model.ode(row[:NX], row[NX], row[NX + 1 :]))])
             )
-            dae, lookup = cached_function(dae, jacobian=True, extra=(rows,))
+            dae, lookup = cvodes_dae("separator_dae", t, x, p, ca.cse(self.model.ode(x, t, p)), extra=(rows,))
             self._compiled = (dae, compiled_batch(lookup, rows), lookup.method())
         return self._compiled
 
@@ -147,14 +203,14 @@ class Simulator:
         self._check_start(x0)
         F = self.integrator(duration, step)
         try:
-            xf = np.array(F(x0=x0, p=params.vector())["xf"])
+            xf = integrate(F, x0, params.vector())
         except RuntimeError as exc:
             last = str(exc).strip().splitlines()[-1] if str(exc).strip() else "unknown error"
             hint = ""
             if "TOO_MUCH_WORK" in last:
                 hint = f" (max_num_steps = {self.settings.max_num_steps} was reached: raise simulation.max_num_steps)"
             raise SimulationError(f"the {self.settings.plugin} integration failed: {last}{hint}") from None
-        X = np.column_stack([x0, xf]).T
+        X = np.vstack([x0, xf])
         t = _time_grid(duration, step)
         self._check(t, X)
         if accelerations:

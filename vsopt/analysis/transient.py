@@ -13,7 +13,6 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ..cache import cached_function
 from ..errors import SimulationError
 from ..model.parameters import COORDINATES, PARAMETER_INDEX, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
@@ -30,7 +29,7 @@ from ..model.transient import (
 from .foundation import FoundationForces, ellipse_peak, support_histories
 from .harmonic import HarmonicResponse, build_harmonic_function, harmonic_response
 from .sieve import sieve_from_harmonic
-from .simulate import IntegratorSettings
+from .simulate import IntegratorSettings, cvodes_dae, integrate
 
 #: Coulomb friction fades below this speed (rad/s): a smooth stand-in for stiction at rest.
 FRICTION_SMOOTHING = 0.05
@@ -120,15 +119,7 @@ def build_transient_integrator(
     grid = np.linspace(0.0, duration, n + 1)
     dae = transient_dae(model, drive, d, excitation)
     if settings.plugin == "cvodes":
-        none = ca.SX(0, 1)
-        fn = ca.Function(
-            "transient_dae",
-            [dae["t"], dae["x"], none, dae["p"], none],
-            [dae["ode"], none, none, none],
-            ca.dyn_in(),
-            ca.dyn_out(),
-        )
-        fn, _ = cached_function(fn, jacobian=True)
+        fn, _ = cvodes_dae("transient_dae", dae["t"], dae["x"], dae["p"], dae["ode"])
         return ca.integrator("transient", "cvodes", fn, 0.0, list(grid[1:]), settings.options()), grid
     return ca.integrator("transient", settings.plugin, dae, 0.0, list(grid[1:]), settings.options()), grid
 
@@ -154,11 +145,11 @@ def simulate_transient(
         x0[I_SPEED] = drive.speeds[0]
     F, grid = build_transient_integrator(model, drive, duration, step, settings, d, excitation)
     try:
-        xf = np.array(F(x0=x0, p=params.vector())["xf"])
+        xf = integrate(F, x0, params.vector())
     except RuntimeError as exc:
         last = str(exc).strip().splitlines()[-1] if str(exc).strip() else "unknown error"
         raise SimulationError(f"the transient ({label}) integration failed: {last}") from None
-    X = np.column_stack([x0, xf]).T
+    X = np.vstack([x0, xf])
     if not np.isfinite(X).all():
         raise SimulationError(f"the transient ({label}) diverged: non-finite state")
     angles = np.abs(X[:, 3:6]).max()
