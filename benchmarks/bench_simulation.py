@@ -10,9 +10,13 @@ RHS and Jacobian, the accelerations in one compiled loop) and interpreted (VSOPT
 before the cache). Both are compared with a run at 100x tighter tolerances (the integration
 error) and timed against the floor: the exact discretization of the linearized model at the same
 samples (the force's oscillator in the state, one matrix exponential, powers by doubling).
+It prints where a run's time goes (cvodes' steps, RHS evaluations and Jacobians; the integration
+alone, through a CasADi matrix, with two outputs instead of 10,000; the accelerations) and, with
+``--levers``, cvodes' options one at a time on the same compiled DAE (functional iteration, the
+linear solver, max_order), each with its steps and its error against the 100x tighter run.
 The machine's load is printed before and after.
 
-    python benchmarks/bench_simulation.py [--repeat 3]
+    python benchmarks/bench_simulation.py [--repeat 3] [--levers]
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from scipy.integrate import solve_ivp
 from scipy.linalg import expm
 
 from vsopt.analysis.pipeline import build_model, integrator_settings
-from vsopt.analysis.simulate import IntegratorSettings, Simulator
+from vsopt.analysis.simulate import IntegratorSettings, Simulator, integrate
 from vsopt.config import load_config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -114,6 +118,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--beta-deg", type=float, default=20.0, help="a beta where all coordinates move")
+    ap.add_argument("--levers", action="store_true", help="also time cvodes' options one at a time")
     args = ap.parse_args()
     loaded = load_config(ROOT / "configs" / "baseline.yaml")
     p = loaded.parameters().replace(beta=np.radians(args.beta_deg))
@@ -129,6 +134,15 @@ def main():
     t_build = time.perf_counter() - t0
     t_vsopt, ts = best_of(lambda: sim.run(p, duration, dt, accelerations=False), args.repeat)
     t_accel, ts_acc = best_of(lambda: sim.run(p, duration, dt), args.repeat)
+    # where a run's time goes: cvodes' own counts, the integration alone (into numpy, and through a CasADi
+    # matrix converted to numpy), and the same integration with two outputs instead of 10,000
+    F, x0, pv, stats = sim.integrator(duration, dt), np.zeros(12), p.vector(), {}
+    integrate(F, x0, pv, stats)
+    t_integrate, _ = best_of(lambda: integrate(F, x0, pv), args.repeat)
+    t_dm, _ = best_of(lambda: np.array(F(x0=x0, p=pv)["xf"]), args.repeat)
+    F2 = sim.integrator(duration, duration / 2)
+    integrate(F2, x0, pv)
+    t_two, _ = best_of(lambda: integrate(F2, x0, pv), args.repeat)
     os.environ["VSOPT_CACHE"] = "off"
     vm = Simulator(model, integrator_settings(loaded))
     t0 = time.perf_counter()
@@ -173,6 +187,16 @@ def main():
         f"accelerations (build/load and first run {t_build * 1e3:.0f} ms)"
     )
     print(
+        f"  cvodes: {stats['nsteps']} steps, {stats['nfevals']} RHS evaluations, {stats['nlinsetups']} Jacobians "
+        f"and factorizations, {stats['nniters']} Newton iterations, {stats['netfails']} error-test failures; "
+        f"RHS and Jacobian: {', '.join(f'{n} {F.get_function(n).class_name()}' for n in ('daeF', 'jacF'))}"
+    )
+    print(
+        f"  integration alone {t_integrate * 1e3:.1f} ms written into numpy ({t_dm * 1e3:.1f} ms as a CasADi matrix "
+        f"converted to numpy); with 2 outputs instead of {len(grid) - 1}: {t_two * 1e3:.1f} ms; the accelerations "
+        f"at the samples {(t_accel - t_vsopt) * 1e3:.1f} ms"
+    )
+    print(
         f"vsopt, RHS interpreted (VSOPT_CACHE=off): {t_vm * 1e3:.1f} ms states only, {t_vm_acc * 1e3:.1f} ms with "
         f"accelerations (build and first run {t_build_vm * 1e3:.0f} ms); compiled x{t_vm / t_vsopt:.2f}, with "
         f"accelerations x{t_vm_acc / t_accel:.2f}"
@@ -197,7 +221,43 @@ def main():
     for name, (t, q) in results.items():
         diff = np.abs(q[:, :3] - ref[:, :3]).max() / np.abs(ref[:, 1]).max()
         print(f"{name:18s} {t * 1e3:9.1f} ms   x{t / t_vsopt:7.1f} vs vsopt   max diff {diff:.1e} of |y|")
+    if args.levers:
+        levers(sim, duration, grid, p, ref_tight, args.repeat)
     print("after:", load())
+
+
+#: cvodes options tried one at a time on top of the config's (CasADi 3.8 cvodes plugin option names).
+LEVERS = (
+    ("config (Newton, CasADi's sparse qr)", {}),
+    ("functional (fixed-point) iteration", {"nonlinear_solver_iteration": "functional"}),
+    ("linear solver lapacklu", {"linear_solver": "lapacklu"}),
+    ("linear solver csparse", {"linear_solver": "csparse"}),
+    ("max_order 6", {"max_order": 6}),
+    ("bdf", {"linear_multistep_method": "bdf"}),
+)
+
+
+def levers(sim, duration, grid, p, ref_tight, repeat):
+    """Each option of :data:`LEVERS` on the compiled DAE: time, cvodes' counts, error vs the tighter run."""
+    import casadi as ca
+
+    x0, pv = np.zeros(12), p.vector()
+    scale = np.abs(ref_tight[:, :3]).max()
+    print("cvodes options one at a time (compiled DAE, states into numpy):")
+    for name, extra in LEVERS:
+        F = ca.integrator("lever", "cvodes", sim.dae, 0.0, list(grid[1:]), {**sim.settings.options(), **extra})
+        stats = {}
+        try:
+            q = integrate(F, x0, pv, stats)[:, :6]
+        except RuntimeError as exc:
+            print(f"  {name:38s} failed: {str(exc).strip().splitlines()[-1]}")
+            continue
+        t, _ = best_of(lambda F=F: integrate(F, x0, pv), repeat)
+        err = float(np.abs(q[:, :3] - ref_tight[1:, :3]).max() / scale)
+        print(
+            f"  {name:38s} {t * 1e3:6.1f} ms  {stats['nsteps']:6d} steps  {stats['nfevals']:6d} RHS  "
+            f"{stats['nlinsetups']:5d} Jacobians  {stats['netfails']:4d} error-test failures  error {err:.1e}"
+        )
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ..cache import CompiledCache, batched, cached_function, compiled_batch
 from ..model.parameters import PARAMETER_INDEX, Parameters
 from ..model.separator import NQ, NX, SeparatorModel
 from ..model.supports import N_SUPPORTS, SUPPORTS, build_support_function
@@ -185,12 +186,37 @@ def foundation_harmonic(model: SeparatorModel, params: Parameters) -> Foundation
     )
 
 
+def support_rows(variant) -> ca.Function:
+    """The support quantities of one sample as one column: row [x (12); p] -> [vec(deflection);
+    vec(elastic); vec(damping)] (45), mapped for :class:`vsopt.cache.CompiledBatch`."""
+    fn = build_support_function(variant)
+    row = ca.SX.sym("row", NX + fn.size1_in(1))
+    outs = fn(row[:NX], row[NX:])
+    return batched(ca.Function("support_rows", [row], [ca.densify(ca.vertcat(*[ca.vec(o) for o in outs]))]))
+
+
+@functools.lru_cache(maxsize=8)
+def compiled_support_rows(variant, cache: CompiledCache | None):
+    """(Lookup, :func:`support_rows`) from ``cache`` (None: interpreted), looked up once per process: the
+    lookup (serializing, hashing and loading the library) took 17 ms, the 4,000 samples 1 ms."""
+    rows = support_rows(variant)
+    return cached_function(rows, cache, environment=False)[1], rows
+
+
 def support_histories(model: SeparatorModel, params: Parameters, X: np.ndarray):
-    """Nonlinear deflections, elastic and damping forces (n, 3, 5) along states X (n, 12)."""
-    fn = build_support_function(model.variant).map(X.shape[0])
-    d, el, dm = (np.array(o) for o in fn(X.T, params.vector()))  # 3 x 5n each
+    """Nonlinear deflections, elastic and damping forces (n, 3, 5) along states X (n, 12): in one compiled C
+    loop from numpy where a compiler works (:mod:`vsopt.cache`; the interpreted map and its conversion to
+    numpy took 40 ms for the 4,000 samples of the baseline's steady window), else CasADi's map."""
+    n, pv = X.shape[0], params.vector()
+    lookup, rows = compiled_support_rows(model.variant, CompiledCache.from_environment())
+    batch = compiled_batch(lookup, rows)  # its own work area: one per call
+    if batch is not None:
+        out = batch(np.hstack([X, np.broadcast_to(pv, (n, pv.size))]))  # (n, 45), column-major 3 x 5 blocks
+        return tuple(out[:, k * 15 : (k + 1) * 15].reshape(n, N_SUPPORTS, 3).transpose(0, 2, 1) for k in range(3))
+    fn = build_support_function(model.variant).map(n)
+    d, el, dm = (np.array(o) for o in fn(X.T, pv))  # 3 x 5n each
     # mapped outputs are horizontally concatenated: column = sample * 5 + support
-    shape = lambda a: a.reshape(3, N_SUPPORTS, X.shape[0], order="F").transpose(2, 0, 1)
+    shape = lambda a: a.reshape(3, N_SUPPORTS, n, order="F").transpose(2, 0, 1)
     return shape(d), shape(el), shape(dm)
 
 

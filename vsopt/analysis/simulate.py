@@ -172,6 +172,11 @@ class Simulator:
         return self._compiled
 
     @property
+    def dae(self) -> ca.Function:
+        """The DAE Function cvodes integrates (compiled where it can be, see :func:`cvodes_dae`)."""
+        return self._compiled_parts()[0]
+
+    @property
     def rhs_method(self) -> str:
         """What evaluates the right-hand side inside cvodes."""
         return self._compiled_parts()[2] if self.settings.plugin == "cvodes" else "CasADi virtual machine"
@@ -180,9 +185,7 @@ class Simulator:
         grid = _time_grid(duration, step)
         name = f"sim_{self.settings.plugin}"
         if self.settings.plugin == "cvodes":  # the other plugins keep the symbolic DAE (they build on it)
-            return ca.integrator(
-                name, "cvodes", self._compiled_parts()[0], 0.0, list(grid[1:]), self.settings.options()
-            )
+            return ca.integrator(name, "cvodes", self.dae, 0.0, list(grid[1:]), self.settings.options())
         x = ca.SX.sym("x", NX)
         t = ca.SX.sym("t")
         p = ca.SX.sym("p", self.model.ode.size1_in(2))
