@@ -143,6 +143,8 @@ def main():
     F2 = sim.integrator(duration, duration / 2)
     integrate(F2, x0, pv)
     t_two, _ = best_of(lambda: integrate(F2, x0, pv), args.repeat)
+    G = previous_integrator(model, sim.settings, grid)
+    t_prev, prev = best_of(lambda: np.array(G(x0=x0, p=pv)["xf"]).T, args.repeat)
     os.environ["VSOPT_CACHE"] = "off"
     vm = Simulator(model, integrator_settings(loaded))
     t0 = time.perf_counter()
@@ -197,6 +199,11 @@ def main():
         f"at the samples {(t_accel - t_vsopt) * 1e3:.1f} ms"
     )
     print(
+        f"  the path before issue 15 (compiled DAE wrapped by CasADi in MX daeF/jacF, states through a CasADi "
+        f"matrix): {t_prev * 1e3:.1f} ms, x{t_prev / t_integrate:.2f} the integration now; the same numbers: "
+        f"{np.array_equal(prev, integrate(F, x0, pv))}"
+    )
+    print(
         f"vsopt, RHS interpreted (VSOPT_CACHE=off): {t_vm * 1e3:.1f} ms states only, {t_vm_acc * 1e3:.1f} ms with "
         f"accelerations (build and first run {t_build_vm * 1e3:.0f} ms); compiled x{t_vm / t_vsopt:.2f}, with "
         f"accelerations x{t_vm_acc / t_accel:.2f}"
@@ -224,6 +231,22 @@ def main():
     if args.levers:
         levers(sim, duration, grid, p, ref_tight, args.repeat)
     print("after:", load())
+
+
+def previous_integrator(model, settings, grid):
+    """The forced integrator as built before issue 15: the compiled DAE and its Jacobian (jac_<name>) without
+    cvodes' entry points, so CasADi wraps them in MX Functions daeF and jacF."""
+    import casadi as ca
+
+    from vsopt.cache import cached_function
+
+    x, t = ca.SX.sym("x", 12), ca.SX.sym("t")
+    p = ca.SX.sym("p", model.ode.size1_in(2))
+    none = ca.SX(0, 1)
+    ode = ca.cse(model.ode(x, t, p))
+    dae = ca.Function("previous_dae", [t, x, none, p, none], [ode, none, none, none], ca.dyn_in(), ca.dyn_out())
+    dae, _ = cached_function(dae, jacobian=True)
+    return ca.integrator("previous", "cvodes", dae, 0.0, list(grid[1:]), settings.options())
 
 
 #: cvodes options tried one at a time on top of the config's (CasADi 3.8 cvodes plugin option names).

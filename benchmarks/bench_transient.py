@@ -23,6 +23,7 @@ from scipy.integrate import solve_ivp
 
 from vsopt.analysis.harmonic import build_harmonic_function, harmonic_response
 from vsopt.analysis.pipeline import build_model, integrator_settings
+from vsopt.analysis.simulate import integrate
 from vsopt.analysis.transient import build_transient_integrator, profile_of, steady_start, transient_dae
 from vsopt.config import load_config
 
@@ -66,10 +67,10 @@ def main():
     model = build_model(loaded)
     F, grid = build_transient_integrator(model, profile, duration, dt, s)
     x0 = steady_start(harmonic_response(build_harmonic_function(model), p))
-    F(x0=x0, p=p.vector())
+    integrate(F, x0, p.vector())
     t_build = time.perf_counter() - t0
-    t_vsopt, out = best_of(lambda: np.array(F(x0=x0, p=p.vector())["xf"]), args.repeat)
-    ref = np.column_stack([x0, out]).T
+    t_vsopt, out = best_of(lambda: integrate(F, x0, p.vector()), args.repeat)  # as simulate_transient does
+    ref = np.vstack([x0, out])
 
     _M, C, K, _f = model.linearize(p)
     rhs = numpy_rhs(p, K, C, profile.speeds[0], profile.times[1])
