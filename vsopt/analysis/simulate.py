@@ -74,7 +74,7 @@ class TimeSeries:
 #: The names cvodes asks its DAE for (CasADi's SundialsInterface: ``oracle.factory("daeF", ...)`` and
 #: ``("jacF", ...)``), with their inputs and outputs, colons as underscores. A compiled library that holds
 #: Functions of these names serves them directly (``External::factory``); without them CasADi wraps the
-#: compiled DAE in an MX Function, whose per-call overhead was 18 % of a 10 s forced run.
+#: compiled DAE in an MX Function, whose per-call overhead was 15-19 % of a 10 s forced run's CPU time.
 CVODES_ENTRIES = {
     "daeF": (("t", "x", "z", "p", "u"), ("ode", "alg")),
     "jacF": (("t", "x", "z", "p", "u"), ("jac_ode_x", "jac_alg_x", "jac_ode_z", "jac_alg_z")),
@@ -111,7 +111,7 @@ def cvodes_dae(name: str, t: ca.SX, x: ca.SX, p: ca.SX, ode: ca.SX, extra=()):
 def integrate(F: ca.Function, x0: np.ndarray, p: np.ndarray, stats: dict | None = None) -> np.ndarray:
     """The states (n, nx) of the integrator ``F`` (``xf``, nx x n, dense) from ``x0`` with parameters ``p``,
     written by CasADi straight into a numpy array (a FunctionBuffer: no CasADi matrix, no conversion, which
-    took 8 ms of a 45 ms forced run for 10,000 samples). ``stats``: a dict to update with the run's
+    took 8-10 ms of a 42 ms forced run for 10,000 samples). ``stats``: a dict to update with the run's
     statistics (steps, right-hand side calls ...). Raises RuntimeError with CasADi's message on failure."""
     i_x0, i_p, i_xf = F.index_in("x0"), F.index_in("p"), F.index_out("xf")
     sp = F.sparsity_out(i_xf)
