@@ -97,10 +97,12 @@ def test_translational_deck_lands_on_the_closed_form(objective, workspace):
     sol = pr.run(design)
     assert sol.status == "optimal"
     th = sol.throw
-    # the motion is along the force, at 45 deg (a straight path: no damping; no rotation at O1)
+    # the motion is along the force, at 45 deg (a straight path: no damping; no rotation at O1), to the precision
+    # of the harmonic response's unknowns: their equations, scaled to order one, hold to IPOPT's tol
+    tol = loaded.config.optimize.solver.tol
     a, b = th["a"][0], th["b"][0]
-    assert np.linalg.norm(a) <= 1e-12 * np.linalg.norm(b)
-    assert b[1] / b[0] == pytest.approx(1.0, rel=1e-12) and abs(b[2]) <= 1e-12 * abs(b[0])
+    assert np.linalg.norm(a) <= tol * np.linalg.norm(b)
+    assert b[1] / b[0] == pytest.approx(1.0, rel=tol) and abs(b[2]) <= tol * abs(b[0])
     v_exact = np.pi * G / np.tan(np.radians(45)) / OMEGA
     assert v_exact == pytest.approx(0.2943, abs=5e-5)
     # IPOPT holds the band's end to its tolerance (1e-8); the transport's slope there is finite

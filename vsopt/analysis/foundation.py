@@ -68,14 +68,15 @@ def support_phasors(model: SeparatorModel, p, Xr, Xi) -> dict:
     }
 
 
-def foundation_expressions(model: SeparatorModel, p):
-    """Complex amplitudes (real, imaginary parts) of the support quantities for parameters ``p``.
+def foundation_expressions(model: SeparatorModel, p, phasors=None):
+    """Complex amplitudes (real, imaginary parts) of the support quantities for parameters ``p``; ``phasors``:
+    the coordinate amplitudes (Xr, Xi) if given (an NLP's unknowns), else the harmonic solution's expressions.
 
     Returns a dict of SX: ``deflection``, ``elastic``, ``damping`` (each a (re, im) pair of 3 x 5),
     ``total`` ((re, im) of the resultant 3-vector), ``resultant`` (its peak magnitude over a period, N)
     and ``transmissibility`` (resultant / m_d e omega^2).
     """
-    Xr, Xi = harmonic_expressions(model, p)
+    Xr, Xi = harmonic_expressions(model, p) if phasors is None else phasors
     w = p[PARAMETER_INDEX["omega"]]
     parts = support_phasors(model, p, Xr, Xi)
     tr = ca.sum2(parts["elastic"][0] + parts["damping"][0])

@@ -32,6 +32,29 @@ def harmonic_expressions(model: SeparatorModel, p):
     return X[:NQ], X[NQ:]
 
 
+def harmonic_residual(model: SeparatorModel, p, Xr, Xi, speed=None):
+    """The 12 real equations (K - W^2 M + i W C) X + i f (W / omega)^2 = 0 of the steady response at the
+    speed ``W`` (default the drive omega, where the force is f), for given amplitudes (Xr, Xi), divided
+    by the exciting force m_d e omega^2 (order one for amplitudes of order m_d e / M).
+
+    Bilinear in the parameters' matrices and X: an NLP that carries X as unknowns with these equations
+    has a sparse, cheap exact Hessian, where the closed-form solve (:func:`harmonic_expressions`) at every
+    iterate made it dense (the harmonic NLP's generated C 18.7 MB against 0.4 MB: issue 15).
+    """
+    M, C, K, f = model.linear(p)
+    w = p[PARAMETER_INDEX["omega"]]
+    W = w if speed is None else speed
+    A, B = K - W**2 * M, W * C
+    fk = f if speed is None else f * (W / w) ** 2
+    F = p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] * w**2
+    return ca.vertcat(A @ Xr - B @ Xi, B @ Xr + A @ Xi + fk) / F
+
+
+def amplitude_reference(p):
+    """m_d e / M: the amplitude of O1 far above every resonance, the scale of the harmonic unknowns."""
+    return p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] / p[PARAMETER_INDEX["M"]]
+
+
 def build_harmonic_function(model: SeparatorModel) -> ca.Function:
     """``harmonic(p) -> (Xr, Xi)``: complex amplitude of q for force amplitude F sin(omega t)."""
     p = ca.SX.sym("p", model.linear.size1_in(0))

@@ -65,8 +65,11 @@ class ModalResult:
 
 
 def undamped_modes(M: np.ndarray, K: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Solve K v = w^2 M v (M symmetric positive definite): (w^2 ascending, V mass-normalized)."""
-    L = np.linalg.cholesky(M)
+    """Solve K v = w^2 M v (M symmetric positive definite): (w^2 ascending, V mass-normalized, V^T M V = I).
+
+    numpy's Cholesky and symmetric eigensolver (scipy.linalg's generalized eigh would cost its import,
+    0.3 s, in every command that asks for modes)."""
+    L = np.linalg.cholesky(0.5 * (M + M.T))
     Li = np.linalg.inv(L)
     A = Li @ K @ Li.T
     w2, U = np.linalg.eigh(0.5 * (A + A.T))

@@ -4,6 +4,10 @@ from __future__ import annotations
 
 __all__ = ["design_options", "warm_restart_options"]
 
+#: The barrier parameter and bound pushes of a solve warm-started from a converged neighbour: at the design
+#: tolerance's order (1e-6 left the objective 4e-7 from the cold refinement's; 1e-8 agrees to 1e-11).
+WARM_MU = 1e-8
+
 
 def design_options(solver, hessian: str, linear_solver: str, warm: bool = False) -> dict:
     """``nlpsol`` options of a design solve: ``solver`` is an ``optimize.solver`` section; ``hessian`` and
@@ -20,8 +24,18 @@ def design_options(solver, hessian: str, linear_solver: str, warm: bool = False)
         # infeasibilities than the constant default, over the starts of tests/benchmarks
         "ipopt.bound_mult_init_method": "mu-based",
     }
-    if warm:  # started from a converged neighbour (the harmonic optimum): begin near the central path's end
-        opts["ipopt.mu_init"] = 1e-5
+    if warm:
+        # started from a converged neighbour (the other path's optimum) with its multipliers: the barrier at
+        # the end of the central path and the start kept where it is (a push off the bounds of 1e-2, the
+        # default, undoes the warm start: 47 iterations against 6 on configs/optimize.yaml)
+        opts.update(
+            {
+                "ipopt.warm_start_init_point": "yes",
+                "ipopt.mu_init": WARM_MU,
+                "ipopt.warm_start_bound_push": WARM_MU,
+                "ipopt.warm_start_mult_bound_push": WARM_MU,
+            }
+        )
     return opts
 
 

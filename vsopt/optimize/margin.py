@@ -35,8 +35,8 @@ import itertools
 
 import casadi as ca
 import numpy as np
-from scipy.linalg import eigh
 
+from ..analysis.modal import undamped_modes
 from ..model.parameters import PARAMETER_INDEX
 from ..model.separator import NQ, SeparatorModel
 from .nlp import NLPBuilder
@@ -148,7 +148,7 @@ def add_frequency_margin(nlp: NLPBuilder, model: SeparatorModel, p, margin: floa
 
     def decomposition(values, case):
         MK = pencil_of(values, case)
-        return eigh(MK[:, NQ:], MK[:, :NQ])  # ascending eigenvalues, W^T M~ W = I
+        return undamped_modes(MK[:, :NQ], MK[:, NQ:])  # ascending eigenvalues, W^T M~ W = I
 
     nlp.add_variables(
         "mode_shapes", W, -np.inf, np.inf, lambda values, case: decomposition(values, case)[1].ravel(order="F")

@@ -53,7 +53,7 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.foundation import build_foundation_function, ellipse_peak_sq
-from ..analysis.harmonic import build_harmonic_function
+from ..analysis.harmonic import amplitude_reference, build_harmonic_function, harmonic_residual
 from ..analysis.modal import modal_analysis
 from ..analysis.sieve import excitation_direction
 from ..model.parameters import PARAMETER_INDEX, Parameters
@@ -117,10 +117,9 @@ def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict, 
     """
     if method not in METHOD_NLP:
         raise ValueError(f"passage method {method!r}: expected one of {', '.join(METHOD_NLP)}")
-    M, C, K, f = model.linear(p)
+    M, _C, _K, f = model.linear(p)
     w = p[PARAMETER_INDEX["omega"]]
-    F = p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] * w**2
-    ref = p[PARAMETER_INDEX["m_d"]] * p[PARAMETER_INDEX["e"]] / p[PARAMETER_INDEX["M"]]
+    ref = amplitude_reference(p)
     if method == "grid":
         W = grid_speeds(mu, c, w)
         g = gate(W, w)
@@ -143,9 +142,7 @@ def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict, 
     eqs, gr, gi = [], [], []
     for k in range(n):
         Xr, Xi = Y[:NQ, k] * ref, Y[NQ:, k] * ref
-        A, B = K - W[k] ** 2 * M, W[k] * C
-        fk = f * (W[k] / w) ** 2
-        eqs.append(ca.vertcat(A @ Xr - B @ Xi, B @ Xr + A @ Xi + fk) / F)
+        eqs.append(harmonic_residual(model, p, Xr, Xi, W[k]))
         gr.append(Xr)
         gi.append(Xi)
     nlp.add_constraints("passage_response", ca.vertcat(*eqs), 0.0, 0.0)

@@ -4,8 +4,8 @@ Both return the same :class:`Response` (sieve first-harmonic coefficients and
 coordinate amplitudes as expressions of the design), so the objective and limits
 are written once (:mod:`vsopt.optimize.problem`).
 
-* :class:`HarmonicPath` - the linearized model's harmonic steady state, a closed
-  expression of the parameters (no extra unknowns).
+* :class:`HarmonicPath` - the linearized model's harmonic steady state: its amplitudes are
+  unknowns of the NLP, tied to the design by the 12 linear equations of the harmonic solution.
 * :class:`PeriodicPath` - the nonlinear model's periodic orbit; the transcription's
   unknowns join the NLP and its equations are equality constraints.
 """
@@ -18,8 +18,8 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.foundation import ellipse_peak_sq, foundation_expressions
-from ..analysis.harmonic import build_harmonic_function, harmonic_response
-from ..analysis.sieve import build_jacobian_function, harmonic_sieve
+from ..analysis.harmonic import amplitude_reference, build_harmonic_function, harmonic_residual, harmonic_response
+from ..analysis.sieve import build_jacobian_function
 from ..model.parameters import PARAMETER_INDEX
 from ..model.separator import NQ, NX, SeparatorModel
 from ..periodic import Collocation, MultipleShooting, Transcription
@@ -37,19 +37,40 @@ class Response:
 
 
 class HarmonicPath:
-    """The harmonic steady state of the linearized model."""
+    """The harmonic steady state of the linearized model: its 12 real amplitudes are NLP unknowns with the
+    12 bilinear equations of :func:`vsopt.analysis.harmonic.harmonic_residual`.
+
+    The closed-form solve of the 12 x 12 system as an expression of the design made every derivative of
+    the NLP pass through it: the exact Hessian was dense in the design and its generated C 18.7 MB, too
+    large to compile, so IPOPT ran interpreted and the build took a second (issue 15). With the unknowns
+    the equations are sparse and the same optimum is a solution of the same KKT conditions.
+    """
 
     name = "harmonic"
     hessian = "exact"
-    symbol = ca.SX  # a closed expression: SX builds and evaluates fastest
+    symbol = ca.SX  # sparse scalar expressions: SX builds and evaluates fastest
     linear_solver = "mumps"
 
     def __init__(self, model: SeparatorModel, points: np.ndarray):
         self.model, self.points = model, np.asarray(points)
         self.jacobian = build_jacobian_function(model)
+        self.harmonic = build_harmonic_function(model)
 
     def build(self, nlp: NLPBuilder, z, p, design: DesignSpace) -> Response:
-        Xr, Xi, a, b = harmonic_sieve(self.model, p, self.points, self.jacobian)
+        Y = self.symbol.sym("harmonic_response", 2 * NQ)  # X / (m_d e / M): order one
+        ref = amplitude_reference(p)
+        Xr, Xi = Y[:NQ] * ref, Y[NQ:] * ref
+
+        def guess(values, case):
+            params = case.parameters(case.from_scaled(values["design"]))
+            h = harmonic_response(self.harmonic, params)
+            return np.concatenate([h.X.real, h.X.imag]) / (params.m_d * params.e / params.M)
+
+        nlp.add_variables("harmonic_response", Y, -np.inf, np.inf, guess)
+        nlp.add_constraints("harmonic_response", harmonic_residual(self.model, p, Xr, Xi), 0.0, 0.0)
+        S = [self.jacobian(p, ca.DM(r)) for r in self.points]
+        a = ca.horzcat(*[Si @ Xr for Si in S])
+        b = ca.horzcat(*[-(Si @ Xi) for Si in S])
         self._X, self._p = (Xr, Xi), p
         return Response(a=a, b=b, amplitude=ca.sqrt(Xr**2 + Xi**2 + 1e-300))
 
@@ -66,7 +87,7 @@ class HarmonicPath:
     ) -> None:
         """Peak over a period of the resultant force on the foundation (:mod:`vsopt.analysis.foundation`);
         ``per_force``: over the exciting force m_d e omega^2 (the transmissibility)."""
-        e = foundation_expressions(self.model, self._p)
+        e = foundation_expressions(self.model, self._p, self._X)
         value = e["transmissibility"] if per_force else e["resultant"]
         nlp.add_constraints(name, value**2 / limit**2, -np.inf, 1.0)
 

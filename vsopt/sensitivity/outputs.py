@@ -14,6 +14,7 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.metrics import METRICS
+from ..analysis.modal import undamped_modes
 from ..analysis.sieve import excitation_direction, harmonic_sieve, point_metrics, surface_metrics
 from ..cache import batched, cached_function, compiled_batch
 from ..model.parameters import N_PARAMETERS, PARAMETER_INDEX
@@ -97,7 +98,7 @@ class OutputModel:
         y, J = (np.array(v) for v in self.steady_jacobian(p))
         Mv, Kv = (np.array(v).reshape(NQ, NQ, order="F") for v in self.mass_stiffness(p))
         dM, dK = (np.array(v) for v in self.mass_stiffness_jacobian(p))  # (36, 26)
-        lam, V = _generalized_eigh(Mv, Kv)
+        lam, V = undamped_modes(Mv, Kv)
         f = np.sqrt(np.maximum(lam, 0)) / (2 * np.pi)
         df = np.zeros((NQ, N_PARAMETERS))
         for k in range(N_PARAMETERS):
@@ -106,15 +107,6 @@ class OutputModel:
             dlam = np.einsum("ji,jk,ki->i", V, dKk, V) - lam * np.einsum("ji,jk,ki->i", V, dMk, V)
             df[:, k] = dlam / (8 * np.pi**2 * np.maximum(f, 1e-300))  # df = dlam / (2 (2 pi)^2 f)
         return np.concatenate([y.ravel(), f]), np.vstack([J, df])
-
-
-def _generalized_eigh(M: np.ndarray, K: np.ndarray):
-    """Eigenvalues (ascending) and M-normalized eigenvectors of K v = lambda M v."""
-    L = np.linalg.cholesky(0.5 * (M + M.T))
-    Li = np.linalg.inv(L)
-    A = Li @ K @ Li.T
-    lam, W = np.linalg.eigh(0.5 * (A + A.T))
-    return lam, Li.T @ W
 
 
 def batched_frequencies(M: np.ndarray, K: np.ndarray) -> np.ndarray:

@@ -31,8 +31,6 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
 from .deck import Deck, PointMotion
 
@@ -174,6 +172,8 @@ class ParticleSimulation:
         lo = 0.0
         for s in grid:
             if g(s) < 0:
+                from scipy.optimize import brentq  # scipy on first use: an optimization without a deck never pays it
+
                 return t + brentq(g, lo, s, xtol=1e-17 * self.T, rtol=1e-15, maxiter=300)
             lo = s
         return None
@@ -285,6 +285,8 @@ class ParticleSimulation:
         cap = min(t_end - t0, self.T / 50)
         if cap <= 0 or excess(cap) <= 0:
             return None
+        from scipy.optimize import brentq
+
         d = brentq(excess, 0.0, cap, xtol=1e-16 * self.T, rtol=1e-14)
         ts = t0 + d * (1 + xi) / 2
         # s(t0 + d) = s0 + integral of w; w at the nodes by the same quadrature on sub-intervals
@@ -331,6 +333,8 @@ class ParticleSimulation:
 
             band.terminal, band.direction = True, -1
             extra = {"rtol": 1e-12}
+        from scipy.integrate import solve_ivp
+
         sol = solve_ivp(
             self._rhs,
             (t0, t_end),
