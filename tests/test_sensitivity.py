@@ -213,3 +213,28 @@ def test_bad_sensitivity_input_exits_2(tmp_path, capsys, section, args, expected
     for text in expected:
         assert text in err, (text, err)
     assert "Traceback" not in err and not (tmp_path / "out").exists()
+
+
+def test_sobol_estimator_is_salibs_and_the_ishigami_closed_form():
+    """The count-weighted bootstrap (variance.sobol_first_total) against SALib's own analysis of the same
+    sample and resamples: the same numbers to rounding (the sums run in another order); and both against
+    the Ishigami function's closed-form indices (a = 7, b = 0.1: S1 = 0.3139, 0.4424, 0; ST = 0.5576,
+    0.4424, 0.2437), within the 95 % bootstrap interval's half-width times 2."""
+    from SALib.analyze import sobol as salib_analyze
+    from SALib.sample import sobol as salib_sample
+
+    from vsopt.sensitivity.variance import sobol_first_total
+
+    problem = {"num_vars": 3, "names": ["x1", "x2", "x3"], "bounds": [[-np.pi, np.pi]] * 3}
+    X = salib_sample.sample(problem, 2048, calc_second_order=False, seed=3)
+    Y = np.sin(X[:, 0]) + 7 * np.sin(X[:, 1]) ** 2 + 0.1 * X[:, 2] ** 4 * np.sin(X[:, 0])
+    ref = salib_analyze.analyze(problem, Y, calc_second_order=False, num_resamples=200, conf_level=0.95, seed=3)
+    got = sobol_first_total(Y, 3, 200, 0.95, 3)
+    for k in ("S1", "ST", "S1_conf", "ST_conf"):
+        np.testing.assert_allclose(got[k], ref[k], rtol=1e-11, atol=1e-15)
+    pi4 = np.pi**4
+    var = 0.5 + 7**2 / 8 + 0.1 * pi4 / 5 + 0.1**2 * pi4**2 / 18
+    s1 = np.array([0.5 * (1 + 0.1 * pi4 / 5) ** 2, 7**2 / 8, 0.0]) / var
+    st = s1 + np.array([1, 0, 1]) * 0.1**2 * pi4**2 * (1 / 18 - 1 / 50) / var
+    assert np.all(np.abs(got["S1"] - s1) <= 2 * got["S1_conf"])
+    assert np.all(np.abs(got["ST"] - st) <= 2 * got["ST_conf"])

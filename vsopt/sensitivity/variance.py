@@ -71,12 +71,15 @@ def _constant_outputs(outputs, Y):
 def sobol_first_total(Y: np.ndarray, d: int, resamples: int, confidence: float, seed: int) -> dict:
     """First and total order Sobol' indices of one output and their bootstrap intervals, as
     ``SALib.analyze.sobol.analyze(problem, Y, calc_second_order=False, num_resamples=resamples,
-    conf_level=confidence, seed=seed)`` computes them (the same estimators, resamples and roundings).
+    conf_level=confidence, seed=seed)`` computes them (the same estimators, the same resamples; tests/
+    test_sensitivity.py compares both to rounding).
 
-    ``Y`` holds the outputs at SALib's Sobol' sample (N blocks of A, AB_1..AB_d, B). The resampled A and
-    B and their variance are formed once for every parameter, where SALib forms them four times a parameter.
+    ``Y`` holds the outputs at SALib's Sobol' sample (N blocks of A, AB_1..AB_d, B). A bootstrap resample
+    is a multiset of the N rows, so every mean over it is a count-weighted sum: with C (N x resamples) the
+    times each row is drawn, the resampled estimators of all d parameters are one product C^T E / N of
+    the per-row terms E (N x d), where SALib gathers N x resamples values for each parameter and estimator.
     """
-    from scipy.stats import norm
+    from statistics import NormalDist  # the normal quantile without scipy.stats (its import costs 1 s)
 
     step = d + 2
     if Y.size % step or not seed:
@@ -86,27 +89,30 @@ def sobol_first_total(Y: np.ndarray, d: int, resamples: int, confidence: float, 
     A, B = Y[0::step], Y[step - 1 :: step]
     AB = np.column_stack([Y[j + 1 :: step] for j in range(d)]) if d else np.zeros((n, 0))
     r = np.random.default_rng(seed).integers(n, size=(n, resamples))
-    z = norm.ppf(0.5 + confidence / 2)
-    Ar, Br = A[r], B[r]
+    z = NormalDist().inv_cdf(0.5 + confidence / 2)
     eps = np.finfo(float).eps
+    # counts[i, k]: the times row i is drawn in resample k
+    counts = np.bincount((r + n * np.arange(resamples)).ravel(order="F"), minlength=n * resamples)
+    counts = counts.reshape(resamples, n).T.astype(float)
 
-    def scaled(num, y):
-        """num / var(y) where the variance exceeds eps, else 0; 0 for a constant y (SALib's rule)."""
-        if np.ptp(y) <= eps:
-            return np.zeros(y.shape[1:])
-        var = np.var(y, axis=0)
-        return np.divide(num, var, out=np.zeros_like(var, dtype=np.float64), where=var > eps)
+    def scaled(num, var):
+        """num / var where the variance exceeds eps, else 0 (SALib's rule)."""
+        var = np.broadcast_to(var, np.shape(num))
+        return np.divide(num, var, out=np.zeros(np.shape(num)), where=var > eps)
 
-    y, yr = np.r_[A, B], np.r_[Ar, Br]
-    spread = np.ptp(yr)
+    y = np.r_[A, B]
+    first_terms, total_terms = B[:, None] * (AB - A[:, None]), 0.5 * (A[:, None] - AB) ** 2
     out = {"S1": np.zeros(d), "S1_conf": np.zeros(d), "ST": np.zeros(d), "ST_conf": np.zeros(d)}
-    for j in range(d):
-        ABr = AB[r, j]
-        out["S1"][j] = scaled(np.mean(B * (AB[:, j] - A), axis=0), y)
-        out["ST"][j] = scaled(0.5 * np.mean((A - AB[:, j]) ** 2, axis=0), y)
-        if spread != 0.0:
-            out["S1_conf"][j] = z * scaled(np.mean(Br * (ABr - Ar), axis=0), yr).std(ddof=1)
-            out["ST_conf"][j] = z * scaled(0.5 * np.mean((Ar - ABr) ** 2, axis=0), yr).std(ddof=1)
+    if np.ptp(y) > eps:  # a constant y gives 0 (SALib's rule)
+        out["S1"] = scaled(first_terms.mean(axis=0), np.var(y))
+        out["ST"] = scaled(total_terms.mean(axis=0), np.var(y))
+    drawn = counts.sum(axis=1) > 0
+    if d and np.ptp(np.r_[A[drawn], B[drawn]]) > eps:
+        # each resample's y is its A rows and its B rows: its variance from count-weighted moments
+        mean_r = counts.T @ (A + B) / (2 * n)
+        var_r = (counts.T @ (A**2 + B**2) / (2 * n) - mean_r**2)[:, None]
+        out["S1_conf"] = z * scaled(counts.T @ first_terms / n, var_r).std(axis=0, ddof=1)
+        out["ST_conf"] = z * scaled(counts.T @ total_terms / n, var_r).std(axis=0, ddof=1)
     return out
 
 
