@@ -39,7 +39,8 @@ def harmonic_residual(model: SeparatorModel, p, Xr, Xi, speed=None):
 
     Bilinear in the parameters' matrices and X: an NLP that carries X as unknowns with these equations
     has a sparse, cheap exact Hessian, where the closed-form solve (:func:`harmonic_expressions`) at every
-    iterate made it dense (the harmonic NLP's generated C 18.7 MB against 0.4 MB: issue 15).
+    iterate made it dense (configs/optimize.yaml's harmonic NLP: 18.7 MB of generated C, beyond what the cache
+    compiles, against 9.2 MB with the unknowns, compiled in the background in about two minutes: issue 15).
     """
     M, C, K, f = model.linear(p)
     w = p[PARAMETER_INDEX["omega"]]

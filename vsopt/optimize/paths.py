@@ -41,9 +41,9 @@ class HarmonicPath:
     12 bilinear equations of :func:`vsopt.analysis.harmonic.harmonic_residual`.
 
     The closed-form solve of the 12 x 12 system as an expression of the design made every derivative of
-    the NLP pass through it: the exact Hessian was dense in the design and its generated C 18.7 MB, too
-    large to compile, so IPOPT ran interpreted and the build took a second (issue 15). With the unknowns
-    the equations are sparse and the same optimum is a solution of the same KKT conditions.
+    the NLP pass through it: its generated C was 18.7 MB, too large to compile, so IPOPT ran interpreted
+    (issue 15). With the unknowns the equations are sparse (9.2 MB of C, compiled and cached) and the
+    optimum is the same: the unknowns' equations hold at every solution, so the KKT points are the same.
     """
 
     name = "harmonic"
