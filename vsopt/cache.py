@@ -486,6 +486,26 @@ def compiled_batch(lookup: Lookup, mapped) -> CompiledBatch | None:
     )
 
 
+def batch_evaluator(function, chunk: int = BATCH):
+    """Rows to rows for a Function of one column input and one column output: ``evaluate(P)`` maps (n, n_in) to
+    (n, n_out) through one compiled C loop per chunk where ``function`` is compiled and cached
+    (:func:`cached_function`), else through CasADi's map of the interpreted Function. Returns (evaluate,
+    :class:`Lookup`)."""
+    import numpy as np
+
+    mapped = batched(function, chunk)
+    compiled, lookup = cached_function(function, extra=(mapped,))
+    loop = compiled_batch(lookup, mapped)
+    if loop is not None:
+        return loop, lookup
+
+    def evaluate(P):
+        P = np.atleast_2d(np.asarray(P, dtype=float))
+        return np.array(compiled.map(P.shape[0])(P.T)).T
+
+    return evaluate, lookup
+
+
 def run_job(jobdir: Path) -> int:
     """Compile one queued job (``python -m vsopt.cache JOBDIR``): generate the C, compile, store, unlock."""
     import casadi as ca

@@ -49,14 +49,17 @@ over a period of the resultant force on the foundation, by the momentum balance 
 
 from __future__ import annotations
 
+import functools
+
 import casadi as ca
 import numpy as np
 
-from ..analysis.foundation import build_foundation_function, ellipse_peak_sq
-from ..analysis.harmonic import amplitude_reference, build_harmonic_function, harmonic_residual
+from ..analysis.foundation import ellipse_peak_sq, foundation_expressions
+from ..analysis.harmonic import amplitude_reference, build_harmonic_function, harmonic_expressions, harmonic_residual
 from ..analysis.modal import modal_analysis
 from ..analysis.sieve import excitation_direction
 from ..model.parameters import PARAMETER_INDEX, Parameters
+from ..cache import batch_evaluator
 from ..model.separator import NQ, SeparatorModel
 from .margin import modal_damping_ratios
 from .nlp import NLPBuilder
@@ -177,16 +180,25 @@ def sweep_speeds(params: Parameters, natural_hz, points: int = 4000) -> np.ndarr
     return np.unique(s[(s > 0) & (s <= w)])
 
 
+@functools.lru_cache(maxsize=8)
+def sweep_evaluator(model: SeparatorModel):
+    """Rows of parameters -> rows (passage_amplitude, passage_force): the steady peak of O1's displacement along
+    the excitation and of the resultant force on the foundation, by the analysis' own expressions (the harmonic
+    solution, :func:`vsopt.analysis.foundation.foundation_expressions`), compiled where a compiler works."""
+    p = ca.SX.sym("p", model.linear.size1_in(0))
+    Xr, Xi = harmonic_expressions(model, p)
+    e = foundation_expressions(model, p, (Xr, Xi))
+    n = excitation_direction(p[PARAMETER_INDEX["beta"]])
+    amplitude = ca.sqrt(ca.dot(n, Xr[:3]) ** 2 + ca.dot(n, Xi[:3]) ** 2)
+    fn = ca.Function("passage_sweep", [p], [ca.vertcat(amplitude, e["resultant"])])
+    return batch_evaluator(fn)[0]
+
+
 def steady_values(model: SeparatorModel, params: Parameters, speeds: np.ndarray, quantity: str) -> np.ndarray:
-    """The quantity's steady peak at each speed (numeric, mapped Functions of the analysis)."""
-    P = np.tile(params.vector()[:, None], (1, len(speeds)))
-    P[PARAMETER_INDEX["omega"], :] = speeds
-    if quantity == "passage_force":
-        fn = build_foundation_function(model).map(len(speeds))
-        return np.array(fn(P)[8]).ravel()
-    Xr, Xi = (np.array(o) for o in build_harmonic_function(model).map(len(speeds))(P))
-    n = np.array([np.sin(params.beta), np.cos(params.beta), 0.0])
-    return np.hypot(n @ Xr[:3], n @ Xi[:3])
+    """The quantity's steady peak at each speed (numeric, the analysis' expressions)."""
+    P = np.tile(params.vector()[None, :], (len(speeds), 1))
+    P[:, PARAMETER_INDEX["omega"]] = speeds
+    return sweep_evaluator(model)(P)[:, list(QUANTITIES).index(quantity)]
 
 
 def fine_sweep(model: SeparatorModel, params: Parameters, quantity: str, natural_hz=None) -> dict:
