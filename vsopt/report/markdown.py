@@ -10,7 +10,8 @@ from ..model.parameters import COORDINATES, Parameters
 from ..reference import NATURAL_FREQUENCIES_HZ, STEADY_AMPLITUDE
 from .machine_life import foundation_section, springs_section, transient_section
 from .process_markdown import process_section
-from .units import DISPLAY_UNIT, SCALE
+from .units import DISPLAY_UNIT, SCALE, amplitude_text, below_tolerance
+from .writing import image
 
 
 def _fmt(v: float, digits: int = 4) -> str:
@@ -23,11 +24,6 @@ def _rel(value: float, reference: float) -> str:
 
 def _ratio(a: float, b: float) -> str:
     return f"{a / b:.3g}" if b > 0 else "-"
-
-
-def image(figures: dict[str, str], key: str, alt: str) -> list[str]:
-    """A Markdown image and a blank line, or nothing where the figure was not drawn (``--no-figures``)."""
-    return [f"![{alt}]({figures[key]})", ""] if key in figures else []
 
 
 def analysis_report(summary: dict, figures: dict[str, str]) -> str:
@@ -156,10 +152,13 @@ def analysis_report(summary: dict, figures: dict[str, str]) -> str:
         ]
     for c in COORDINATES:
         unit = DISPLAY_UNIT[c]
-        cells = ([f"{_fmt(amp[c] * SCALE)} {unit}"] if simulated else []) + [f"{_fmt(harm[c] * SCALE)} {unit}"]
+        floor = s["simulation"]["abstol"]
+        cells = ([amplitude_text(amp[c], c, floor)] if simulated else []) + [f"{_fmt(harm[c] * SCALE)} {unit}"]
         if ref_a:
             cells.append(" ".join(STEADY_AMPLITUDE[c]) if c in STEADY_AMPLITUDE else "-")
         lines.append(f"| {c} | " + " | ".join(cells) + " |")
+    if simulated and any(abs(amp[c]) < s["simulation"]["abstol"] for c in COORDINATES):
+        lines += ["", below_tolerance(s["simulation"])]
     if not ref_a:
         lines += ["", "The paper's reference amplitudes are for its own machine and drive, not this one: not shown."]
     params = Parameters.from_mapping(p)
