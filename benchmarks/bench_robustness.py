@@ -41,7 +41,7 @@ from vsopt.config.loader import LoadedConfig, validate
 from vsopt.model.parameters import PARAMETER_UNITS
 from vsopt.optimize.design import DesignSpace
 from vsopt.optimize.export import optimized_config
-from vsopt.optimize.run import margin_check, problem_for
+from vsopt.optimize.run import problem_for, written_margin_check
 from vsopt.workspace import Workspace
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -97,7 +97,7 @@ def limits_broken(loaded: LoadedConfig, solution, model) -> list[str]:
     out = []
     if (
         lim.frequency_margin is not None
-        and not margin_check(sim.modal, sim.params.omega, lim.frequency_margin)["passed"]
+        and not written_margin_check(solution, sim, lim.frequency_margin, model)["passed"]
     ):
         out.append("frequency_margin")
     for key, limit in (

@@ -201,22 +201,23 @@ def test_infeasible_bounds_are_a_result_confirmed_by_20_starts(tmp_path, optimiz
 
 
 def test_a_single_infeasible_start_is_not_a_verdict(tmp_path):
-    """Issue 9: one start calls some feasible cases infeasible. In this case (problem 13 of
+    """Issue 9: one start calls some feasible cases infeasible. In this case (problem 2 of
     benchmarks/bench_robustness.py) the config's start ends at a point of local infeasibility, side
     choices included, while other starts find designs: the optimizer tries more seeded starts before
-    it concludes anything, and the result is the verified optimum. (With the Cholesky form of the
-    margin this start stopped at Maximum_Iterations_Exceeded, an OptimizationError.)"""
+    it concludes anything, and the result is the verified optimum. (Problem 13, this test's case before
+    the harmonic response became NLP unknowns, now converges from its first start.)"""
     cfg = write_config(
         tmp_path,
         "one_start",
-        parameters={"M": "69.3659 kg", "ky": "4043.99 N/m", "z5": "-0.334884 m", "beta": "82.2109 deg"},
-        drive={"omega": "89.7203 rad/s"},
+        parameters={"M": "63.1498 kg", "ky5": "26811.0 N/m", "beta": "34.2474 deg"},
+        drive={"omega": "96.7287 rad/s"},
         optimize={
             "variables": {
-                "kz": {"lower": "68084.1 N/m", "upper": "622093 N/m"},
-                "ky5": {"lower": "5287.95 N/m", "upper": "38722.3 N/m"},
-                "kz5": {"lower": "50396.2 N/m", "upper": "171466 N/m"},
-                "beta": {"lower": "0.323875 rad", "upper": "1.34181 rad"},
+                "ky": {"lower": "2287.19 N/m", "upper": "6611.30 N/m"},
+                "kz": {"lower": "61677.3 N/m", "upper": "359373 N/m"},
+                "kz5": {"lower": "32824.3 N/m", "upper": "192045 N/m"},
+                "z5": {"lower": "-0.375258 m", "upper": "-0.262011 m"},
+                "beta": {"lower": "0.890841 rad", "upper": "1.44271 rad"},
             },
             "path": "harmonic",
             "solver": {"multistart": 0},
@@ -227,6 +228,24 @@ def test_a_single_infeasible_start_is_not_a_verdict(tmp_path):
     assert attempts[0].infeasible  # the single start alone would have called the case infeasible
     assert r.status == "optimal" and r.verified
     assert 1 < len(attempts) <= 20 and attempts[-1].success and all(a.infeasible for a in attempts[:-1])
+
+
+def test_an_inconclusive_start_does_not_end_the_confirmation():
+    """A start at the iteration limit settles nothing: after a start reported local infeasibility, the
+    confirmation goes on through it (problem 19 of benchmarks/bench_robustness.py: 19 starts infeasible, one at
+    the iteration limit, reported infeasible with the closest design rather than failed)."""
+    from types import SimpleNamespace
+
+    from vsopt.optimize.problem import ITERATION_LIMIT, confirming
+
+    def start(status):
+        return SimpleNamespace(success=status == "ok", infeasible=status == "inf", status=status)
+
+    assert confirming([start("inf"), start(ITERATION_LIMIT)])
+    assert confirming([start(ITERATION_LIMIT), start("inf")])
+    assert not confirming([start(ITERATION_LIMIT)])  # no start concluded anything: a failure, not a verdict
+    assert not confirming([start("inf"), start("ok")])
+    assert not confirming([start("inf"), start("Restoration_Failed")])
 
 
 def test_iteration_limit_is_a_failure_with_the_last_iterate(tmp_path, optimize_variables):

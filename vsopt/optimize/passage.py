@@ -58,8 +58,8 @@ from ..analysis.foundation import ellipse_peak_sq, foundation_expressions
 from ..analysis.harmonic import amplitude_reference, build_harmonic_function, harmonic_expressions, harmonic_residual
 from ..analysis.modal import modal_analysis
 from ..analysis.sieve import excitation_direction
-from ..model.parameters import PARAMETER_INDEX, Parameters
 from ..cache import batch_evaluator
+from ..model.parameters import PARAMETER_INDEX, Parameters
 from ..model.separator import NQ, SeparatorModel
 from .margin import modal_damping_ratios
 from .nlp import NLPBuilder

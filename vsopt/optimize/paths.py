@@ -18,7 +18,13 @@ import casadi as ca
 import numpy as np
 
 from ..analysis.foundation import ellipse_peak_sq, foundation_expressions
-from ..analysis.harmonic import amplitude_reference, build_harmonic_function, harmonic_residual, harmonic_response
+from ..analysis.harmonic import (
+    amplitude_reference,
+    build_harmonic_function,
+    harmonic_expressions,
+    harmonic_residual,
+    harmonic_response,
+)
 from ..analysis.sieve import build_jacobian_function
 from ..model.parameters import PARAMETER_INDEX
 from ..model.separator import NQ, NX, SeparatorModel
@@ -71,8 +77,14 @@ class HarmonicPath:
         S = [self.jacobian(p, ca.DM(r)) for r in self.points]
         a = ca.horzcat(*[Si @ Xr for Si in S])
         b = ca.horzcat(*[-(Si @ Xi) for Si in S])
-        self._X, self._p = (Xr, Xi), p
+        self._X, self._p, self._Y = (Xr, Xi), p, Y
         return Response(a=a, b=b, amplitude=ca.sqrt(Xr**2 + Xi**2 + 1e-300))
+
+    def closed_form(self):
+        """(the response's unknowns, their closed form in the design and the NLP parameters): what substitutes
+        them where a quantity of the design alone is wanted (the flat directions of vsopt.sensitivity.optimum)."""
+        Xr, Xi = harmonic_expressions(self.model, self._p)
+        return self._Y, ca.vertcat(Xr, Xi) / amplitude_reference(self._p)
 
     def phasors(self):
         """Complex coordinate amplitudes (Xr, Xi), q = Re((Xr + i Xi) e^{i w t}), as expressions."""

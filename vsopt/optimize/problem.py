@@ -47,6 +47,7 @@ ACTIVE_MULTIPLIER = 1e-6
 
 SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 INFEASIBLE = ("Infeasible_Problem_Detected",)
+ITERATION_LIMIT = "Maximum_Iterations_Exceeded"
 
 #: What IPOPT's return statuses mean for a user.
 REASONS = {
@@ -59,6 +60,16 @@ REASONS = {
     "Invalid_Number_Detected": "the model returned NaN or inf at an iterate",
     "Diverging_Iterates": "the iterates diverged",
 }
+
+
+def confirming(attempts) -> bool:
+    """Whether an infeasible verdict is being confirmed: no start converged, one at least reported local
+    infeasibility, and the others did too or stopped at the iteration limit (an inconclusive start)."""
+    return (
+        not any(a.success for a in attempts)
+        and any(a.infeasible for a in attempts)
+        and all(a.infeasible or a.status == ITERATION_LIMIT for a in attempts)
+    )
 
 
 @dataclass(frozen=True)
@@ -93,7 +104,8 @@ class Attempt:
 @dataclass(frozen=True)
 class Solution:
     """The best converged attempt of one path; if none converged, the closest design found
-    (least limit excess, :mod:`vsopt.optimize.limits`) when every start was infeasible, else the last attempt."""
+    (least limit excess, :mod:`vsopt.optimize.limits`) when every start was infeasible (or, after one was,
+    stopped at the iteration limit: :func:`confirming`), else the last attempt."""
 
     path: str
     design: DesignSpace
@@ -120,7 +132,7 @@ class Solution:
 
     @property
     def infeasible(self) -> bool:
-        return not self.success and all(a.infeasible for a in self.attempts)
+        return not self.success and confirming(self.attempts)
 
     @property
     def status(self) -> str:
@@ -347,9 +359,9 @@ class DesignProblem:
     def run(self, case: DesignSpace | None = None, solver=None) -> Solution:
         """Solve from the case's start and the multi-start samples (``solver``: multistart, seed); keep the best.
 
-        When no start converged and every one reported local infeasibility, more seeded starts are
-        tried, up to ``solver.confirm_infeasible`` in all: a single start calls some feasible cases
-        infeasible (issue 9). Only if all of them are infeasible is the case infeasible; the
+        When no start converged and every one reported local infeasibility (or stopped at the iteration
+        limit, which settles nothing, after at least one did), more seeded starts are tried, up to
+        ``solver.confirm_infeasible`` in all: a single start calls some feasible cases infeasible (issue 9). Only if all of them are infeasible is the case infeasible; the
         solution then holds the closest design found (least limit excess).
         """
         case = case or self.design
@@ -358,13 +370,13 @@ class DesignProblem:
         samples = case.samples(max(s.multistart, confirm - 1), s.seed)  # the first rows do not depend on the count
         attempts = [self.solve(z, case=case) for z in [self.start(case), *samples[: s.multistart]]]
         k = s.multistart
-        while all(a.infeasible for a in attempts) and len(attempts) < confirm:
+        while confirming(attempts) and len(attempts) < confirm:
             attempts.append(self.solve(samples[k], case=case))
             k += 1
         ok = [a for a in attempts if a.success]
         if ok:
             return self.solution(min(ok, key=lambda a: a.objective), tuple(attempts))
-        if all(a.infeasible for a in attempts):
+        if confirming(attempts):  # no start found a design: every conclusive one reported local infeasibility
             scored = [(worst_excess(m), i, m) for i, m in enumerate(self.misses(a) for a in attempts)]
             _, i, misses = min(scored, key=lambda t: (t[0], t[1]))
             return self.solution(attempts[i], tuple(attempts), misses=misses)
@@ -429,7 +441,7 @@ class DesignProblem:
         return self._cold
 
     def layout(self) -> dict:
-        """"x" and "g": {block name: slice} of the NLP's unknowns and constraints."""
+        """ "x" and "g": {block name: slice} of the NLP's unknowns and constraints."""
         return {"x": self.nlp.slices(self.nlp.variables), "g": self.nlp.slices(self.nlp.constraints)}
 
     def solution(self, best: Attempt, attempts: tuple[Attempt, ...], misses: dict | None = None) -> Solution:

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..analysis.display import rows_html, rows_text
+from ..analysis.modal import modal_analysis
 from ..analysis.pipeline import AnalysisResult, integrator_settings, model_variant, run_analysis
 from ..analysis.sieve import surface_points
 from ..analysis.transient import run_transient
@@ -30,8 +31,9 @@ from .springs import needs_springs
 
 Progress = Callable[[str], None]
 
-#: An eigen-analysis may put a frequency this far (relative) inside the band: the
-#: NLP's own feasibility tolerance on the scaled margin matrix.
+#: An eigen-analysis of the optimum may put a frequency this far (relative) inside the band: IPOPT holds a
+#: mode's bound to its tolerance on the scaled eigenvalue (1e-8), far below this. The written design
+#: (optimized.yaml, 6 significant digits) may move a frequency further: that shift is added (verify).
 MARGIN_RTOL = 1e-6
 #: The analysis' stress may exceed a spring limit by this (relative): an active inequality is met to IPOPT's
 #: complementarity (tol 1e-8 on the scaled constraint, ~1e-6 relative; NOTES-optim); after a periodic
@@ -110,8 +112,9 @@ def _closest(solution: Solution) -> Solution:
     return solution
 
 
-def margin_check(modal, omega: float, margin: float | None) -> dict:
-    """The eigen-analysis check of the frequency margin on the final design."""
+def margin_check(modal, omega: float, margin: float | None, rtol: float = MARGIN_RTOL) -> dict:
+    """The eigen-analysis check of the frequency margin on the final design, a frequency ``rtol`` (relative to
+    the drive) inside the band still passing."""
     f = np.asarray(modal.natural_frequencies_hz)
     fe = omega / (2 * np.pi)
     rel = np.abs(f - fe) / fe
@@ -120,12 +123,28 @@ def margin_check(modal, omega: float, margin: float | None) -> dict:
         "natural_frequencies_hz": f.tolist(),
         "relative_distance": rel.tolist(),
         "margin": margin,
+        "tolerance": rtol,
     }
-    out["passed"] = True if margin is None else bool(np.all(rel >= margin - MARGIN_RTOL))
+    out["passed"] = True if margin is None else bool(np.all(rel >= margin - rtol))
     return out
 
 
-def verify(final: Solution, optimized: AnalysisResult, settings) -> dict:
+def written_margin_check(final: Solution, optimized: AnalysisResult, margin: float | None, model) -> dict:
+    """The margin of the written design (``optimized``, the exported figures) by eigen-analysis, allowed
+    MARGIN_RTOL plus the largest shift of a mode's relative distance that writing the figures to 6
+    significant digits caused, measured against the eigen-analysis of the optimum's own values: a mode the
+    NLP put on the band edge lands on either side of it, by the rounding (1.4e-6 measured, problem 13 of
+    benchmarks/bench_robustness.py)."""
+    omega = optimized.params.omega
+    exact = margin_check(modal_analysis(model, final.parameters()), omega, margin)
+    written = margin_check(optimized.modal, omega, margin)
+    shift = float(np.max(np.abs(np.subtract(written["relative_distance"], exact["relative_distance"]))))
+    out = margin_check(optimized.modal, omega, margin, MARGIN_RTOL + shift)
+    out["rounding_shift"] = shift
+    return out
+
+
+def verify(final: Solution, optimized: AnalysisResult, settings, model) -> dict:
     """Re-simulated sieve metrics and natural frequencies against the optimizer's prediction."""
     tol = settings.verification
     sim = optimized.sieve.aggregates
@@ -139,7 +158,7 @@ def verify(final: Solution, optimized: AnalysisResult, settings) -> dict:
     agree = diff["along_mean_rel"] <= tol.along_rtol and all(
         diff[k] <= tol.ratio_atol for k in ("along_spread_abs", "transverse_ratio_max_abs", "ellipticity_max_abs")
     )
-    margin = margin_check(optimized.modal, optimized.params.omega, settings.limits.frequency_margin)
+    margin = written_margin_check(final, optimized, settings.limits.frequency_margin, model)
     lim = settings.limits
     amp = optimized.steady_amplitude
     angle_ok = lim.max_angle is None or max(amp["psi"], amp["theta"], amp["phi"]) <= lim.max_angle * (
@@ -349,7 +368,7 @@ def run_optimization(
     t = time.perf_counter()
     opt_loaded = optimized_config(loaded, final.design_dict(), final.parameters())
     optimized = run_analysis(opt_loaded, model=model)
-    verification = verify(final, optimized, opt)
+    verification = verify(final, optimized, opt, model)
     passage = passage_check(final, optimized, model, opt.limits)
     if passage:
         tol = opt.verification.along_rtol

@@ -10,7 +10,7 @@
   threshold, mirrored sieve points make active constraints dependent (LICQ fails), and the
   frequency margin at its band edge made its former Cholesky slack singular. A free design
   variable that neither the objective nor the constraints feel (zero gradient and
-  curvature, no constraint moving with it) is reported as undetermined; one on an active bound has derivative zero.
+  curvature, with the harmonic response in closed form) is reported as undetermined; one on an active bound has derivative zero.
 """
 
 from __future__ import annotations
@@ -102,13 +102,15 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
     lam = ca.SX.sym("lam", g.numel())
     lagr = f + ca.dot(lam, g)
     ds = problem.design_slice
-    felt = ca.sum1(ca.fabs(ca.jacobian(g, x[ds])))  # how much the constraints move with each design variable
-    kkt = ca.Function(
-        "kkt", [x, P, lam], [ca.jacobian(lagr, P), ca.gradient(f, x), ca.diag(ca.hessian(lagr, x)[0]), felt]
-    )
+    # flatness on the design alone: the harmonic response's unknowns replaced by their closed form (with
+    # them, the objective feels the design only through their equations, which the multipliers carry)
+    unknowns, closed = problem.path.closed_form()
+    fc, gc = ca.substitute([f, g], [unknowns], [closed])
+    lagr_c = fc + ca.dot(lam, gc)
+    kkt = ca.Function("kkt", [x, P, lam], [ca.jacobian(lagr, P), ca.gradient(fc, x), ca.diag(ca.hessian(lagr_c, x)[0])])
     a = sol.best
     Pv = design.nlp_parameters()
-    Lp, gf, hd, gz = (np.array(v).ravel() for v in kkt(a.x, Pv, a.lam_g))
+    Lp, gf, hd = (np.array(v).ravel() for v in kkt(a.x, Pv, a.lam_g))
     cols = [PARAMETER_INDEX[n] for n in fixed]
 
     warm = problem.solver_with("optimum_warm", **warm_restart_options({}))
@@ -129,10 +131,7 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
             dv[:, k] = (design.upper - design.lower) * (ends[0] - ends[1]) / (2 * h)
     z = a.x[ds]
     interior = (z > 1e-6) & (z < 1 - 1e-6)
-    # a variable the objective and the constraints do not feel: no gradient, no curvature, no constraint moves
-    # with it (the constraints' share matters since the harmonic response became NLP unknowns: the objective
-    # feels the design only through them)
-    flat = interior & (np.abs(gf[ds]) < 1e-10) & (np.abs(hd[ds]) < 1e-10) & (gz < 1e-10)
+    flat = interior & (np.abs(gf[ds]) < 1e-10) & (np.abs(hd[ds]) < 1e-10)
     dv[flat] = np.nan
     # a bound held with a non-negligible multiplier stays held under a small change (strict
     # complementarity): exactly zero, where re-solves would show the interior point's offset
