@@ -2,7 +2,9 @@
 
 Prints cases per second, the parallel efficiency and the share of the workers' time
 spent building models and NLPs (the rest is solving and verifying). Each run starts
-from an empty store (no resume) and includes starting the worker processes.
+from an empty store (no resume) and includes starting the worker processes. The load
+average is printed before and after: the speed-up of 2 workers on 2 cores means something
+only on an otherwise idle machine (load well under 1 before), which the output says.
 
     python benchmarks/bench_study.py [--study configs/studies/beta_sweep.yaml]
 """
@@ -10,13 +12,18 @@ from an empty store (no resume) and includes starting the worker processes.
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 import tempfile
 import time
 from pathlib import Path
 
-from vsopt.study.cases import load_study
-from vsopt.study.executors import ProcessPool
-from vsopt.study.runner import run_study
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the shared load line beside it
+from bench_simulation import load  # noqa: E402
+
+from vsopt.study.cases import load_study  # noqa: E402
+from vsopt.study.executors import ProcessPool  # noqa: E402
+from vsopt.study.runner import run_study  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -26,6 +33,8 @@ def main():
     ap.add_argument("--study", default=str(ROOT / "configs" / "studies" / "beta_sweep.yaml"))
     args = ap.parse_args()
     ls = load_study(args.study)
+    before = os.getloadavg()[0]
+    print("before:", load())
     rates = {}
     for workers in (1, 2):
         with tempfile.TemporaryDirectory() as tmp, ProcessPool(workers) as pool:
@@ -42,6 +51,9 @@ def main():
     print(
         f"speed-up 2 vs 1 worker: x{rates[2] / rates[1]:.2f}, parallel efficiency {100 * rates[2] / (2 * rates[1]):.0f} %"
     )
+    print("after:", load())
+    if before > 0.5 or os.getloadavg()[0] > 2.5:
+        print("the machine was busy (load above 0.5 before, or above 2.5 after two workers): rerun on an idle one")
 
 
 if __name__ == "__main__":

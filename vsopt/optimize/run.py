@@ -123,7 +123,7 @@ def margin_check(modal, omega: float, margin: float | None, rtol: float = MARGIN
         "natural_frequencies_hz": f.tolist(),
         "relative_distance": rel.tolist(),
         "margin": margin,
-        "tolerance": rtol,
+        "margin_tolerance": rtol,
     }
     out["passed"] = True if margin is None else bool(np.all(rel >= margin - rtol))
     return out

@@ -119,6 +119,8 @@ NAMED_UNITS = {
     "attempts": "1",
     "counts": "1",
     "margin": "1",
+    "margin_tolerance": "1",  # how far inside the band the eigen-analysis may put a mode (relative to the drive)
+    "rounding_shift": "1",  # how far writing the design to 6 digits moved a mode (relative to the drive)
     "design_scaled_max": "1",
     "time_s_all_starts": "s",
     "cases_per_s": "1/s",
