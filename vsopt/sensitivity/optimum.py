@@ -10,7 +10,7 @@
   threshold, mirrored sieve points make active constraints dependent (LICQ fails), and the
   frequency margin at its band edge made its former Cholesky slack singular. A free design
   variable that neither the objective nor the constraints feel (zero gradient and
-  curvature) is reported as undetermined; one on an active bound has derivative zero.
+  curvature, with the harmonic response in closed form) is reported as undetermined; one on an active bound has derivative zero.
 """
 
 from __future__ import annotations
@@ -101,7 +101,13 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
     x, P, f, g = nlp["x"], nlp["p"], nlp["f"], nlp["g"]
     lam = ca.SX.sym("lam", g.numel())
     lagr = f + ca.dot(lam, g)
-    kkt = ca.Function("kkt", [x, P, lam], [ca.jacobian(lagr, P), ca.gradient(f, x), ca.diag(ca.hessian(lagr, x)[0])])
+    ds = problem.design_slice
+    # flatness on the design alone: the harmonic response's unknowns replaced by their closed form (with
+    # them, the objective feels the design only through their equations, which the multipliers carry)
+    unknowns, closed = problem.path.closed_form()
+    fc, gc = ca.substitute([f, g], [unknowns], [closed])
+    lagr_c = fc + ca.dot(lam, gc)
+    kkt = ca.Function("kkt", [x, P, lam], [ca.jacobian(lagr, P), ca.gradient(fc, x), ca.diag(ca.hessian(lagr_c, x)[0])])
     a = sol.best
     Pv = design.nlp_parameters()
     Lp, gf, hd = (np.array(v).ravel() for v in kkt(a.x, Pv, a.lam_g))
@@ -123,7 +129,6 @@ def differentiate(problem: DesignProblem, sol: Solution) -> OptimumSensitivity:
             ends.append(np.array(r["x"]).ravel()[problem.design_slice])
         if len(ends) == 2:
             dv[:, k] = (design.upper - design.lower) * (ends[0] - ends[1]) / (2 * h)
-    ds = problem.design_slice
     z = a.x[ds]
     interior = (z > 1e-6) & (z < 1 - 1e-6)
     flat = interior & (np.abs(gf[ds]) < 1e-10) & (np.abs(hd[ds]) < 1e-10)
