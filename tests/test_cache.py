@@ -2,13 +2,23 @@
 and what is compiled computes exactly what the interpreter computes."""
 
 import json
+import shutil
 import time
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
 import pytest
 
-from vsopt.cache import CacheSettingError, CompiledCache, cached_function, cached_nlpsol, compile_mode, find_compiler
+from vsopt.cache import (
+    CacheSettingError,
+    CompiledCache,
+    cached_function,
+    cached_nlpsol,
+    compile_mode,
+    find_compiler,
+    find_large_compiler,
+)
 
 needs_compiler = pytest.mark.skipif(find_compiler() is None, reason="no C compiler")
 QUIET = {"print_time": False, "ipopt.print_level": 0, "ipopt.sb": "yes", "ipopt.tol": 1e-10}
@@ -249,3 +259,38 @@ def test_a_bad_setting_stops_the_cli_cleanly(tmp_path):
     assert proc.returncode == 2
     assert "VSOPT_COMPILE='sometimes' is not a compile mode" in proc.stderr and "Traceback" not in proc.stderr
     assert not out.exists()
+
+
+needs_tcc = pytest.mark.skipif(shutil.which("tcc") is None, reason="no tcc (the large-entry compiler)")
+
+
+@needs_compiler
+@needs_tcc
+def test_large_entries_go_to_the_large_compiler_and_compute_the_same_bits(tmp_path, monkeypatch):
+    """C beyond VSOPT_CACHE_MAX_MB is compiled by tcc (no optimization, fast on huge straight-line code): the
+    same IEEE operations in the same order, so the same iterates as the interpreter, to the last bit."""
+    monkeypatch.setenv("VSOPT_CACHE_MAX_MB", "0.0001")
+    cache = CompiledCache(tmp_path, find_compiler(), "wait", find_large_compiler())
+    solver, lookup = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    assert lookup.state == "compiled" and "tcc (unoptimized)" in lookup.method()
+    again = cached_nlpsol("s", parametric_nlp(), QUIET, cache)[1]
+    assert again.hit and "tcc (unoptimized), cached" in again.method()
+    manifest = json.loads((tmp_path / f"{lookup.key}.json").read_text())
+    assert Path(manifest["compiler"]).name == "tcc"
+    reference = solve(ca.nlpsol("ref", "ipopt", parametric_nlp(), QUIET))
+    x, f, iterations = solve(solver)
+    assert np.array_equal(x, reference[0]) and f == reference[1] and iterations == reference[2]
+    # and a function with its Jacobian (the simulator's kind of entry)
+    fn = parametric_nlp()
+    compiled, flookup = cached_function(fn, cache, jacobian=True)
+    assert "tcc" in flookup.method()
+    args = ([0.3, -0.7], [100.0, 1.5])
+    assert all(np.array_equal(np.array(a), np.array(b)) for a, b in zip(compiled(*args), fn(*args)))
+
+
+def test_large_compiler_setting(monkeypatch):
+    monkeypatch.setenv("VSOPT_CC_LARGE", "none")
+    assert find_large_compiler() is None
+    monkeypatch.setenv("VSOPT_CC_LARGE", "no-such-compiler-xyz")
+    with pytest.raises(CacheSettingError, match="VSOPT_CC_LARGE='no-such-compiler-xyz' is not a program on PATH"):
+        find_large_compiler()

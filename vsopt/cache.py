@@ -20,7 +20,13 @@ Settings (environment, read on every use):
 ``VSOPT_CACHE``
     ``off`` to neither read nor write the cache (everything is built and interpreted, as without it).
 ``VSOPT_CACHE_MAX_MB``
-    the largest generated C compiled (default 16 MB; the periodic NLP's 31 MB took gcc 15 min and 3 GB).
+    the largest generated C compiled by the C compiler (default 16 MB; the periodic NLP's 31 MB took gcc
+    -O1 15 min and 3 GB). Larger C goes to the large-entry compiler, if there is one.
+``VSOPT_CC_LARGE``
+    the compiler of entries beyond that size (default ``tcc``, the Tiny C Compiler, where it is on PATH;
+    ``none`` for none: such entries stay interpreted). tcc does not optimize, but compiles the 35 MB of
+    configs/optimize.yaml's periodic NLP in 1.5 s and 90 MB, where gcc -O1 needs minutes and gigabytes; its
+    code evaluates the Hessian 1.6x faster than the virtual machine, to the same bits (tests/test_cache.py).
 ``VSOPT_COMPILE``
     ``background`` (default): NLPs are compiled by a detached, low-priority process while the run goes
     on interpreted, small Functions before use; ``wait``: everything compiled before use;
@@ -50,6 +56,10 @@ FORMAT = 1
 #: IEEE arithmetic as the virtual machine does it (no fused multiply-add): the compiled and the
 #: interpreted evaluations agree to the last bit on this stack (tests/test_cache.py).
 FLAGS = ("-O1", "-fPIC", "-shared", "-ffp-contract=off")
+#: The large-entry compiler's flags (tcc: no optimization, never fuses a multiply and an add).
+LARGE_FLAGS = ("-shared",)
+#: Generated C beyond this many MB is not compiled at all (tcc's memory is about 2.5x the C's size).
+LARGE_MAX_C_MB = 512.0
 MODES = ("background", "wait", "functions", "never")
 #: Generated C beyond this many MB (``VSOPT_CACHE_MAX_MB``) is not compiled: gcc -O1 took 3 min and 0.5 GB
 #: for the 9.6 MB of the harmonic NLP of configs/optimize_amplitude.yaml, 15 min and 3 GB for the 31 MB of
@@ -108,6 +118,18 @@ def find_compiler() -> str | None:
     return None
 
 
+def find_large_compiler() -> str | None:
+    """The compiler of entries beyond ``VSOPT_CACHE_MAX_MB``: ``VSOPT_CC_LARGE`` (``none`` for none), else tcc
+    if it is on PATH; None if there is none."""
+    name = os.environ.get("VSOPT_CC_LARGE", "").strip() or "tcc"
+    if name.lower() in ("none", "off", "no", "0"):
+        return None
+    path = shutil.which(name)
+    if path is None and os.environ.get("VSOPT_CC_LARGE", "").strip():
+        raise CacheSettingError(f"VSOPT_CC_LARGE={name!r} is not a program on PATH; expected a C compiler or none")
+    return path
+
+
 def file_sha256(path: Path) -> str:
     h = hashlib.sha256()
     with open(path, "rb") as f:
@@ -137,6 +159,7 @@ class Lookup:
     library: Path | None = None
     note: str = ""
     seconds: float = 0.0  # time spent compiling in this process
+    compiled_by: str = ""  # the compiler and its optimization, from the entry's manifest ("gcc -O1", "tcc")
 
     @property
     def hit(self) -> bool:
@@ -150,7 +173,7 @@ class Lookup:
         """How the Function is evaluated, for reports."""
         if self.library is None:
             return f"{INTERPRETED} ({self.note})" if self.note else INTERPRETED
-        return f"compiled C ({' '.join(FLAGS[:1])}, {'cached' if self.hit else 'compiled in this run'})"
+        return f"compiled C ({self.compiled_by or FLAGS[0]}, {'cached' if self.hit else 'compiled in this run'})"
 
 
 @dataclass(frozen=True)
@@ -160,6 +183,7 @@ class CompiledCache:
     folder: Path
     compiler: str | None
     mode: str
+    large_compiler: str | None = None  # for generated C beyond max_c_bytes() (see VSOPT_CC_LARGE)
 
     @classmethod
     def from_environment(cls) -> CompiledCache | None:
@@ -167,14 +191,16 @@ class CompiledCache:
         folder = cache_folder()
         if folder is None:
             return None
-        return cls(folder, find_compiler(), compile_mode())
+        compiler = find_compiler()
+        return cls(folder, compiler, compile_mode(), find_large_compiler() if compiler else None)
 
     # -- keys and entries ---------------------------------------------------
     def key(self, kind: str, *parts: str) -> str:
         import casadi as ca
 
         h = hashlib.sha256()
-        for part in (f"vsopt-cache-{FORMAT}", kind, ca.__version__, self.compiler or "", *FLAGS, *parts):
+        compilers = (self.compiler or "", *FLAGS, self.large_compiler or "", *LARGE_FLAGS)
+        for part in (f"vsopt-cache-{FORMAT}", kind, ca.__version__, *compilers, *parts):
             data = part.encode()
             h.update(len(data).to_bytes(8, "little"))
             h.update(data)
@@ -196,6 +222,16 @@ class CompiledCache:
             return None
         return so
 
+    def compiled_by(self, key: str) -> str:
+        """What compiled the entry, from its manifest: "gcc -O1", "tcc (unoptimized)"; "" if unknown."""
+        try:
+            meta = json.loads(self._paths(key)[1].read_text())
+            name, flags = Path(meta["compiler"]).name, meta.get("flags", [])
+        except (OSError, ValueError, KeyError, TypeError):
+            return ""
+        level = next((f for f in flags if str(f).startswith("-O")), None)
+        return f"{name} {level}" if level else f"{name} (unoptimized)"
+
     def failed(self, key: str) -> str | None:
         """Why compiling this entry failed before (then it is not tried again), or None."""
         try:
@@ -209,11 +245,18 @@ class CompiledCache:
         if self.compiler is None:
             raise RuntimeError("no C compiler found")
         size, limit = Path(c_file).stat().st_size, max_c_bytes()
+        compiler, flags = self.compiler, FLAGS
         if size > limit:
-            raise RuntimeError(
-                f"the generated C ({size / 2**20:.1f} MB) exceeds the {limit / 2**20:.0f} MB the cache "
-                "compiles (compile time and memory; raise VSOPT_CACHE_MAX_MB)"
-            )
+            if self.large_compiler is None or size > LARGE_MAX_C_MB * 2**20:
+                beyond = "and no large-entry compiler (install tcc, or set VSOPT_CC_LARGE)"
+                if self.large_compiler is not None:
+                    beyond = f"and the {LARGE_MAX_C_MB:.0f} MB the large-entry compiler is given"
+                raise RuntimeError(
+                    f"the generated C ({size / 2**20:.1f} MB) exceeds the {limit / 2**20:.0f} MB the cache "
+                    f"compiles with {Path(self.compiler).name} (compile time and memory; raise VSOPT_CACHE_MAX_MB) "
+                    + beyond
+                )
+            compiler, flags = self.large_compiler, LARGE_FLAGS
         self.folder.mkdir(parents=True, exist_ok=True)
         so, manifest = self._paths(key)
         fd, tmp = tempfile.mkstemp(dir=self.folder, prefix=f".{key}.", suffix=".so.tmp")
@@ -221,10 +264,10 @@ class CompiledCache:
         t0 = time.perf_counter()
         try:
             run = subprocess.run(
-                [self.compiler, *FLAGS, str(c_file), "-o", tmp, "-lm"], capture_output=True, text=True, check=False
+                [compiler, *flags, str(c_file), "-o", tmp, "-lm"], capture_output=True, text=True, check=False
             )
             if run.returncode != 0:
-                raise RuntimeError(f"{Path(self.compiler).name} failed: {run.stderr.strip()[-2000:]}")
+                raise RuntimeError(f"{Path(compiler).name} failed: {run.stderr.strip()[-2000:]}")
             digest = file_sha256(Path(tmp))
             os.replace(tmp, so)
         except BaseException:
@@ -238,8 +281,8 @@ class CompiledCache:
             "key": key,
             "sha256": digest,
             "casadi": ca.__version__,
-            "compiler": self.compiler,
-            "flags": list(FLAGS),
+            "compiler": compiler,
+            "flags": list(flags),
             "compile_seconds": round(seconds, 3),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S"),
         }
@@ -368,7 +411,9 @@ def cached_nlpsol(name: str, oracle, options: dict, cache: CompiledCache | None 
     library = cache.library(key)
     if library is not None:
         try:
-            return ca.nlpsol(name, "ipopt", str(library), options), Lookup("hit", key, library)
+            return ca.nlpsol(name, "ipopt", str(library), options), Lookup(
+                "hit", key, library, compiled_by=cache.compiled_by(key)
+            )
         except RuntimeError:
             pass  # a library that does not load is rebuilt, never used
     solver = ca.nlpsol(name, "ipopt", oracle, options)
@@ -378,7 +423,9 @@ def cached_nlpsol(name: str, oracle, options: dict, cache: CompiledCache | None 
     try:
         if cache.mode == "wait":
             library, seconds = _generated_here(cache, key, oracle, solver)
-            return ca.nlpsol(name, "ipopt", str(library), options), Lookup("compiled", key, library, seconds=seconds)
+            return ca.nlpsol(name, "ipopt", str(library), options), Lookup(
+                "compiled", key, library, seconds=seconds, compiled_by=cache.compiled_by(key)
+            )
         # the derivatives depend on the Hessian option only; the job needs no other
         job = {"kind": "nlpsol", "name": name, "options": {"ipopt.hessian_approximation": hessian}}
         state = cache.submit(key, job, text)
@@ -415,7 +462,9 @@ def cached_function(
             return function, Lookup("interpreted", key, note=f"compiling failed: {str(exc).splitlines()[0][:200]}")
         state = "compiled"
     try:
-        return ca.external(function.name(), str(library)), Lookup(state, key, library, seconds=seconds)
+        return ca.external(function.name(), str(library)), Lookup(
+            state, key, library, seconds=seconds, compiled_by=cache.compiled_by(key)
+        )
     except RuntimeError as exc:
         return function, Lookup(
             "interpreted", key, note=f"the cached library did not load: {str(exc).splitlines()[0][:200]}"
@@ -515,7 +564,7 @@ def run_job(jobdir: Path) -> int:
     except OSError:
         pass
     job = json.loads((jobdir / "job.json").read_text())
-    cache = CompiledCache(jobdir.parent, find_compiler(), "wait")
+    cache = CompiledCache(jobdir.parent, find_compiler(), "wait", find_large_compiler())
     key = job["key"]
     try:
         function = ca.Function.deserialize((jobdir / "function.casadi").read_text())
