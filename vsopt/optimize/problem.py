@@ -168,6 +168,7 @@ class Solution:
             ],
             "max_constraint_violation": b.violation,
             "derivatives": self.derivatives,
+            **({"started_from": self.start} if self.start else {}),
         }
 
 
