@@ -135,6 +135,22 @@ def test_optimum_sensitivity_matches_the_band_edge_closed_form(tmp_path, model, 
     assert got_w == pytest.approx(1.2 / (2 * np.pi) / dfd[PARAMETER_INDEX["kz"]], rel=1e-3)
 
 
+def reoptimized_derivative(warm, sol, name: str, step: float = 1e-4) -> float:
+    """dJ*/dp by central differences of warm re-optimizations from the converged optimum ``sol`` (its own
+    start-dependent bounds), p perturbed by ``step`` relative."""
+    a = sol.best
+    k = PARAMETER_INDEX[name]
+    h = step * getattr(sol.design.fixed, name)
+    J = []
+    for s in (1, -1):
+        P = sol.design.nlp_parameters()
+        P[k] += s * h
+        r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=P, **a.bounds)
+        assert warm.stats()["success"]
+        J.append(float(r["f"]))
+    return (J[0] - J[1]) / (2 * h)
+
+
 def test_optimum_objective_sensitivity_matches_reoptimization(model):
     """dJ*/dp from the envelope theorem vs re-optimizing with p perturbed (from the converged optimum)."""
     import casadi as ca
@@ -152,20 +168,9 @@ def test_optimum_objective_sensitivity_matches_reoptimization(model):
         model, sol.design, loaded.config.optimize, HarmonicPath(model, surface_points(sol.design.fixed, (5, 5)))
     )
     warm = ca.nlpsol("warm", "ipopt", pr.nlp_dict, warm_restart_options(pr.options))
-    a = sol.best
     for name in ("M", "m_d", "by", "omega"):
-        k = PARAMETER_INDEX[name]
-        h = 1e-4 * getattr(sol.design.fixed, name)
-        J = []
-        for s in (1, -1):
-            P = sol.design.nlp_parameters()
-            P[k] += s * h
-            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=P, **a.bounds)  # the solve's own side bounds
-            assert warm.stats()["success"]
-            J.append(float(r["f"]))
-        fd = (J[0] - J[1]) / (2 * h)
         got = sens.d_objective[sens.parameters.index(name)]
-        assert got == pytest.approx(fd, rel=1e-5, abs=1e-10), name
+        assert got == pytest.approx(reoptimized_derivative(warm, sol, name), rel=1e-5, abs=1e-10), name
 
 
 @pytest.fixture(scope="module")
@@ -327,18 +332,8 @@ def test_transport_optimum_objective_sensitivity_matches_reoptimization(model):
     warm = pr.solver_with("check_warm", **warm_restart_options({}))
     a = sol.best
     for name in ("M", "y1", "kx", "omega"):
-        k = PARAMETER_INDEX[name]
-        h = 1e-4 * getattr(sol.design.fixed, name)
-        J = []
-        for s in (1, -1):
-            P = sol.design.nlp_parameters()
-            P[k] += s * h
-            r = warm(x0=a.x, lam_x0=a.lam_x, lam_g0=a.lam_g, p=P, **a.bounds)
-            assert warm.stats()["success"]
-            J.append(float(r["f"]))
-        fd = (J[0] - J[1]) / (2 * h)
         got = sens.d_objective[sens.parameters.index(name)]
-        assert got == pytest.approx(fd, rel=1e-5, abs=1e-10), name
+        assert got == pytest.approx(reoptimized_derivative(warm, sol, name), rel=1e-5, abs=1e-10), name
     # closed form: the eccentricity e is free (off its bounds) and the force is m_d e omega^2, so the optimum takes
     # any m_d by its e and J* does not depend on m_d: zero, to the solver's tolerance (an elasticity below tol)
     assert dict(zip(sol.design.names, sol.active))["e"] is None
