@@ -87,11 +87,14 @@ def test_plot_response_draws_the_frequency_response(harmonic_only):
 def test_plot_modes_draws_each_modes_shape(harmonic_only):
     fig = vsopt.plot_modes(harmonic_only)
     modes = harmonic_only.modal.modes
-    assert len(fig.axes) == 3 * len(modes)
+    assert len(fig.axes) == 2 * len(modes)  # a row a mode: the two views in one frame, the bars
     for row, mode in enumerate(modes):
-        bars = [p for p in fig.axes[3 * row + 2].patches if p.get_gid() == "shape"]
+        views, shape = fig.axes[2 * row : 2 * row + 2]
+        bars = [p for p in shape.patches if p.get_gid() == "shape"]
         np.testing.assert_allclose([b.get_height() for b in bars], mode.shape, rtol=0, atol=1e-15)
-        assert f"{mode.frequency_hz:.2f} Hz" in fig.axes[3 * row].get_title()
+        assert f"{mode.frequency_hz:.2f} Hz" in views.get_title()
+        drawn = {ln.get_gid() for ln in views.get_lines()}
+        assert {"top rest", "top displaced", "front rest", "front displaced"} <= drawn
 
 
 def test_plot_sieve_draws_the_first_harmonic_paths(harmonic_only):

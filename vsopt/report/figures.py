@@ -37,13 +37,56 @@ def no_offsets(fig) -> None:
                 formatter.set_useOffset(False)
 
 
+#: Resolution of every saved figure (dots per inch).
+DPI = 110
+
+#: zlib level of the PNG files: 3 draws the same pixels as the default 6 in about 60 % of the encoding time
+#: (measured on the analysis figures: 0.27 s against 0.44 s for the seven), the files some 5 % larger.
+PNG_COMPRESSION = 3
+
+
 def png(fig) -> bytes:
-    """The figure as the reports save it: PNG at 110 dpi, tight layout, no offset notation (:func:`no_offsets`)."""
+    """The figure as the reports save it: PNG at :data:`DPI`, no offset notation (:func:`no_offsets`), laid out
+    by its own fixed margins (:func:`fixed_layout`) or else by ``tight_layout``."""
     no_offsets(fig)
-    fig.tight_layout()
+    if not getattr(fig, "fixed_layout", False):
+        fig.tight_layout()
+        # tight_layout leaves a placeholder layout engine behind, for which savefig draws the whole figure once
+        # more before drawing it (about 15 % of a figure's time); the positions are set, so no engine is needed
+        fig.set_layout_engine(None)
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=110, format="png")
+    fig.savefig(buf, dpi=DPI, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
     return buf.getvalue()
+
+
+def fixed_layout(fig, left: float, right: float, bottom: float, top: float, wspace: float = 0.0, hspace: float = 0.0):
+    """Place the figure's grid of axes by margins and gaps in inches, so that :func:`png` need not measure it.
+
+    ``tight_layout`` measures every tick label and title to find the margins (about 40 % of a figure's time,
+    with the extra draw it causes); the figures of a results folder have known contents (labels of known
+    length, ticks from fixed locators), so their margins are set here once. The gaps are between neighbouring
+    axes (``wspace`` across, ``hspace`` down), whatever the grid's width and height ratios.
+    """
+    width, height = fig.get_size_inches()
+    rows, cols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    axes_w = (width - left - right - (cols - 1) * wspace) / cols
+    axes_h = (height - bottom - top - (rows - 1) * hspace) / rows
+    fig.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=wspace / axes_w,
+        hspace=hspace / axes_h,
+    )
+    fig.fixed_layout = True
+
+
+def suptitle(fig, text: str, fontsize: float = 12.0) -> float:
+    """Set the figure's title 0.1 inch below its top edge; returns the inches it takes (lines at 1.2 spacing and
+    0.1 inch below them), for :func:`fixed_layout`'s ``top`` (add the room of the axes' own titles)."""
+    fig.suptitle(text, fontsize=fontsize, y=1 - 0.1 / fig.get_size_inches()[1], va="top")
+    return 0.2 + (text.count("\n") + 1) * 1.2 * fontsize / 72
 
 
 def save_figure(fig, path: Path) -> str:
@@ -60,21 +103,46 @@ class ShownFigure(Figure):
     """A figure that Jupyter shows as the PNG the reports save (:func:`png`), with or without pyplot's
     inline backend (which registers its own display of a Figure only once pyplot is imported)."""
 
+    #: Set by :func:`fixed_layout`: the axes are placed, :func:`png` does not run ``tight_layout``.
+    fixed_layout = False
+
     def _repr_png_(self) -> bytes:
         return png(self)
 
 
-def six_panels(title: str, xlabel: str, draw) -> Figure:
-    """One panel a coordinate (translations left, rotations right); ``draw(ax, i, c)`` fills each."""
+#: Most labelled ticks on an axis of the report figures: each tick is some milliseconds of matplotlib's time
+#: (its lines and label made and drawn), and five values read an axis as well as nine.
+TICKS = 5
+
+
+def few_ticks(axis, n: int = TICKS) -> None:
+    """At most ``n`` ticks on ``axis`` (a matplotlib XAxis or YAxis), at round values."""
+    from matplotlib.ticker import MaxNLocator
+
+    axis.set_major_locator(MaxNLocator(n, steps=[1, 2, 2.5, 5, 10]))
+
+
+def six_panels(title: str, xlabel: str, draw, note: str = "") -> Figure:
+    """One panel a coordinate (translations left, rotations right); ``draw(ax, i, c)`` fills each.
+
+    The axes are placed by fixed margins (:func:`fixed_layout`): room for tick labels of up to 8 characters
+    (e.g. -0.00025; smaller and larger values are written with a multiplier above the axis) and one line of
+    ``note`` below the time or frequency axis.
+    """
     fig = ShownFigure(figsize=(11, 7.5))
     axes = fig.subplots(3, 2, sharex=True)
     for i, (ax, c) in enumerate(zip(axes.T.ravel(), COORDINATES)):
         draw(ax, i, c)
         ax.set_ylabel(LABELS[c])
+        few_ticks(ax.yaxis)
         ax.grid(alpha=0.3)
+    few_ticks(axes[0, 0].xaxis, 6)  # shared by every panel
     for ax in axes[-1]:
         ax.set_xlabel(xlabel)
-    fig.suptitle(title)
+    top = suptitle(fig, title) + 0.2  # and a multiplier above an axis
+    if note:
+        fig.text(0.5, 0.1 / 7.5, note, ha="center", va="bottom", fontsize=9)
+    fixed_layout(fig, left=1.0, right=0.2, bottom=0.6 + 0.15 * bool(note), top=top, wspace=1.1, hspace=0.3)
     return fig
 
 
@@ -114,11 +182,8 @@ def spectrum_figure(spec: Spectrum, natural_hz, title: str, f_max: float = SPECT
             )
 
     title = title + "\n" + spec.description(sep="\n")
-    return six_panels(
-        title,
-        f"frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least {0.06 * f_max:.1f} Hz apart)",
-        draw,
-    )
+    note = f"dashed: the undamped natural frequencies; red: the peaks, at least {0.06 * f_max:.1f} Hz apart"
+    return six_panels(title, "frequency [Hz]", draw, note)
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
@@ -160,11 +225,15 @@ def sieve_figure(r: AnalysisResult, label: str = "sieve") -> Figure:
     axes[1].set_ylim(-lim, lim)
     axes[1].set_aspect("equal")
     axes[1].legend(fontsize=8)
+    for ax in axes:
+        few_ticks(ax.xaxis)
+        few_ticks(ax.yaxis)
     g = m.as_dict()
-    fig.suptitle(
+    title = (
         f"{label}: along {g['along_mean'] * 1e3:.3f} mm, spread {g['along_spread']:.3f}, "
         f"transverse ratio <= {g['transverse_ratio_max']:.3f}, ellipticity <= {g['ellipticity_max']:.3f}"
     )
+    fixed_layout(fig, left=0.85, right=0.2, bottom=0.6, top=suptitle(fig, title) + 0.35, wspace=1.1)
     return fig
 
 
@@ -173,52 +242,74 @@ def sieve_figure(r: AnalysisResult, label: str = "sieve") -> Figure:
 TOP_FACE = (1, 3, 7, 5, 1)
 FRONT_FACE = (4, 6, 7, 5, 4)
 
+#: The two views of a mode, side by side in one frame: name, face, (across, up) coordinate indices.
+MODE_VIEWS = (("top", TOP_FACE, (1, 0)), ("front", FRONT_FACE, (1, 2)))
+
 
 def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
-    """The displaced frame of every mode (top and front views) beside its signed modal coordinates.
+    """The displaced frame of every mode (top and front views, side by side) beside its signed modal coordinates.
 
-    The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement
-    Function at q = amplitude x shape, so in-phase and anti-phase modes (x = y vs x = -y) move the
-    frame in different directions here.
+    One row a mode: the two views share one equal-aspect frame without ticks (the displacements are enlarged,
+    so positions in mm would measure nothing; the frame's size is in the title), and a bar chart of the shape.
+    The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement Function at
+    q = amplitude x shape, so in-phase and anti-phase modes (x = y vs x = -y) move the frame in different
+    directions here.
     """
+    from matplotlib.ticker import FixedLocator
+
     from .scene import build_scene
 
     scene = build_scene(r, model, frames=4)
     modes = [m for m in scene.motions if m.key.startswith("mode")]
     box = scene.points[scene.box]
-    span = float(np.ptp(box, axis=0).max())
-    fig = ShownFigure(figsize=(11, 2.6 * len(modes)))
-    axes = fig.subplots(len(modes), 3, gridspec_kw={"width_ratios": (1, 1.3, 1.3)})
+    size = np.ptp(box, axis=0)
+    span = float(size.max())
+    lim = 0.65 * span * SCALE  # half the side of each view's square
+    title = (
+        "mode shapes: the frame displaced by each undamped mode, top view (y across, x up) and front view "
+        f"(y across, z up)\nof the frame, {size[1] * SCALE:.0f} mm (y) by {size[2] * SCALE:.0f} mm (z), "
+        f"{size[0] * SCALE:.0f} mm deep (x), dashed at rest, the displacements enlarged as marked; "
+        "right: its signed modal coordinates\n(translations in m, rotations in rad, scaled to a largest entry of +1)"
+    )
+    # inches: each row's axes 1.7 high, the views' frame twice as wide (two squares); the bars take the rest
+    high, gap, left, right, wide = 1.7, 0.65, 0.55, 0.2, 0.75
+    top = 0.2 + 3 * 1.2 * 10 / 72 + 0.3  # the title's three lines at 10 pt (:func:`suptitle`) and a row's title
+    fig = ShownFigure(figsize=(11, len(modes) * (high + gap) - gap + top + 0.35))
+    views_w = 2 * high
+    bars_w = 11 - left - right - wide - views_w
+    axes = fig.subplots(len(modes), 2, squeeze=False, gridspec_kw={"width_ratios": (views_w, bars_w)})
     for row, (motion, mode) in zip(axes, zip(modes, r.modal.modes)):
         d = motion.displacement[0][scene.box]  # phase 0: the shape at its largest
         k = 0.12 * span / max(float(np.abs(d).max()), 1e-300)
         moved = box + k * d
-        views = ((row[0], TOP_FACE, (1, 0), ("y", "x")), (row[1], FRONT_FACE, (1, 2), ("y", "z")))
-        for ax, face, (i, j), names in views:
-            f = list(face)
-            ax.plot(box[f, i] * SCALE, box[f, j] * SCALE, color="0.6", ls="--", lw=0.8, gid="rest")
-            ax.plot(moved[f, i] * SCALE, moved[f, j] * SCALE, color="C0", lw=1.8, gid="displaced")
-            ax.set_aspect("equal")
-            ax.set_xlabel(f"{names[0]} [mm]")
-            ax.set_ylabel(f"{names[1]} [mm]")
-            lim = 0.65 * span * SCALE
-            ax.set_xlim(-lim, lim)
-            ax.set_ylim(-lim, lim)
-        row[0].set_title(f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, top view (x{k:.0f})", fontsize=9)
-        row[1].set_title(f"front view, damping ratio {mode.damping_ratio:.3f}", fontsize=9)
+        ax = row[0]
+        for n, (view, face, (i, j)) in enumerate(MODE_VIEWS):
+            f, shift = list(face), 2 * n * lim  # the front view right of the top view
+            ax.plot(box[f, i] * SCALE + shift, box[f, j] * SCALE, color="0.6", ls="--", lw=0.8, gid=f"{view} rest")
+            ax.plot(moved[f, i] * SCALE + shift, moved[f, j] * SCALE, color="C0", lw=1.8, gid=f"{view} displaced")
+            ax.text(shift, -1.04 * lim, f"{view} view", ha="center", va="top", fontsize=8, clip_on=False)
+        ax.axvline(lim, color="0.85", lw=0.8)
+        ax.set_xlim(-lim, 3 * lim)
+        ax.set_ylim(-lim, lim)
+        ax.set_aspect("equal")
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(
+            f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, damping ratio {mode.damping_ratio:.3f}, "
+            f"displacements x{k:.0f}",
+            fontsize=9,
+        )
         shape = np.array(mode.shape)
-        row[2].bar(range(6), shape, color=["C0" if v >= 0 else "C3" for v in shape], gid="shape")
-        row[2].axhline(0, color="k", lw=0.6)
-        row[2].set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
-        row[2].set_ylim(-1.1, 1.1)
-        row[2].set_ylabel("modal coordinate\n(largest +1)", fontsize=8)
-        row[2].set_title("dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant), fontsize=9)
-    fig.suptitle(
-        "mode shapes: the frame displaced by each undamped mode (dashed: at rest; displacements enlarged as "
-        "marked)\nand its signed modal coordinates (translations in m, rotations in rad, scaled to a largest "
-        "entry of +1)",
-        fontsize=10,
-    )
+        bars = row[1]
+        bars.bar(range(6), shape, color=["C0" if v >= 0 else "C3" for v in shape], gid="shape")
+        bars.axhline(0, color="k", lw=0.6)
+        bars.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
+        bars.yaxis.set_major_locator(FixedLocator([-1, 0, 1]))
+        bars.set_ylim(-1.1, 1.1)
+        bars.set_ylabel("modal coordinate", fontsize=8)
+        bars.set_title("dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant), fontsize=9)
+    suptitle(fig, title, fontsize=10)
+    fixed_layout(fig, left=left, right=right, bottom=0.35, top=top, wspace=wide, hspace=gap)
     return fig
 
 
@@ -228,6 +319,29 @@ def mode_shapes(r: AnalysisResult, path: Path, model=None) -> str:
 
 def frequency_response(r: AnalysisResult, path: Path) -> str:
     return save_figure(frequency_response_figure(r), path)
+
+
+#: Unicode superscripts of the exponent digits and sign (a decade's label without mathtext).
+SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+def decade_label(value: float, _pos=None) -> str:
+    """A log axis' tick label as 10 to a superscript power, in plain text: matplotlib writes these with mathtext,
+    whose parser is built in each drawing process (some 0.2 s) and whose labels take some times longer to draw."""
+    exponent = np.log10(value) if value > 0 else np.nan
+    if np.isfinite(exponent) and abs(exponent - round(exponent)) < 1e-9:
+        return "10" + str(int(round(exponent))).translate(SUPERSCRIPT)
+    return f"{value:g}"
+
+
+def decades(axis) -> None:
+    """A log ``axis`` ticked and labelled at whole decades only (:func:`decade_label`): no minor ticks, whose
+    eight a decade over eight decades cost more than the rest of the figure."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0,), numticks=12))
+    axis.set_major_formatter(FuncFormatter(decade_label))
+    axis.set_minor_locator(NullLocator())
 
 
 def frequency_response_figure(r: AnalysisResult) -> Figure:
@@ -247,13 +361,16 @@ def frequency_response_figure(r: AnalysisResult) -> Figure:
             ax.axvline(fn, color="0.6", ls="--", lw=0.6)
         ax.axvline(fe, color="C3", lw=1.0, label=f"drive {fe:.2f} Hz")
         ax.set(xlabel="excitation frequency [Hz]", ylabel=f"steady amplitude [{unit}]")
+        ax.set_yscale("log")
+        decades(ax.yaxis)
         ax.set_ylim(bottom=max(ax.get_ylim()[1] * 1e-8, 1e-9))
         ax.legend(fontsize=8)
-        ax.grid(alpha=0.3, which="both")
-    fig.suptitle(
-        "frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)"
-        + (f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn" if still else "")
+        ax.grid(alpha=0.3)
+    few_ticks(axes[0].xaxis, 6)
+    title = "frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)" + (
+        f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn" if still else ""
     )
+    fixed_layout(fig, left=0.85, right=0.2, bottom=0.6, top=suptitle(fig, title) + 0.1, wspace=1.0)
     return fig
 
 
