@@ -11,8 +11,8 @@ Each command runs as its own process, several times (median wall time):
 Then one instrumented process per command prints where the time goes: imports, computation, and the
 writing of the results folder split into the static figures (png), the interactive page (html) and the
 rest (summary, arrays, report.md), each written alone into its own folder; for the baseline, its figures
-drawn one after another against the same drawn in parallel (vsopt.report.parallel). The aims of issue 15 are
-printed beside the times, and the load average before and after: on a busy machine (load near or above
+drawn one after another (each figure's wall and CPU time) against the same drawn in parallel
+(vsopt.report.parallel). The aims of issue 15 are printed beside the times, and the load average before and after: on a busy machine (load near or above
 the core count) every time here is inflated; rerun it on an idle one.
 
     python benchmarks/bench_cli.py [--quick] [--runs N] [--only baseline,optimize,sensitivity] [--root CHECKOUT]
@@ -145,7 +145,10 @@ def instrumented(name: str) -> None:
 
                 jobs = analysis_figure_jobs(result, Path(tmp))
                 t2 = time.perf_counter()
-                render(jobs, workers=1)
+                for key, job in jobs.items():  # each figure's wall and CPU time (CPU: less swayed by the load)
+                    w, c = time.perf_counter(), time.process_time()
+                    job()
+                    t[f"    {key} (wall; cpu {time.process_time() - c:.2f} s)"] = time.perf_counter() - w
                 t["  the same figures one after another"] = time.perf_counter() - t2
                 t2 = time.perf_counter()
                 render(jobs)
@@ -190,7 +193,7 @@ def main():
         )
         print("  breakdown (one instrumented process):")
         for phase, seconds in phases(name, root).items():
-            print(f"    {phase:<40} {seconds:7.2f} s")
+            print(f"    {phase:<44} {seconds:7.2f} s")
     print(f"\nload average after: {load()}")
 
 
