@@ -12,8 +12,9 @@ Then one instrumented process per command prints where the time goes: imports, c
 writing of the results folder split into the static figures (png), the interactive page (html) and the
 rest (summary, arrays, report.md), each written alone into its own folder; for the baseline, its figures
 drawn one after another (each figure's wall and CPU time) against the same drawn in parallel
-(vsopt.report.parallel). The aims of issue 15 are printed beside the times, and the load average before and after: on a busy machine (load near or above
-the core count) every time here is inflated; rerun it on an idle one.
+(vsopt.report.parallel). The aims of issue 15 are printed beside the times, and the load average before
+and after: on a busy machine (load near or above the core count) every time here is inflated; rerun it on
+an idle one.
 
     python benchmarks/bench_cli.py [--quick] [--runs N] [--only baseline,optimize,sensitivity] [--root CHECKOUT]
 
