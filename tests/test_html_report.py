@@ -64,17 +64,17 @@ def test_mode_shapes_tell_in_phase_from_anti_phase(beta45, model):
     """At beta = 45 deg two modes move x and y together: one with x = y, one with x = -y; the figure draws
     the frame moved along +(1, 1) in one and along (1, -1) in the other, and the signed bars differ in sign."""
     fig = mode_shape_figure(beta45, model)
-    rows = np.array(fig.axes).reshape(-1, 2)  # the views' frame, the bars
+    views, shapes = fig.axes  # every mode's views in one frame, its bars in the other, a row a mode
+    tops = {g: [ln for ln in views.lines if ln.get_gid() == g] for g in ("top rest", "top displaced")}
     pairs = []
     for j, mode in enumerate(beta45.modal.modes):
         if {"x", "y"} <= set(mode.dominant):
-            views = rows[j, 0]
-            rest, moved = (next(ln for ln in views.lines if ln.get_gid() == g) for g in ("top rest", "top displaced"))
+            rest, moved = tops["top rest"][j], tops["top displaced"][j]
             dy, dx = (
                 np.mean(moved.get_xdata()) - np.mean(rest.get_xdata()),
                 np.mean(moved.get_ydata()) - np.mean(rest.get_ydata()),
             )
-            bars = [p.get_height() for p in rows[j, 1].patches]
+            bars = [p.get_height() for p in shapes.patches if p.get_gid() == f"shape {j}"]
             pairs.append((np.sign(dx * dy), np.sign(bars[0] * bars[1]), mode.shape))
     assert len(pairs) == 2, f"expected two modes dominated by x and y at beta = 45 deg, got {len(pairs)}"
     (drawn_a, bars_a, shape_a), (drawn_b, bars_b, shape_b) = pairs

@@ -87,14 +87,19 @@ def test_plot_response_draws_the_frequency_response(harmonic_only):
 def test_plot_modes_draws_each_modes_shape(harmonic_only):
     fig = vsopt.plot_modes(harmonic_only)
     modes = harmonic_only.modal.modes
-    assert len(fig.axes) == 2 * len(modes)  # a row a mode: the two views in one frame, the bars
+    views, shapes = fig.axes  # small multiples: the views of every mode in one frame, the bars in the other
+    labels = [t.get_text() for t in shapes.texts if t.get_gid() == "mode"]
+    assert len(labels) == len(modes)
     for row, mode in enumerate(modes):
-        views, shape = fig.axes[2 * row : 2 * row + 2]
-        bars = [p for p in shape.patches if p.get_gid() == "shape"]
-        np.testing.assert_allclose([b.get_height() for b in bars], mode.shape, rtol=0, atol=1e-15)
-        assert f"{mode.frequency_hz:.2f} Hz" in views.get_title()
-        drawn = {ln.get_gid() for ln in views.get_lines()}
-        assert {"top rest", "top displaced", "front rest", "front displaced"} <= drawn
+        bars = [p for p in shapes.patches if p.get_gid() == f"shape {row}"]
+        heights = np.array([b.get_height() for b in bars])
+        # drawn at one scale (a bar of 1 as tall in every row), the shape's largest entry +1
+        np.testing.assert_allclose(heights / np.abs(heights).max(), mode.shape, rtol=0, atol=1e-12)
+        assert {b.get_y() for b in bars} == {bars[0].get_y()}, "a row's bars stand on one zero line"
+        assert f"mode {row + 1}: {mode.frequency_hz:.2f} Hz" in labels[row]
+    drawn = [ln.get_gid() for ln in views.get_lines()]
+    for gid in ("top rest", "top displaced", "front rest", "front displaced"):
+        assert drawn.count(gid) == len(modes), gid
 
 
 def test_plot_sieve_draws_the_first_harmonic_paths(harmonic_only):

@@ -247,16 +247,16 @@ MODE_VIEWS = (("top", TOP_FACE, (1, 0)), ("front", FRONT_FACE, (1, 2)))
 
 
 def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
-    """The displaced frame of every mode (top and front views, side by side) beside its signed modal coordinates.
+    """The displaced frame of every mode (top and front views) beside its signed modal coordinates.
 
-    One row a mode: the two views share one equal-aspect frame without ticks (the displacements are enlarged,
-    so positions in mm would measure nothing; the frame's size is in the title), and a bar chart of the shape.
-    The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement Function at
-    q = amplitude x shape, so in-phase and anti-phase modes (x = y vs x = -y) move the frame in different
-    directions here.
+    Small multiples in two axes with a shared frame, a row a mode: left, the two views side by side at one
+    scale (equal aspect, no ticks: the displacements are enlarged, so positions in mm would measure nothing;
+    the frame's size is in the title); right, the shape as bars about the row's zero line, dotted at +1 and -1.
+    Two axes draw in a fraction of the time of a grid of 18 (each axes and its ticks cost matplotlib some
+    20 ms). The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement
+    Function at q = amplitude x shape, so in-phase and anti-phase modes (x = y vs x = -y) move the frame in
+    different directions here.
     """
-    from matplotlib.ticker import FixedLocator
-
     from .scene import build_scene
 
     scene = build_scene(r, model, frames=4)
@@ -264,52 +264,63 @@ def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
     box = scene.points[scene.box]
     size = np.ptp(box, axis=0)
     span = float(size.max())
-    lim = 0.65 * span * SCALE  # half the side of each view's square
+    lim = 0.65 * span * SCALE  # half the side of each view's square, mm
+    pitch = 2.5 * lim  # rows apart: a view's square and room for the row's label
+    bar = 0.75 * lim  # a bar of height 1
     title = (
-        "mode shapes: the frame displaced by each undamped mode, top view (y across, x up) and front view "
-        f"(y across, z up)\nof the frame, {size[1] * SCALE:.0f} mm (y) by {size[2] * SCALE:.0f} mm (z), "
-        f"{size[0] * SCALE:.0f} mm deep (x), dashed at rest, the displacements enlarged as marked; "
-        "right: its signed modal coordinates\n(translations in m, rotations in rad, scaled to a largest entry of +1)"
+        "mode shapes: the frame displaced by each undamped mode, seen from the top (y across, x up) and the front "
+        f"(y across, z up);\nthe frame {size[1] * SCALE:.0f} mm (y) by {size[2] * SCALE:.0f} mm (z), "
+        f"{size[0] * SCALE:.0f} mm deep (x), dashed at rest, the displacements enlarged as marked; right: the "
+        "signed modal coordinates\n(translations in m, rotations in rad, scaled to a largest entry of +1; "
+        "dotted: +1 and -1)"
     )
-    # inches: each row's axes 1.7 high, the views' frame twice as wide (two squares); the bars take the rest
-    high, gap, left, right, wide = 1.7, 0.65, 0.55, 0.2, 0.75
-    top = 0.2 + 3 * 1.2 * 10 / 72 + 0.3  # the title's three lines at 10 pt (:func:`suptitle`) and a row's title
-    fig = ShownFigure(figsize=(11, len(modes) * (high + gap) - gap + top + 0.35))
-    views_w = 2 * high
-    bars_w = 11 - left - right - wide - views_w
-    axes = fig.subplots(len(modes), 2, squeeze=False, gridspec_kw={"width_ratios": (views_w, bars_w)})
-    for row, (motion, mode) in zip(axes, zip(modes, r.modal.modes)):
+    row_in = 2.0  # inches a row
+    scale = row_in / pitch  # inches a mm
+    left, right, gap, top, bottom = 0.15, 0.15, 0.35, 0.2 + 3 * 1.2 * 10 / 72 + 0.3, 0.4
+    views_w = 4 * lim * scale
+    fig = ShownFigure(figsize=(11, len(modes) * row_in + top + bottom))
+    views, bars = fig.subplots(
+        1, 2, sharey=True, gridspec_kw={"width_ratios": (views_w, 11 - left - right - gap - views_w)}
+    )
+    for j, (motion, mode) in enumerate(zip(modes, r.modal.modes)):
+        yc = -j * pitch  # the row's centre
         d = motion.displacement[0][scene.box]  # phase 0: the shape at its largest
         k = 0.12 * span / max(float(np.abs(d).max()), 1e-300)
         moved = box + k * d
-        ax = row[0]
-        for n, (view, face, (i, j)) in enumerate(MODE_VIEWS):
+        for n, (view, face, (a, b)) in enumerate(MODE_VIEWS):
             f, shift = list(face), 2 * n * lim  # the front view right of the top view
-            ax.plot(box[f, i] * SCALE + shift, box[f, j] * SCALE, color="0.6", ls="--", lw=0.8, gid=f"{view} rest")
-            ax.plot(moved[f, i] * SCALE + shift, moved[f, j] * SCALE, color="C0", lw=1.8, gid=f"{view} displaced")
-            ax.text(shift, -1.04 * lim, f"{view} view", ha="center", va="top", fontsize=8, clip_on=False)
-        ax.axvline(lim, color="0.85", lw=0.8)
-        ax.set_xlim(-lim, 3 * lim)
-        ax.set_ylim(-lim, lim)
-        ax.set_aspect("equal")
-        ax.set_xticks([])
-        ax.set_yticks([])
-        ax.set_title(
-            f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, damping ratio {mode.damping_ratio:.3f}, "
-            f"displacements x{k:.0f}",
-            fontsize=9,
-        )
+            xy = (box[f, a] * SCALE + shift, box[f, b] * SCALE + yc)
+            views.plot(*xy, color="0.6", ls="--", lw=0.8, gid=f"{view} rest")
+            xy = (moved[f, a] * SCALE + shift, moved[f, b] * SCALE + yc)
+            views.plot(*xy, color="C0", lw=1.8, gid=f"{view} displaced")
         shape = np.array(mode.shape)
-        bars = row[1]
-        bars.bar(range(6), shape, color=["C0" if v >= 0 else "C3" for v in shape], gid="shape")
-        bars.axhline(0, color="k", lw=0.6)
-        bars.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
-        bars.yaxis.set_major_locator(FixedLocator([-1, 0, 1]))
-        bars.set_ylim(-1.1, 1.1)
-        bars.set_ylabel("modal coordinate", fontsize=8)
-        bars.set_title("dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant), fontsize=9)
+        bars.bar(range(6), shape * bar, bottom=yc, color=["C0" if v >= 0 else "C3" for v in shape], gid=f"shape {j}")
+        bars.text(
+            -0.45,
+            yc + 1.0 * lim,
+            f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, damping ratio {mode.damping_ratio:.3f}, "
+            f"displacements x{k:.0f}; dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant),
+            fontsize=9,
+            va="bottom",
+            gid="mode",
+        )
+    rows = -np.arange(len(modes)) * pitch
+    bars.hlines(rows, -0.5, 5.5, color="k", lw=0.6)
+    bars.hlines(np.concatenate([rows + bar, rows - bar]), -0.5, 5.5, color="0.6", ls=":", lw=0.8)
+    separators = rows[:-1] - pitch / 2
+    for ax in (views, bars):
+        ax.hlines(separators, *ax.get_xlim(), color="0.85", lw=0.8)
+    views.vlines(np.full(len(rows), lim), rows - lim, rows + lim, color="0.85", lw=0.8)
+    views.set_xlim(-lim, 3 * lim)
+    bars.set_xlim(-0.5, 5.5)
+    views.set_ylim(rows[-1] - pitch / 2, pitch / 2)
+    views.set_xticks([0, 2 * lim], ["top view", "front view"])
+    views.set_yticks([])
+    views.tick_params(labeltop=True, top=True)
+    bars.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
+    bars.tick_params(labeltop=True, top=True, left=False)
     suptitle(fig, title, fontsize=10)
-    fixed_layout(fig, left=left, right=right, bottom=0.35, top=top, wspace=wide, hspace=gap)
+    fixed_layout(fig, left=left, right=right, bottom=bottom, top=top, wspace=gap)
     return fig
 
 
