@@ -7,6 +7,7 @@ from __future__ import annotations
 import dataclasses
 import io
 import itertools
+import re
 
 import numpy as np
 import pytest
@@ -118,3 +119,18 @@ def test_png_compression_keeps_the_pixels():
     a, b = (np.asarray(Image.open(io.BytesIO(data))) for data in (ours, buf.getvalue()))
     assert a.shape == b.shape and np.array_equal(a, b)
     assert len(np.unique(a.reshape(-1, a.shape[-1]), axis=0)) > 10, "a drawing, not a blank"
+
+
+@pytest.mark.parametrize("plot", [vsopt.plot_convergence, vsopt.plot_frequencies], ids=["convergence", "frequencies"])
+def test_the_optimization_figures_fit_their_fixed_layout(quick_optimization, plot, monkeypatch):
+    assert_laid_out(plot(quick_optimization), monkeypatch)
+
+
+def test_close_natural_frequencies_are_labelled_apart(quick_optimization, monkeypatch):
+    """Labels of neighbouring frequencies (within 4 % of the axis) alternate above and below their marker."""
+    fig = vsopt.plot_frequencies(quick_optimization)
+    _, texts = drawn(fig, monkeypatch)
+    boxes = [box for s, box in texts if re.fullmatch(r"\d+\.\d\d", s)]  # the labels (tick labels are whole Hz)
+    assert len(boxes) == 2 * len(quick_optimization.optimized.modal.modes)
+    for a, b in itertools.combinations(boxes, 2):
+        assert not overlaps(a, b), f"frequency labels overlap: {a.bounds} {b.bounds}"

@@ -11,7 +11,7 @@ from ..analysis.pipeline import METHODS
 from ..config.units import WRITTEN_UNITS
 from ..optimize.design import variable_unit
 from ..optimize.run import OptimizationResult, margin_check, paths_difference
-from .figures import ShownFigure, save_figure, sieve_trajectories
+from .figures import ShownFigure, decades, few_ticks, fixed_layout, save_figure, sieve_trajectories
 from .markdown import image
 from .output import Owner, atomic_directory
 from .parallel import render
@@ -182,9 +182,14 @@ def convergence_figure(r: OptimizationResult) -> ShownFigure:
         axes[1].semilogy(it, np.maximum(h["inf_du"], 1e-16), ls="--", label=f"{name}: dual")
     axes[0].set(xlabel="IPOPT iteration", ylabel="objective", title="objective")
     axes[1].set(xlabel="IPOPT iteration", ylabel="infeasibility", title="primal and dual infeasibility")
+    decades(axes[1].yaxis)
     for ax in axes:
-        ax.grid(alpha=0.3, which="both")
+        few_ticks(ax.xaxis)
+        ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
+    few_ticks(axes[0].yaxis)
+    # the objective's tick labels up to 8 characters (as the six panels of the analysis figures)
+    fixed_layout(fig, left=1.0, right=0.2, bottom=0.6, top=0.4, wspace=1.0)
     return fig
 
 
@@ -198,11 +203,22 @@ def frequencies_figure(r: OptimizationResult) -> ShownFigure:
     m = r.loaded.config.optimize.limits.frequency_margin
     fig = ShownFigure(figsize=(9, 3.8))
     ax = fig.subplots()
-    for row, (label, res) in enumerate((("baseline", r.baseline), ("optimized", r.optimized))):
+    runs = (("baseline", r.baseline), ("optimized", r.optimized))
+    close = 0.04 * max(max(res.modal.natural_frequencies_hz.max() for _, res in runs), fe)  # labels would touch
+    for row, (label, res) in enumerate(runs):
         f = res.modal.natural_frequencies_hz
         ax.scatter(f, np.full(len(f), row), s=60, zorder=3, label=label)
-        for fk in f:
-            ax.annotate(f"{fk:.2f}", (fk, row), xytext=(0, 8), textcoords="offset points", ha="center", fontsize=8)
+        below = False
+        for n, fk in enumerate(sorted(f)):  # a label close to its left neighbour's goes to the other side
+            below = not below if n and fk - sorted(f)[n - 1] < close else False
+            ax.annotate(
+                f"{fk:.2f}",
+                (fk, row),
+                xytext=(0, -16 if below else 8),
+                textcoords="offset points",
+                ha="center",
+                fontsize=8,
+            )
     ax.axvline(fe, color="C3", lw=1.2, label=f"drive {fe:.2f} Hz")
     if m is not None:
         ax.axvspan((1 - m) * fe, (1 + m) * fe, color="C3", alpha=0.12, label=f"±{100 * m:.0f} % band")
@@ -212,6 +228,8 @@ def frequencies_figure(r: OptimizationResult) -> ShownFigure:
     ax.grid(alpha=0.3, axis="x")
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title("natural frequencies before and after, against the excitation frequency")
+    few_ticks(ax.xaxis, 8)
+    fixed_layout(fig, left=1.0, right=0.2, bottom=0.6, top=0.4)
     return fig
 
 
