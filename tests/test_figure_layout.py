@@ -11,7 +11,7 @@ import re
 
 import numpy as np
 import pytest
-from conftest import BASELINE
+from conftest import BASELINE, OPTIMIZE
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.text import Text
@@ -134,3 +134,34 @@ def test_close_natural_frequencies_are_labelled_apart(quick_optimization, monkey
     assert len(boxes) == 2 * len(quick_optimization.optimized.modal.modes)
     for a, b in itertools.combinations(boxes, 2):
         assert not overlaps(a, b), f"frequency labels overlap: {a.bounds} {b.bounds}"
+
+
+@pytest.fixture(scope="module")
+def sensitivity():
+    """The amplitude problem's sensitivity study, small (64 samples, 4 Morris trajectories, 10 bootstraps)."""
+    from vsopt.config import load_config
+    from vsopt.config.schema import SensitivitySettings
+    from vsopt.sensitivity.run import run_sensitivity
+
+    loaded = load_config(OPTIMIZE)
+    small = {"samples": 64, "morris_trajectories": 4, "bootstrap": 10}
+    settings = (loaded.config.sensitivity or SensitivitySettings()).model_copy(update=small)
+    return run_sensitivity(loaded, settings=settings)
+
+
+@pytest.mark.parametrize("name", ["tornado", "sobol", "morris"])
+def test_the_sensitivity_figures_fit_their_fixed_layout(sensitivity, name, monkeypatch):
+    from vsopt.sensitivity import report
+
+    if name == "tornado":
+        figs = [report.tornado_figure(sensitivity, o) for o in report.key_outputs(sensitivity)]
+    else:
+        figs = [getattr(report, f"{name}_figure")(sensitivity)]
+    from vsopt.report.backend import plt
+
+    try:
+        for fig in figs:
+            assert_laid_out(fig, monkeypatch)
+    finally:
+        for fig in figs:
+            plt.close(fig)  # made by pyplot: released from its registry

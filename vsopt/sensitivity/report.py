@@ -8,7 +8,7 @@ import numpy as np
 
 from ..analysis.metrics import METRICS
 from ..report.backend import plt
-from ..report.figures import save_figure
+from ..report.figures import few_ticks, fixed_layout, save_figure
 from ..report.output import Owner, atomic_directory, write_atomic
 from ..report.parallel import render
 from ..report.summary import meta
@@ -58,7 +58,8 @@ def findings(r: SensitivityResult) -> list[str]:
     return out
 
 
-def tornado_figure(r: SensitivityResult, output: str, path: Path, top: int = 10) -> str:
+def tornado_figure(r: SensitivityResult, output: str, top: int = 10):
+    """The output's change with each parameter at the ends of its range, the ``top`` largest (a Figure)."""
     t = r.tornado[output]
     y0 = t["nominal"]
     rows = sorted(r.ranges.names, key=lambda n: -abs(t["high"][n] - t["low"][n]))[:top][::-1]
@@ -73,10 +74,19 @@ def tornado_figure(r: SensitivityResult, output: str, path: Path, top: int = 10)
     ax.set_xlabel(f"change of the {LABEL[output]} [%]" if y0 else f"change of the {LABEL[output]}")
     ax.set_title(f"tornado: {LABEL[output]} (nominal {y0:.4g})")
     ax.legend(fontsize=8)
-    return save_figure(fig, path)
+    few_ticks(ax.xaxis, 6)
+    fixed_layout(fig, left=name_width(rows, 10), right=0.2, bottom=0.55, top=0.35)
+    return fig
 
 
-def heatmap_figure(r: SensitivityResult, path: Path) -> str:
+def name_width(names, fontsize: float) -> float:
+    """Inches of margin for tick labels ``names`` left of an axes (the parameter table's short names; wide
+    letters at 0.65 em each) and their ticks."""
+    return 0.25 + 0.65 * fontsize / 72 * max(map(len, names), default=1)
+
+
+def heatmap_figure(r: SensitivityResult):
+    """The local elasticities, parameters by outputs (a Figure)."""
     loc = r.local
     outs = list(loc.outputs)
     pars = [p for p, u in zip(loc.parameters, loc.units) if u == "elasticity"]
@@ -93,10 +103,11 @@ def heatmap_figure(r: SensitivityResult, path: Path) -> str:
                 ax.text(j, i, f"{E[i, j]:.2f}", ha="center", va="center", fontsize=6)
     fig.colorbar(im, ax=ax, label="elasticity d ln y / d ln p")
     ax.set_title("local elasticities at the config's design")
-    return save_figure(fig, path)
+    return fig
 
 
-def sobol_figure(r: SensitivityResult, path: Path) -> str:
+def sobol_figure(r: SensitivityResult):
+    """First-order and total Sobol' indices of each key output with their intervals (a Figure)."""
     outs = [o for o in key_outputs(r) if o in r.sobol["indices"]]
     fig, axes = plt.subplots(len(outs), 1, figsize=(10, 2.4 * len(outs)), squeeze=False)
     names = list(r.ranges.names)
@@ -121,16 +132,20 @@ def sobol_figure(r: SensitivityResult, path: Path) -> str:
         )
         ax.set_xticks(x, names, rotation=60, fontsize=7)
         ax.set_ylabel(LABEL.get(o, o), fontsize=8)
+        few_ticks(ax.yaxis, 4)
         ax.grid(alpha=0.3, axis="y")
     axes[0, 0].legend(fontsize=8)
     axes[0, 0].set_title(
         f"Sobol' indices with {100 * r.settings.confidence:.0f} % bootstrap intervals "
         f"({r.sobol['samples']} evaluations)"
     )
-    return save_figure(fig, path)
+    names_h = name_width(names, 7) * np.sin(np.radians(60))  # the names below each axes, turned by 60 deg
+    fixed_layout(fig, left=0.85, right=0.15, bottom=names_h, top=0.35, hspace=names_h + 0.1)
+    return fig
 
 
-def morris_figure(r: SensitivityResult, path: Path) -> str:
+def morris_figure(r: SensitivityResult):
+    """Morris' mu* against sigma for each key output (a Figure)."""
     outs = [o for o in key_outputs(r) if o in r.morris["indices"]]
     fig, axes = plt.subplots(1, len(outs), figsize=(3.3 * len(outs), 3.4), squeeze=False)
     for ax, o in zip(axes[0], outs):
@@ -140,12 +155,17 @@ def morris_figure(r: SensitivityResult, path: Path) -> str:
         for k in np.argsort(-mu)[:4]:
             ax.annotate(r.ranges.names[k], (mu[k], sg[k]), fontsize=7)
         ax.set(xlabel="mu* (mean |elementary effect|)", ylabel="sigma (its spread)", title=LABEL.get(o, o))
+        few_ticks(ax.xaxis, 4)
+        few_ticks(ax.yaxis, 5)
         ax.grid(alpha=0.3)
     fig.suptitle(f"Morris screening ({r.morris['trajectories']} trajectories)")
-    return save_figure(fig, path)
+    # tick labels up to 8 characters (as the analysis figures' six panels) left of each axes
+    fixed_layout(fig, left=1.0, right=0.2, bottom=0.55, top=0.75, wspace=1.05)
+    return fig
 
 
-def optimum_figure(r: SensitivityResult, path: Path) -> str:
+def optimum_figure(r: SensitivityResult):
+    """The optimum's elasticities to the fixed parameters (a Figure)."""
     e = r.optimum.elasticities()
     rows = ["objective", *r.optimum.solution.design.names]
     pars = [p for p in r.optimum.parameters if any(e[row].get(p) not in (None, 0.0) for row in rows)]
@@ -168,7 +188,7 @@ def optimum_figure(r: SensitivityResult, path: Path) -> str:
             )
     fig.colorbar(im, ax=ax, label="elasticity of the optimum")
     ax.set_title("how the optimum moves with the fixed parameters")
-    return save_figure(fig, path)
+    return fig
 
 
 def tables(r: SensitivityResult, folder: Path) -> list[str]:
@@ -256,14 +276,14 @@ def write_sensitivity(r: SensitivityResult, out_dir: str | Path, force: bool = F
     s = summary(r)
     with atomic_directory(out_dir, Owner.of_config("sensitivity", r.loaded), force, keep=()) as tmp:
         jobs = {
-            "elasticities": lambda: heatmap_figure(r, tmp / "elasticities.png"),
-            "sobol": lambda: sobol_figure(r, tmp / "sobol.png"),
-            "morris": lambda: morris_figure(r, tmp / "morris.png"),
+            "elasticities": lambda: save_figure(heatmap_figure(r), tmp / "elasticities.png"),
+            "sobol": lambda: save_figure(sobol_figure(r), tmp / "sobol.png"),
+            "morris": lambda: save_figure(morris_figure(r), tmp / "morris.png"),
         }
         if r.optimum is not None:
-            jobs["optimum"] = lambda: optimum_figure(r, tmp / "optimum.png")
+            jobs["optimum"] = lambda: save_figure(optimum_figure(r), tmp / "optimum.png")
         for o in key_outputs(r):
-            jobs[f"tornado_{o}"] = lambda o=o: tornado_figure(r, o, tmp / f"tornado_{o}.png")
+            jobs[f"tornado_{o}"] = lambda o=o: save_figure(tornado_figure(r, o), tmp / f"tornado_{o}.png")
         drawn = render(jobs)  # in parallel where it can (vsopt.report.parallel)
         order = [f"tornado_{o}" for o in key_outputs(r)] + ["elasticities", "sobol", "morris", "optimum"]
         figures = [drawn[k] for k in order if k in drawn]
