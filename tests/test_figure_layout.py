@@ -11,7 +11,7 @@ import re
 
 import numpy as np
 import pytest
-from conftest import BASELINE, OPTIMIZE
+from conftest import BASELINE, OPTIMIZE, ROOT
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.text import Text
@@ -86,6 +86,14 @@ def assert_laid_out(fig, monkeypatch) -> None:
 )
 def test_the_baseline_figures_fit_their_fixed_layout(simulated, plot, monkeypatch):
     assert_laid_out(plot(simulated), monkeypatch)
+
+
+def test_the_transient_figure_fits_its_fixed_layout(monkeypatch):
+    case = vsopt.load(
+        ROOT / "configs" / "rundown.yaml",
+        overrides={"transient.duration": "1 s", "transient.profile.ramp": "1 s", "free": None, "forced": None},
+    )
+    assert_laid_out(vsopt.plot_transient(vsopt.analyse(case)), monkeypatch)
 
 
 @pytest.mark.parametrize("scale", [-1.5e-4, 8e5], ids=["-0.00015", "800000"])

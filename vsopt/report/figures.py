@@ -468,8 +468,11 @@ def transient_figure(r: AnalysisResult) -> Figure:
     axes[3].set_ylabel("shaft speed [Hz]")
     axes[3].set_xlabel("t [s]  (dashed: natural frequencies and the times the speed crosses them)")
     for ax in axes:
+        few_ticks(ax.yaxis)
         ax.grid(alpha=0.3)
+    few_ticks(axes[0].xaxis, 8)  # shared by the four
     for ax in axes[:3]:
         ax.legend(fontsize=8, loc="upper right")
-    fig.suptitle(f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N")
+    title = f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N"
+    fixed_layout(fig, left=1.0, right=0.2, bottom=0.6, top=suptitle(fig, title) + 0.2, hspace=0.3)
     return fig
