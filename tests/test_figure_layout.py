@@ -173,3 +173,21 @@ def test_the_sensitivity_figures_fit_their_fixed_layout(sensitivity, name, monke
     finally:
         for fig in figs:
             plt.close(fig)  # made by pyplot: released from its registry
+
+
+def test_stacked_panels_keep_the_time_grid(simulated):
+    """The panels above the bottom row draw no x ticks (inner_grid) but grid lines at the bottom axis' ticks."""
+    fig = vsopt.plot_time(simulated, "forced")
+    png(fig)
+    bottoms = [ax for ax in fig.axes if ax.get_xlabel()]
+    assert len(bottoms) == 2
+    lo, hi = bottoms[0].get_xlim()
+    ticks = [x for x in bottoms[0].get_xticks() if lo <= x <= hi]
+    assert len(ticks) >= 4 and lo <= simulated.forced.t[0] and hi >= simulated.forced.t[-1]
+    for ax in fig.axes:
+        if ax in bottoms:
+            continue
+        (grid,) = [c for c in ax.collections if c.get_gid() == "grid"]
+        np.testing.assert_array_equal([seg[0][0] for seg in grid.get_segments()], ticks)
+        shown = ax.xaxis.get_tick_params()
+        assert not any(shown.get(k) for k in ("bottom", "top", "labelbottom", "labeltop", "gridOn")), shown

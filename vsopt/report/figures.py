@@ -139,11 +139,37 @@ def six_panels(title: str, xlabel: str, draw, note: str = "") -> Figure:
     few_ticks(axes[0, 0].xaxis, 6)  # shared by every panel
     for ax in axes[-1]:
         ax.set_xlabel(xlabel)
+    inner_grid(axes[:-1].ravel(), axes[-1, 0])
     top = suptitle(fig, title) + 0.2  # and a multiplier above an axis
     if note:
         fig.text(0.5, 0.1 / 7.5, note, ha="center", va="bottom", fontsize=9)
     fixed_layout(fig, left=1.0, right=0.2, bottom=0.6 + 0.15 * bool(note), top=top, wspace=1.1, hspace=0.3)
     return fig
+
+
+def inner_grid(inner, bottom) -> None:
+    """The shared x axis of panels stacked above ``bottom`` drawn as its grid lines only: their tick marks and
+    (hidden) labels go, so matplotlib makes no ticks for them (some 2 ms each), and the grid is one collection
+    in the place and style of matplotlib's (below the lines)."""
+    from matplotlib import rcParams
+
+    limits = bottom.get_xlim()  # the data's, shared by every panel
+    locs = [x for x in bottom.xaxis.get_majorticklocs() if min(limits) <= x <= max(limits)]
+    for ax in inner:
+        ax.tick_params(axis="x", which="both", bottom=False, labelbottom=False)
+        ax.xaxis.grid(False)
+        ax.vlines(
+            locs,
+            0,
+            1,
+            transform=ax.get_xaxis_transform(),
+            color=rcParams["grid.color"],
+            lw=rcParams["grid.linewidth"],
+            alpha=0.3,
+            zorder=1.5,
+            gid="grid",
+        )
+    bottom.set_xlim(limits)  # as it was: the grid lines are not data
 
 
 def time_history_figure(ts: TimeSeries, title: str) -> Figure:
@@ -471,6 +497,7 @@ def transient_figure(r: AnalysisResult) -> Figure:
         few_ticks(ax.yaxis)
         ax.grid(alpha=0.3)
     few_ticks(axes[0].xaxis, 8)  # shared by the four
+    inner_grid(axes[:3], axes[3])
     for ax in axes[:3]:
         ax.legend(fontsize=8, loc="upper right")
     title = f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N"
