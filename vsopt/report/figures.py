@@ -82,11 +82,17 @@ def fixed_layout(fig, left: float, right: float, bottom: float, top: float, wspa
     fig.fixed_layout = True
 
 
-def suptitle(fig, text: str, fontsize: float = 12.0) -> float:
-    """Set the figure's title 0.1 inch below its top edge; returns the inches it takes (lines at 1.2 spacing and
-    0.1 inch below them), for :func:`fixed_layout`'s ``top`` (add the room of the axes' own titles)."""
-    fig.suptitle(text, fontsize=fontsize, y=1 - 0.1 / fig.get_size_inches()[1], va="top")
+def title_inches(text: str, fontsize: float = 12.0) -> float:
+    """Inches a figure's title set by :func:`suptitle` takes from the top edge: 0.1 above it, its lines at 1.2
+    spacing, 0.1 below."""
     return 0.2 + (text.count("\n") + 1) * 1.2 * fontsize / 72
+
+
+def suptitle(fig, text: str, fontsize: float = 12.0) -> float:
+    """Set the figure's title 0.1 inch below its top edge; returns the inches it takes (:func:`title_inches`),
+    for :func:`fixed_layout`'s ``top`` (add the room of the axes' own titles)."""
+    fig.suptitle(text, fontsize=fontsize, y=1 - 0.1 / fig.get_size_inches()[1], va="top")
+    return title_inches(text, fontsize)
 
 
 def save_figure(fig, path: Path) -> str:
@@ -302,7 +308,8 @@ def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
     )
     row_in = 2.0  # inches a row
     scale = row_in / pitch  # inches a mm
-    left, right, gap, top, bottom = 0.15, 0.15, 0.35, 0.2 + 3 * 1.2 * 10 / 72 + 0.3, 0.4
+    left, right, gap, bottom = 0.15, 0.15, 0.35, 0.4
+    top = title_inches(title, 10) + 0.3  # and the tick labels above the axes
     views_w = 4 * lim * scale
     fig = ShownFigure(figsize=(11, len(modes) * row_in + top + bottom))
     views, bars = fig.subplots(
@@ -345,7 +352,7 @@ def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
     views.tick_params(labeltop=True, top=True)
     bars.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
     bars.tick_params(labeltop=True, top=True, left=False)
-    suptitle(fig, title, fontsize=10)
+    suptitle(fig, title, 10)
     fixed_layout(fig, left=left, right=right, bottom=bottom, top=top, wspace=gap)
     return fig
 
