@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum
 from ..analysis.simulate import TimeSeries
@@ -121,11 +122,19 @@ class ShownFigure(Figure):
 TICKS = 5
 
 
-def few_ticks(axis, n: int = TICKS) -> None:
-    """At most ``n`` ticks on ``axis`` (a matplotlib XAxis or YAxis), at round values."""
-    from matplotlib.ticker import MaxNLocator
+class Inside(MaxNLocator):
+    """MaxNLocator without the ticks it adds beyond the axis' limits (matplotlib makes a tick for each location,
+    then skips those outside: the same picture, fewer ticks made)."""
 
-    axis.set_major_locator(MaxNLocator(n, steps=[1, 2, 2.5, 5, 10]))
+    def __call__(self):
+        lo, hi = sorted(self.axis.get_view_interval())
+        slack = 1e-9 * (hi - lo)
+        return [x for x in super().__call__() if lo - slack <= x <= hi + slack]
+
+
+def few_ticks(axis, n: int = TICKS) -> None:
+    """At most ``n`` ticks on ``axis`` (a matplotlib XAxis or YAxis), at round values inside its limits."""
+    axis.set_major_locator(Inside(n, steps=[1, 2, 2.5, 5, 10]))
 
 
 def six_panels(title: str, xlabel: str, draw, note: str = "") -> Figure:
