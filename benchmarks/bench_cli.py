@@ -10,11 +10,11 @@ Each command runs as its own process, several times (median wall time):
 
 Then one instrumented process per command prints where the time goes: imports, computation, and the
 writing of the results folder split into the static figures (png), the interactive page (html) and the
-rest (summary, arrays, report.md), each written alone into its own folder; for the baseline, its figures
-drawn one after another (each figure's wall and CPU time) against the same drawn in parallel
-(vsopt.report.parallel). The aims of issue 15 are printed beside the times, and the load average before
-and after: on a busy machine (load near or above the core count) every time here is inflated; rerun it on
-an idle one.
+rest (summary, arrays, report.md), each written alone into its own folder (the figures' CPU time too, summed
+over the drawing processes: what the load sways least); for the baseline, its figures drawn one after another
+(each figure's wall and CPU time) against the same drawn in parallel (vsopt.report.parallel). The aims of
+issue 15 are printed beside the times, and the load average before and after: on a busy machine (load near
+or above the core count) every time here is inflated; rerun it on an idle one.
 
     python benchmarks/bench_cli.py [--quick] [--runs N] [--only baseline,optimize,sensitivity] [--root CHECKOUT]
 
@@ -94,6 +94,13 @@ def phases(name: str, root: Path) -> dict:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def cpu() -> float:
+    """CPU seconds of this process and its ended children (the forked drawing processes): what the machine's
+    load sways least."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
 def instrumented(name: str) -> None:
     """One instrumented run of command ``name``; prints its phases (s) as the last line, JSON."""
     t = {}
@@ -125,19 +132,25 @@ def instrumented(name: str) -> None:
         t.update({f"  {k}": v for k, v in result.seconds.items()})
     with tempfile.TemporaryDirectory() as tmp:
         if write is None:  # the sensitivity report has no switch for its figures: timed whole
-            t2 = time.perf_counter()
+            t2, c2 = time.perf_counter(), cpu()
             write_sensitivity(result, Path(tmp) / "all")
             t["report (figures, html, writing)"] = time.perf_counter() - t2
+            t["  its CPU, every drawing process"] = cpu() - c2
         else:
+            used = {}
             for label, kinds in (
                 ("writing (summary, arrays, report.md)", ()),
                 ("figures (png)", ("png",)),
                 ("html", ("html",)),
             ):
-                t2 = time.perf_counter()
+                t2, c2 = time.perf_counter(), cpu()
                 write(result, Path(tmp) / label.split()[0], figures=kinds)
                 t[label] = time.perf_counter() - t2
+                used[label] = cpu() - c2
             t["figures (png)"] -= t["writing (summary, arrays, report.md)"]
+            t["  the figures' CPU, every drawing process"] = (
+                used["figures (png)"] - used["writing (summary, arrays, report.md)"]
+            )
             t["html"] -= t["writing (summary, arrays, report.md)"]
             if name == "baseline" and importlib.util.find_spec("vsopt.report.parallel"):
                 # the alternative: the same figures drawn one after another, in this process
