@@ -41,8 +41,8 @@ def no_offsets(fig) -> None:
 #: Resolution of every saved figure (dots per inch).
 DPI = 110
 
-#: zlib level of the PNG files: 3 draws the same pixels as the default 6 in about 60 % of the encoding time
-#: (measured on the analysis figures: 0.27 s against 0.44 s for the seven), the files some 5 % larger.
+#: zlib level of the PNG files: 3 writes the same pixels as the default 6 in about 60 % of the encoding time
+#: (measured on the seven analysis figures: 0.27 s against 0.44 s), the files about 10 % larger.
 PNG_COMPRESSION = 3
 
 
