@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 
 from ..analysis.pipeline import SIGNIFICANT, AnalysisResult, Spectrum
 from ..analysis.simulate import TimeSeries
@@ -37,13 +38,62 @@ def no_offsets(fig) -> None:
                 formatter.set_useOffset(False)
 
 
+#: Resolution of every saved figure (dots per inch).
+DPI = 110
+
+#: zlib level of the PNG files: 3 writes the same pixels as the default 6 in about 60 % of the encoding time
+#: (measured on the seven analysis figures: 0.27 s against 0.44 s), the files about 10 % larger.
+PNG_COMPRESSION = 3
+
+
 def png(fig) -> bytes:
-    """The figure as the reports save it: PNG at 110 dpi, tight layout, no offset notation (:func:`no_offsets`)."""
+    """The figure as the reports save it: PNG at :data:`DPI`, no offset notation (:func:`no_offsets`), laid out
+    by its own fixed margins (:func:`fixed_layout`) or else by ``tight_layout``."""
     no_offsets(fig)
-    fig.tight_layout()
+    if not getattr(fig, "fixed_layout", False):
+        fig.tight_layout()
+        # tight_layout leaves a placeholder layout engine behind, for which savefig draws the whole figure once
+        # more before drawing it (about 15 % of a figure's time); the positions are set, so no engine is needed
+        fig.set_layout_engine(None)
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=110, format="png")
+    fig.savefig(buf, dpi=DPI, format="png", pil_kwargs={"compress_level": PNG_COMPRESSION})
     return buf.getvalue()
+
+
+def fixed_layout(fig, left: float, right: float, bottom: float, top: float, wspace: float = 0.0, hspace: float = 0.0):
+    """Place the figure's grid of axes by margins and gaps in inches, so that :func:`png` need not measure it.
+
+    ``tight_layout`` measures every tick label and title to find the margins (about 40 % of a figure's time,
+    with the extra draw it causes); the figures of a results folder have known contents (labels of known
+    length, ticks from fixed locators), so their margins are set here once. The gaps are between neighbouring
+    axes (``wspace`` across, ``hspace`` down), whatever the grid's width and height ratios.
+    """
+    width, height = fig.get_size_inches()
+    rows, cols = fig.axes[0].get_subplotspec().get_gridspec().get_geometry()
+    axes_w = (width - left - right - (cols - 1) * wspace) / cols
+    axes_h = (height - bottom - top - (rows - 1) * hspace) / rows
+    fig.subplots_adjust(
+        left=left / width,
+        right=1 - right / width,
+        bottom=bottom / height,
+        top=1 - top / height,
+        wspace=wspace / axes_w,
+        hspace=hspace / axes_h,
+    )
+    fig.fixed_layout = True
+
+
+def title_inches(text: str, fontsize: float = 12.0) -> float:
+    """Inches a figure's title set by :func:`suptitle` takes from the top edge: 0.1 above it, its lines at 1.2
+    spacing, 0.1 below."""
+    return 0.2 + (text.count("\n") + 1) * 1.2 * fontsize / 72
+
+
+def suptitle(fig, text: str, fontsize: float = 12.0) -> float:
+    """Set the figure's title 0.1 inch below its top edge; returns the inches it takes (:func:`title_inches`),
+    for :func:`fixed_layout`'s ``top`` (add the room of the axes' own titles)."""
+    fig.suptitle(text, fontsize=fontsize, y=1 - 0.1 / fig.get_size_inches()[1], va="top")
+    return title_inches(text, fontsize)
 
 
 def save_figure(fig, path: Path) -> str:
@@ -60,22 +110,81 @@ class ShownFigure(Figure):
     """A figure that Jupyter shows as the PNG the reports save (:func:`png`), with or without pyplot's
     inline backend (which registers its own display of a Figure only once pyplot is imported)."""
 
+    #: Set by :func:`fixed_layout`: the axes are placed, :func:`png` does not run ``tight_layout``.
+    fixed_layout = False
+
     def _repr_png_(self) -> bytes:
         return png(self)
 
 
-def six_panels(title: str, xlabel: str, draw) -> Figure:
-    """One panel a coordinate (translations left, rotations right); ``draw(ax, i, c)`` fills each."""
+#: Most labelled ticks on an axis of the report figures: each tick is some milliseconds of matplotlib's time
+#: (its lines and label made and drawn), and five values read an axis as well as nine.
+TICKS = 5
+
+
+class Inside(MaxNLocator):
+    """MaxNLocator without the ticks it adds beyond the axis' limits (matplotlib makes a tick for each location,
+    then skips those outside: the same picture, fewer ticks made)."""
+
+    def __call__(self):
+        lo, hi = sorted(self.axis.get_view_interval())
+        slack = 1e-9 * (hi - lo)
+        return [x for x in super().__call__() if lo - slack <= x <= hi + slack]
+
+
+def few_ticks(axis, n: int = TICKS) -> None:
+    """At most ``n`` ticks on ``axis`` (a matplotlib XAxis or YAxis), at round values inside its limits."""
+    axis.set_major_locator(Inside(n, steps=[1, 2, 2.5, 5, 10]))
+
+
+def six_panels(title: str, xlabel: str, draw, note: str = "") -> Figure:
+    """One panel a coordinate (translations left, rotations right); ``draw(ax, i, c)`` fills each.
+
+    The axes are placed by fixed margins (:func:`fixed_layout`): room for tick labels of up to 8 characters
+    (e.g. -0.00025; smaller and larger values are written with a multiplier above the axis) and one line of
+    ``note`` below the time or frequency axis.
+    """
     fig = ShownFigure(figsize=(11, 7.5))
     axes = fig.subplots(3, 2, sharex=True)
     for i, (ax, c) in enumerate(zip(axes.T.ravel(), COORDINATES)):
         draw(ax, i, c)
         ax.set_ylabel(LABELS[c])
+        few_ticks(ax.yaxis)
         ax.grid(alpha=0.3)
+    few_ticks(axes[0, 0].xaxis, 6)  # shared by every panel
     for ax in axes[-1]:
         ax.set_xlabel(xlabel)
-    fig.suptitle(title)
+    inner_grid(axes[:-1].ravel(), axes[-1, 0])
+    top = suptitle(fig, title) + 0.2  # and a multiplier above an axis
+    if note:
+        fig.text(0.5, 0.1 / 7.5, note, ha="center", va="bottom", fontsize=9)
+    fixed_layout(fig, left=1.0, right=0.2, bottom=0.6 + 0.15 * bool(note), top=top, wspace=1.1, hspace=0.3)
     return fig
+
+
+def inner_grid(inner, bottom) -> None:
+    """The shared x axis of panels stacked above ``bottom`` drawn as its grid lines only: their tick marks and
+    (hidden) labels go, so matplotlib makes no ticks for them (some 2 ms each), and the grid is one collection
+    in the place and style of matplotlib's (below the lines)."""
+    from matplotlib import rcParams
+
+    limits = bottom.get_xlim()  # the data's, shared by every panel
+    locs = [x for x in bottom.xaxis.get_majorticklocs() if min(limits) <= x <= max(limits)]
+    for ax in inner:
+        ax.tick_params(axis="x", which="both", bottom=False, labelbottom=False)
+        ax.xaxis.grid(False)
+        ax.vlines(
+            locs,
+            0,
+            1,
+            transform=ax.get_xaxis_transform(),
+            color=rcParams["grid.color"],
+            lw=rcParams["grid.linewidth"],
+            alpha=0.3,
+            zorder=1.5,
+            gid="grid",
+        )
+    bottom.set_xlim(limits)  # as it was: the grid lines are not data
 
 
 def time_history_figure(ts: TimeSeries, title: str) -> Figure:
@@ -114,11 +223,8 @@ def spectrum_figure(spec: Spectrum, natural_hz, title: str, f_max: float = SPECT
             )
 
     title = title + "\n" + spec.description(sep="\n")
-    return six_panels(
-        title,
-        f"frequency [Hz]  (dashed: undamped natural frequencies; red: the peaks, at least {0.06 * f_max:.1f} Hz apart)",
-        draw,
-    )
+    note = f"dashed: the undamped natural frequencies; red: the peaks, at least {0.06 * f_max:.1f} Hz apart"
+    return six_panels(title, "frequency [Hz]", draw, note)
 
 
 def sieve_trajectories(r: AnalysisResult, path: Path, label: str = "sieve") -> str:
@@ -160,11 +266,15 @@ def sieve_figure(r: AnalysisResult, label: str = "sieve") -> Figure:
     axes[1].set_ylim(-lim, lim)
     axes[1].set_aspect("equal")
     axes[1].legend(fontsize=8)
+    for ax in axes:
+        few_ticks(ax.xaxis)
+        few_ticks(ax.yaxis)
     g = m.as_dict()
-    fig.suptitle(
+    title = (
         f"{label}: along {g['along_mean'] * 1e3:.3f} mm, spread {g['along_spread']:.3f}, "
         f"transverse ratio <= {g['transverse_ratio_max']:.3f}, ellipticity <= {g['ellipticity_max']:.3f}"
     )
+    fixed_layout(fig, left=0.85, right=0.2, bottom=0.6, top=suptitle(fig, title) + 0.35, wspace=1.1)
     return fig
 
 
@@ -173,52 +283,86 @@ def sieve_figure(r: AnalysisResult, label: str = "sieve") -> Figure:
 TOP_FACE = (1, 3, 7, 5, 1)
 FRONT_FACE = (4, 6, 7, 5, 4)
 
+#: The two views of a mode, side by side in one frame: name, face, (across, up) coordinate indices.
+MODE_VIEWS = (("top", TOP_FACE, (1, 0)), ("front", FRONT_FACE, (1, 2)))
+
 
 def mode_shape_figure(r: AnalysisResult, model=None) -> Figure:
     """The displaced frame of every mode (top and front views) beside its signed modal coordinates.
 
-    The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement
-    Function at q = amplitude x shape, so in-phase and anti-phase modes (x = y vs x = -y) move the
-    frame in different directions here.
+    Small multiples in two axes with a shared frame, a row a mode: left, the two views side by side at one
+    scale (equal aspect, no ticks: the displacements are enlarged, so positions in mm would measure nothing;
+    the frame's size is in the title); right, the shape as bars about the row's zero line, dotted at +1 and -1.
+    Two axes draw in a fraction of the time of a grid of 18 (each axes and its ticks cost matplotlib some
+    20 ms). The shapes are the scene's (:func:`vsopt.report.scene.build_scene`): the model's displacement
+    Function at q = amplitude x shape, so in-phase and anti-phase modes (x = y vs x = -y) move the frame in
+    different directions here.
     """
     from .scene import build_scene
 
     scene = build_scene(r, model, frames=4)
     modes = [m for m in scene.motions if m.key.startswith("mode")]
     box = scene.points[scene.box]
-    span = float(np.ptp(box, axis=0).max())
-    fig = ShownFigure(figsize=(11, 2.6 * len(modes)))
-    axes = fig.subplots(len(modes), 3, gridspec_kw={"width_ratios": (1, 1.3, 1.3)})
-    for row, (motion, mode) in zip(axes, zip(modes, r.modal.modes)):
+    size = np.ptp(box, axis=0)
+    span = float(size.max())
+    lim = 0.65 * span * SCALE  # half the side of each view's square, mm
+    pitch = 2.5 * lim  # rows apart: a view's square and room for the row's label
+    bar = 0.75 * lim  # a bar of height 1
+    title = (
+        "mode shapes: the frame displaced by each undamped mode, seen from the top (y across, x up) and the front "
+        f"(y across, z up);\nthe frame {size[1] * SCALE:.0f} mm (y) by {size[2] * SCALE:.0f} mm (z), "
+        f"{size[0] * SCALE:.0f} mm deep (x), dashed at rest, the displacements enlarged as marked; right: the "
+        "signed modal coordinates\n(translations in m, rotations in rad, scaled to a largest entry of +1; "
+        "dotted: +1 and -1)"
+    )
+    row_in = 2.0  # inches a row
+    scale = row_in / pitch  # inches a mm
+    left, right, gap, bottom = 0.15, 0.15, 0.35, 0.4
+    top = title_inches(title, 10) + 0.3  # and the tick labels above the axes
+    views_w = 4 * lim * scale
+    fig = ShownFigure(figsize=(11, len(modes) * row_in + top + bottom))
+    views, bars = fig.subplots(
+        1, 2, sharey=True, gridspec_kw={"width_ratios": (views_w, 11 - left - right - gap - views_w)}
+    )
+    for j, (motion, mode) in enumerate(zip(modes, r.modal.modes)):
+        yc = -j * pitch  # the row's centre
         d = motion.displacement[0][scene.box]  # phase 0: the shape at its largest
         k = 0.12 * span / max(float(np.abs(d).max()), 1e-300)
         moved = box + k * d
-        views = ((row[0], TOP_FACE, (1, 0), ("y", "x")), (row[1], FRONT_FACE, (1, 2), ("y", "z")))
-        for ax, face, (i, j), names in views:
-            f = list(face)
-            ax.plot(box[f, i] * SCALE, box[f, j] * SCALE, color="0.6", ls="--", lw=0.8, gid="rest")
-            ax.plot(moved[f, i] * SCALE, moved[f, j] * SCALE, color="C0", lw=1.8, gid="displaced")
-            ax.set_aspect("equal")
-            ax.set_xlabel(f"{names[0]} [mm]")
-            ax.set_ylabel(f"{names[1]} [mm]")
-            lim = 0.65 * span * SCALE
-            ax.set_xlim(-lim, lim)
-            ax.set_ylim(-lim, lim)
-        row[0].set_title(f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, top view (x{k:.0f})", fontsize=9)
-        row[1].set_title(f"front view, damping ratio {mode.damping_ratio:.3f}", fontsize=9)
+        for n, (view, face, (a, b)) in enumerate(MODE_VIEWS):
+            f, shift = list(face), 2 * n * lim  # the front view right of the top view
+            xy = (box[f, a] * SCALE + shift, box[f, b] * SCALE + yc)
+            views.plot(*xy, color="0.6", ls="--", lw=0.8, gid=f"{view} rest")
+            xy = (moved[f, a] * SCALE + shift, moved[f, b] * SCALE + yc)
+            views.plot(*xy, color="C0", lw=1.8, gid=f"{view} displaced")
         shape = np.array(mode.shape)
-        row[2].bar(range(6), shape, color=["C0" if v >= 0 else "C3" for v in shape], gid="shape")
-        row[2].axhline(0, color="k", lw=0.6)
-        row[2].set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
-        row[2].set_ylim(-1.1, 1.1)
-        row[2].set_ylabel("modal coordinate\n(largest +1)", fontsize=8)
-        row[2].set_title("dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant), fontsize=9)
-    fig.suptitle(
-        "mode shapes: the frame displaced by each undamped mode (dashed: at rest; displacements enlarged as "
-        "marked)\nand its signed modal coordinates (translations in m, rotations in rad, scaled to a largest "
-        "entry of +1)",
-        fontsize=10,
-    )
+        bars.bar(range(6), shape * bar, bottom=yc, color=["C0" if v >= 0 else "C3" for v in shape], gid=f"shape {j}")
+        bars.text(
+            -0.45,
+            yc + 1.0 * lim,
+            f"mode {motion.key[4:]}: {mode.frequency_hz:.2f} Hz, damping ratio {mode.damping_ratio:.3f}, "
+            f"displacements x{k:.0f}; dominant: " + ", ".join(SYMBOL[c] for c in mode.dominant),
+            fontsize=9,
+            va="bottom",
+            gid="mode",
+        )
+    rows = -np.arange(len(modes)) * pitch
+    bars.hlines(rows, -0.5, 5.5, color="k", lw=0.6)
+    bars.hlines(np.concatenate([rows + bar, rows - bar]), -0.5, 5.5, color="0.6", ls=":", lw=0.8)
+    separators = rows[:-1] - pitch / 2
+    for ax in (views, bars):
+        ax.hlines(separators, *ax.get_xlim(), color="0.85", lw=0.8)
+    views.vlines(np.full(len(rows), lim), rows - lim, rows + lim, color="0.85", lw=0.8)
+    views.set_xlim(-lim, 3 * lim)
+    bars.set_xlim(-0.5, 5.5)
+    views.set_ylim(rows[-1] - pitch / 2, pitch / 2)
+    views.set_xticks([0, 2 * lim], ["top view", "front view"])
+    views.set_yticks([])
+    views.tick_params(labeltop=True, top=True)
+    bars.set_xticks(range(6), [SYMBOL[c] for c in COORDINATES])
+    bars.tick_params(labeltop=True, top=True, left=False)
+    suptitle(fig, title, 10)
+    fixed_layout(fig, left=left, right=right, bottom=bottom, top=top, wspace=gap)
     return fig
 
 
@@ -228,6 +372,29 @@ def mode_shapes(r: AnalysisResult, path: Path, model=None) -> str:
 
 def frequency_response(r: AnalysisResult, path: Path) -> str:
     return save_figure(frequency_response_figure(r), path)
+
+
+#: Unicode superscripts of the exponent digits and sign (a decade's label without mathtext).
+SUPERSCRIPT = str.maketrans("0123456789-", "⁰¹²³⁴⁵⁶⁷⁸⁹⁻")
+
+
+def decade_label(value: float, _pos=None) -> str:
+    """A log axis' tick label as 10 to a superscript power, in plain text: matplotlib writes these with mathtext,
+    whose parser is built in each drawing process (some 0.2 s) and whose labels take some times longer to draw."""
+    exponent = np.log10(value) if value > 0 else np.nan
+    if np.isfinite(exponent) and abs(exponent - round(exponent)) < 1e-9:
+        return "10" + str(int(round(exponent))).translate(SUPERSCRIPT)
+    return f"{value:g}"
+
+
+def decades(axis) -> None:
+    """A log ``axis`` ticked and labelled at whole decades only (:func:`decade_label`): no minor ticks, whose
+    eight a decade over eight decades cost more than the rest of the figure."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullLocator
+
+    axis.set_major_locator(LogLocator(base=10, subs=(1.0,), numticks=12))
+    axis.set_major_formatter(FuncFormatter(decade_label))
+    axis.set_minor_locator(NullLocator())
 
 
 def frequency_response_figure(r: AnalysisResult) -> Figure:
@@ -247,13 +414,16 @@ def frequency_response_figure(r: AnalysisResult) -> Figure:
             ax.axvline(fn, color="0.6", ls="--", lw=0.6)
         ax.axvline(fe, color="C3", lw=1.0, label=f"drive {fe:.2f} Hz")
         ax.set(xlabel="excitation frequency [Hz]", ylabel=f"steady amplitude [{unit}]")
+        ax.set_yscale("log")
+        decades(ax.yaxis)
         ax.set_ylim(bottom=max(ax.get_ylim()[1] * 1e-8, 1e-9))
         ax.legend(fontsize=8)
-        ax.grid(alpha=0.3, which="both")
-    fig.suptitle(
-        "frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)"
-        + (f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn" if still else "")
+        ax.grid(alpha=0.3)
+    few_ticks(axes[0].xaxis, 6)
+    title = "frequency response (harmonic solution), unbalance drive F = m_d e ω² (dashed: natural frequencies)" + (
+        f"\nno response in {', '.join(still)} (below {SIGNIFICANT:g} of the largest): not drawn" if still else ""
     )
+    fixed_layout(fig, left=0.85, right=0.2, bottom=0.6, top=suptitle(fig, title) + 0.1, wspace=1.0)
     return fig
 
 
@@ -340,8 +510,12 @@ def transient_figure(r: AnalysisResult) -> Figure:
     axes[3].set_ylabel("shaft speed [Hz]")
     axes[3].set_xlabel("t [s]  (dashed: natural frequencies and the times the speed crosses them)")
     for ax in axes:
+        few_ticks(ax.yaxis)
         ax.grid(alpha=0.3)
+    few_ticks(axes[0].xaxis, 8)  # shared by the four
+    inner_grid(axes[:3], axes[3])
     for ax in axes[:3]:
         ax.legend(fontsize=8, loc="upper right")
-    fig.suptitle(f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N")
+    title = f"transient: {run.profile}; peak force on the foundation {tr.peak_foundation_force:.1f} N"
+    fixed_layout(fig, left=1.0, right=0.2, bottom=0.6, top=suptitle(fig, title) + 0.2, hspace=0.3)
     return fig
