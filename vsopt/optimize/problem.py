@@ -362,8 +362,9 @@ class DesignProblem:
 
         When no start converged and every one reported local infeasibility (or stopped at the iteration
         limit, which settles nothing, after at least one did), more seeded starts are tried, up to
-        ``solver.confirm_infeasible`` in all: a single start calls some feasible cases infeasible (issue 9). Only if all of them are infeasible is the case infeasible; the
-        solution then holds the closest design found (least limit excess).
+        ``solver.confirm_infeasible`` in all: a single start calls some feasible cases infeasible (issue 9).
+        Only if every start that concluded anything reported local infeasibility is the case infeasible
+        (:func:`confirming`); the solution then holds the closest design found (least limit excess).
         """
         case = case or self.design
         s = solver or self.settings.solver
