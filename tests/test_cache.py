@@ -177,6 +177,11 @@ def test_generated_c_too_large_is_not_compiled_and_not_retried(tmp_path, monkeyp
     again = cached_nlpsol("s", parametric_nlp(), QUIET, cache)[1]
     assert again.state == "interpreted" and again.note.startswith("compiling failed before")
     assert solve(solver)[1] == solve(ca.nlpsol("ref", "ipopt", parametric_nlp(), QUIET))[1]
+    # the message says to raise the limit: raised, the entry is tried again (the failure was the limit's)
+    monkeypatch.setenv("VSOPT_CACHE_MAX_MB", "16")
+    assert cache.failed(lookup.key) is None
+    raised = cached_nlpsol("s", parametric_nlp(), QUIET, cache)[1]
+    assert raised.state == "compiled" and raised.key == lookup.key
 
 
 def small_problem(limits):
@@ -286,6 +291,15 @@ def test_large_entries_go_to_the_large_compiler_and_compute_the_same_bits(tmp_pa
     assert "tcc" in flookup.method()
     args = ([0.3, -0.7], [100.0, 1.5])
     assert all(np.array_equal(np.array(a), np.array(b)) for a, b in zip(compiled(*args), fn(*args)))
+
+
+@needs_compiler
+def test_a_compiler_that_writes_nothing_is_a_failure(tmp_path, monkeypatch):
+    monkeypatch.setenv("VSOPT_CACHE_MAX_MB", "0.0001")
+    cache = CompiledCache(tmp_path, find_compiler(), "wait", shutil.which("true"))
+    _, lookup = cached_nlpsol("s", parametric_nlp(), QUIET, cache)
+    assert lookup.state == "interpreted" and "wrote no library" in lookup.note
+    assert not list(tmp_path.glob("*.so"))
 
 
 def test_large_compiler_setting(monkeypatch):

@@ -233,10 +233,11 @@ def test_a_single_infeasible_start_is_not_a_verdict(tmp_path):
 def test_an_inconclusive_start_does_not_end_the_confirmation():
     """A start at the iteration limit settles nothing: after a start reported local infeasibility, the
     confirmation goes on through it (problem 19 of benchmarks/bench_robustness.py: 19 starts infeasible, one at
-    the iteration limit, reported infeasible with the closest design rather than failed)."""
+    the iteration limit, reported infeasible with the closest design rather than failed); the verdict needs
+    at least half of the starts conclusive."""
     from types import SimpleNamespace
 
-    from vsopt.optimize.problem import ITERATION_LIMIT, confirming
+    from vsopt.optimize.problem import ITERATION_LIMIT, confirming, infeasible_verdict
 
     def start(status):
         return SimpleNamespace(success=status == "ok", infeasible=status == "inf", status=status)
@@ -246,6 +247,12 @@ def test_an_inconclusive_start_does_not_end_the_confirmation():
     assert not confirming([start(ITERATION_LIMIT)])  # no start concluded anything: a failure, not a verdict
     assert not confirming([start("inf"), start("ok")])
     assert not confirming([start("inf"), start("Restoration_Failed")])
+    # the verdict needs most starts conclusive: 19 infeasible and one at the limit (problem 19) is infeasible,
+    # one infeasible among 19 at the limit is a failure
+    assert infeasible_verdict([start("inf")] * 19 + [start(ITERATION_LIMIT)])
+    assert not infeasible_verdict([start("inf")] + [start(ITERATION_LIMIT)] * 19)
+    assert infeasible_verdict([start("inf"), start(ITERATION_LIMIT)])  # half
+    assert infeasible_verdict([start("inf")])  # confirm_infeasible: 1 asks for no more
 
 
 def test_iteration_limit_is_a_failure_with_the_last_iterate(tmp_path, optimize_variables):
@@ -310,3 +317,62 @@ def test_periodic_path_alone_finds_the_harmonic_optimum_up_to_nonlinear_terms(tm
     angles = max(p.final.amplitude[c] for c in ("psi", "theta", "phi"))
     assert abs(p.final.best.objective / h.final.best.objective - 1) < angles
     assert abs(p.final.values[0] / h.final.values[0] - 1) < angles
+
+
+def test_a_failed_warm_refinement_falls_back_to_the_design_alone(tmp_path, optimize_variables):
+    """The periodic refinement's warm start (the harmonic optimum's multipliers) made to fail (its solver
+    limited to one iteration): the refinement is solved again from the design alone with the fallback's own
+    options (no warm-start keys left over), converges to the warm refinement's optimum, says so, and keeps
+    the failed attempt."""
+    from vsopt.analysis.sieve import surface_points
+    from vsopt.optimize.ipopt import FALLBACK_MU
+    from vsopt.optimize.problem import COLD_START, WARM_START
+    from vsopt.optimize.run import model_variant, problem_for
+    from vsopt.workspace import Workspace
+
+    loaded = _reduced(tmp_path, optimize_variables, ["ky", "kz"], path="harmonic+periodic")
+    opt, params = loaded.config.optimize, loaded.parameters()
+    ws = Workspace()
+    model = ws.model(model_variant(loaded))
+    design = DesignSpace.from_config(opt, params)
+    points = surface_points(params, (5, 5))
+    harmonic = problem_for(ws, model, design, opt, "harmonic", points, warm=False).run(design, opt.solver)
+    periodic = problem_for(ws, model, design, opt, "periodic", points, warm=True)
+    assert not any(k.startswith("ipopt.warm_start") for k in periodic.cold_options)
+    assert periodic.cold_options["ipopt.mu_init"] == FALLBACK_MU
+    warm = periodic.refine(harmonic)
+    assert warm.success and warm.start == WARM_START and len(warm.attempts) == 1
+    periodic.solver = periodic.solver_with("one_iteration", **{"ipopt.max_iter": 1})
+    cold = periodic.refine(harmonic)
+    assert cold.start == COLD_START and cold.success
+    assert [a.success for a in cold.attempts] == [False, True]
+    assert cold.attempts[0].status == "Maximum_Iterations_Exceeded"
+    # the same optimum: both converged to IPOPT's tol (1e-8) on the same NLP
+    assert cold.best.objective == pytest.approx(warm.best.objective, rel=1e-7)
+
+
+def test_written_margin_allows_the_rounding_and_no_more(tmp_path, optimize_variables, model):
+    """kz alone puts a mode on the 20 % band edge. The written design (6 significant digits) may move it by
+    the rounding: allowed, within the first-order bound; a design moved 1e-4 (an export error, far beyond what
+    6 digits can do) pushes the mode into the band on one side: refused."""
+    from types import SimpleNamespace
+
+    from vsopt.analysis.modal import modal_analysis
+    from vsopt.config.units import WRITTEN_DIGITS
+    from vsopt.optimize.run import run_optimization, written_margin_check
+
+    loaded = _reduced(tmp_path, optimize_variables, ["kz"], path="harmonic")
+    r = run_optimization(loaded, baseline=False)
+    final = r.final
+    m = loaded.config.optimize.limits.frequency_margin
+    written = written_margin_check(final, r.optimized, m, model)
+    assert written["passed"] and written["rounding_shift"] <= written["rounding_bound"]
+    assert written["rounding_bound"] > 0  # the edge mode moves with kz
+    kz = final.values[0]
+    assert float(f"{kz:.{WRITTEN_DIGITS}g}") != kz  # the figure written is a rounding
+    verdicts = []
+    for sign in (1, -1):
+        params = final.design.parameters(np.array([kz * (1 + sign * 1e-4)]))
+        moved = SimpleNamespace(modal=modal_analysis(model, params), params=params)
+        verdicts.append(written_margin_check(final, moved, m, model)["passed"])
+    assert verdicts.count(False) == 1  # into the band on one side, away from it on the other

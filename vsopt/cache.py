@@ -199,8 +199,9 @@ class CompiledCache:
         import casadi as ca
 
         h = hashlib.sha256()
-        compilers = (self.compiler or "", *FLAGS, self.large_compiler or "", *LARGE_FLAGS)
-        for part in (f"vsopt-cache-{FORMAT}", kind, ca.__version__, *compilers, *parts):
+        # the large-entry compiler is not in the key: it computes the same bits (no fused multiply-add), and
+        # installing it must not invalidate the entries gcc compiled
+        for part in (f"vsopt-cache-{FORMAT}", kind, ca.__version__, self.compiler or "", *FLAGS, *parts):
             data = part.encode()
             h.update(len(data).to_bytes(8, "little"))
             h.update(data)
@@ -232,10 +233,18 @@ class CompiledCache:
         level = next((f for f in flags if str(f).startswith("-O")), None)
         return f"{name} {level}" if level else f"{name} (unoptimized)"
 
+    def conditions(self) -> dict:
+        """The settings a compile's outcome depends on besides the key: a failure recorded under other
+        settings (a raised VSOPT_CACHE_MAX_MB, a large-entry compiler installed since) is tried again."""
+        return {"max_c_bytes": max_c_bytes(), "compiler": self.compiler, "large_compiler": self.large_compiler}
+
     def failed(self, key: str) -> str | None:
-        """Why compiling this entry failed before (then it is not tried again), or None."""
+        """Why compiling this entry failed before under the same settings (then it is not tried again), or None."""
         try:
-            return json.loads((self.folder / f"{key}.failed").read_text()).get("error", "unknown error")
+            record = json.loads((self.folder / f"{key}.failed").read_text())
+            if record.get("conditions", self.conditions()) != self.conditions():
+                return None
+            return record.get("error", "unknown error")
         except (OSError, ValueError, AttributeError):
             return None
 
@@ -268,6 +277,8 @@ class CompiledCache:
             )
             if run.returncode != 0:
                 raise RuntimeError(f"{Path(compiler).name} failed: {run.stderr.strip()[-2000:]}")
+            if Path(tmp).stat().st_size == 0:
+                raise RuntimeError(f"{Path(compiler).name} wrote no library (is it a C compiler?)")
             digest = file_sha256(Path(tmp))
             os.replace(tmp, so)
         except BaseException:
@@ -291,7 +302,8 @@ class CompiledCache:
 
     def record_failure(self, key: str, error: str) -> None:
         try:
-            _atomic_write(self.folder / f"{key}.failed", json.dumps({"error": error[-2000:]}).encode())
+            record = {"error": error[-2000:], "conditions": self.conditions()}
+            _atomic_write(self.folder / f"{key}.failed", json.dumps(record).encode())
         except OSError:
             pass
 

@@ -166,10 +166,15 @@ def harmonic_sieve(model: SeparatorModel, p, points: np.ndarray, jacobian: ca.Fu
 
     J = jacobian if jacobian is not None else build_jacobian_function(model)
     Xr, Xi = harmonic_expressions(model, p)
-    S = [J(p, ca.DM(r)) for r in np.asarray(points)]
-    a = ca.horzcat(*[Si @ Xr for Si in S])
-    b = ca.horzcat(*[-(Si @ Xi) for Si in S])
-    return Xr, Xi, a, b
+    return (Xr, Xi, *sieve_coefficients(p, points, Xr, Xi, J))
+
+
+def sieve_coefficients(p, points: np.ndarray, Xr, Xi, jacobian: ca.Function):
+    """(a, b), 3 x n: the cos and sin coefficients of each point's displacement for the coordinate amplitudes
+    q = Re((Xr + i Xi) e^{i w t}) (expressions or unknowns): a = S Xr, b = -S Xi, S the point's displacement
+    Jacobian at equilibrium (``jacobian``, :func:`build_jacobian_function`)."""
+    S = [jacobian(p, ca.DM(r)) for r in np.asarray(points)]
+    return ca.horzcat(*[Si @ Xr for Si in S]), ca.horzcat(*[-(Si @ Xi) for Si in S])
 
 
 @dataclass(frozen=True)

@@ -139,7 +139,7 @@ def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict, 
         P = np.tile(params.vector()[:, None], (1, n))
         P[PARAMETER_INDEX["omega"], :] = s
         Xr, Xi = (np.array(o) for o in build_harmonic_function(model).map(n)(P))
-        return (np.vstack([Xr, Xi]) / (params.m_d * params.e / params.M)).ravel(order="F")
+        return (np.vstack([Xr, Xi]) / float(amplitude_reference(params.vector()))).ravel(order="F")
 
     nlp.add_variables("passage_response", Y, -np.inf, np.inf, guess)
     eqs, gr, gi = [], [], []
@@ -181,24 +181,27 @@ def sweep_speeds(params: Parameters, natural_hz, points: int = 4000) -> np.ndarr
 
 
 @functools.lru_cache(maxsize=8)
-def sweep_evaluator(model: SeparatorModel):
-    """Rows of parameters -> rows (passage_amplitude, passage_force): the steady peak of O1's displacement along
-    the excitation and of the resultant force on the foundation, by the analysis' own expressions (the harmonic
-    solution, :func:`vsopt.analysis.foundation.foundation_expressions`), compiled where a compiler works."""
+def sweep_function(model: SeparatorModel) -> ca.Function:
+    """p -> (passage_amplitude, passage_force): the steady peak of O1's displacement along the excitation and
+    of the resultant force on the foundation, by the analysis' own expressions (the harmonic solution,
+    :func:`vsopt.analysis.foundation.foundation_expressions`). Memoized as build_foundation_function is: an
+    immutable expression of the model."""
     p = ca.SX.sym("p", model.linear.size1_in(0))
     Xr, Xi = harmonic_expressions(model, p)
     e = foundation_expressions(model, p, (Xr, Xi))
     n = excitation_direction(p[PARAMETER_INDEX["beta"]])
     amplitude = ca.sqrt(ca.dot(n, Xr[:3]) ** 2 + ca.dot(n, Xi[:3]) ** 2)
-    fn = ca.Function("passage_sweep", [p], [ca.vertcat(amplitude, e["resultant"])])
-    return batch_evaluator(fn)[0]
+    return ca.Function("passage_sweep", [p], [ca.vertcat(amplitude, e["resultant"])])
 
 
 def steady_values(model: SeparatorModel, params: Parameters, speeds: np.ndarray, quantity: str) -> np.ndarray:
-    """The quantity's steady peak at each speed (numeric, the analysis' expressions)."""
+    """The quantity's steady peak at each speed (numeric, the analysis' expressions), through one compiled batch
+    where a compiler works (:func:`vsopt.cache.batch_evaluator`: the cache's library, a work area of its own
+    per call, so concurrent callers never share one)."""
     P = np.tile(params.vector()[None, :], (len(speeds), 1))
     P[:, PARAMETER_INDEX["omega"]] = speeds
-    return sweep_evaluator(model)(P)[:, list(QUANTITIES).index(quantity)]
+    evaluate, _lookup = batch_evaluator(sweep_function(model))
+    return evaluate(P)[:, list(QUANTITIES).index(quantity)]
 
 
 def fine_sweep(model: SeparatorModel, params: Parameters, quantity: str, natural_hz=None) -> dict:

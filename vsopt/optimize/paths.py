@@ -25,7 +25,7 @@ from ..analysis.harmonic import (
     harmonic_residual,
     harmonic_response,
 )
-from ..analysis.sieve import build_jacobian_function
+from ..analysis.sieve import build_jacobian_function, sieve_coefficients
 from ..model.parameters import PARAMETER_INDEX
 from ..model.separator import NQ, NX, SeparatorModel
 from ..periodic import Collocation, MultipleShooting, Transcription
@@ -70,13 +70,11 @@ class HarmonicPath:
         def guess(values, case):
             params = case.parameters(case.from_scaled(values["design"]))
             h = harmonic_response(self.harmonic, params)
-            return np.concatenate([h.X.real, h.X.imag]) / (params.m_d * params.e / params.M)
+            return np.concatenate([h.X.real, h.X.imag]) / float(amplitude_reference(params.vector()))
 
         nlp.add_variables("harmonic_response", Y, -np.inf, np.inf, guess)
         nlp.add_constraints("harmonic_response", harmonic_residual(self.model, p, Xr, Xi), 0.0, 0.0)
-        S = [self.jacobian(p, ca.DM(r)) for r in self.points]
-        a = ca.horzcat(*[Si @ Xr for Si in S])
-        b = ca.horzcat(*[-(Si @ Xi) for Si in S])
+        a, b = sieve_coefficients(p, self.points, Xr, Xi, self.jacobian)
         self._X, self._p, self._Y = (Xr, Xi), p, Y
         return Response(a=a, b=b, amplitude=ca.sqrt(Xr**2 + Xi**2 + 1e-300))
 

@@ -28,7 +28,7 @@ from ..cache import cached_nlpsol
 from ..model.parameters import COORDINATES, PARAMETER_INDEX
 from ..model.separator import SeparatorModel
 from .design import DesignSpace
-from .ipopt import design_options
+from .ipopt import design_options, refine_fallback_options
 from .limits import limit_misses, worst_excess
 from .margin import add_frequency_margin
 from .nlp import NLPBuilder
@@ -72,6 +72,14 @@ def confirming(attempts) -> bool:
     )
 
 
+def infeasible_verdict(attempts) -> bool:
+    """Whether the starts call the case infeasible: :func:`confirming`, and at least half of them (one at
+    least) reported local infeasibility: one conclusive start among starts at the iteration limit is not
+    evidence (issue 9: a single start's local infeasibility is not a verdict)."""
+    n = sum(a.infeasible for a in attempts)
+    return confirming(attempts) and n >= max(1, (len(attempts) + 1) // 2)
+
+
 @dataclass(frozen=True)
 class Attempt:
     """One IPOPT solve from one start."""
@@ -104,8 +112,8 @@ class Attempt:
 @dataclass(frozen=True)
 class Solution:
     """The best converged attempt of one path; if none converged, the closest design found
-    (least limit excess, :mod:`vsopt.optimize.limits`) when every start was infeasible (or, after one was,
-    stopped at the iteration limit: :func:`confirming`), else the last attempt."""
+    (least limit excess, :mod:`vsopt.optimize.limits`) when the starts call the case infeasible
+    (:func:`infeasible_verdict`), else the last attempt."""
 
     path: str
     design: DesignSpace
@@ -132,7 +140,7 @@ class Solution:
 
     @property
     def infeasible(self) -> bool:
-        return not self.success and confirming(self.attempts)
+        return not self.success and infeasible_verdict(self.attempts)
 
     @property
     def status(self) -> str:
@@ -260,7 +268,7 @@ class DesignProblem:
         self.nlp_dict = {"x": x, "f": J, "g": nlp.g, "p": P}
         self.options, self.warm = opts, warm
         #: a refinement whose warm start failed is solved again from the design alone with these
-        self.cold_options = design_options(optimize.solver, path.hessian, path.linear_solver)
+        self.cold_options = refine_fallback_options(opts)
         self._cold = None
         self.oracle = ca.Function("nlp", [x, P], [J, nlp.g], ["x", "p"], ["f", "g"])
         #: the solver and what the cache did (vsopt.cache): IPOPT on compiled derivatives, or interpreted
@@ -363,8 +371,9 @@ class DesignProblem:
         When no start converged and every one reported local infeasibility (or stopped at the iteration
         limit, which settles nothing, after at least one did), more seeded starts are tried, up to
         ``solver.confirm_infeasible`` in all: a single start calls some feasible cases infeasible (issue 9).
-        Only if every start that concluded anything reported local infeasibility is the case infeasible
-        (:func:`confirming`); the solution then holds the closest design found (least limit excess).
+        Only if every start that concluded anything reported local infeasibility, and at least half of them
+        did (:func:`infeasible_verdict`), is the case infeasible; the solution then holds the closest design
+        found (least limit excess). Otherwise it is a failure with the last attempt.
         """
         case = case or self.design
         s = solver or self.settings.solver
@@ -378,7 +387,7 @@ class DesignProblem:
         ok = [a for a in attempts if a.success]
         if ok:
             return self.solution(min(ok, key=lambda a: a.objective), tuple(attempts))
-        if confirming(attempts):  # no start found a design: every conclusive one reported local infeasibility
+        if infeasible_verdict(attempts):  # no start found a design, and most reported local infeasibility
             scored = [(worst_excess(m), i, m) for i, m in enumerate(self.misses(a) for a in attempts)]
             _, i, misses = min(scored, key=lambda t: (t[0], t[1]))
             return self.solution(attempts[i], tuple(attempts), misses=misses)
@@ -409,19 +418,23 @@ class DesignProblem:
         and zero), the barrier near its end (:func:`vsopt.optimize.ipopt.design_options`, ``warm``). On
         configs/optimize.yaml that refines in 6 iterations where a start from the design alone took 47 (the
         same optimum to 1e-11 in the objective). If the warm solve does not converge, the refinement is
-        solved again from the design alone, as before; :attr:`Solution.start` says which.
+        solved again from the design alone with the barrier at 1e-5, as refinements were solved before
+        (:func:`~vsopt.optimize.ipopt.refine_fallback_options`); :attr:`Solution.start` says which, and the
+        failed warm attempt stays in the attempts.
         """
         case = previous.design
         z0 = case.to_scaled(previous.values)
         x0 = self.nlp.guess(case, design=z0)
+        tried: tuple[Attempt, ...] = ()
         if self.warm and previous.layout:
             xw, lam_x, lam_g = self._warm_start(previous, x0)
             bounds = self.nlp.bound_choices(xw)[0]
             a = self._solve_once(z0, xw, case, bounds, lam_x=lam_x, lam_g=lam_g)
             if a.success:
                 return replace(self.solution(a, (a,)), start=WARM_START)
+            tried = (a,)  # kept: its iterations and time are part of the refinement's
         cold = self.solve(z0, x0=x0, case=case, solver=self._cold_solver() if self.warm else None)
-        return replace(self.solution(cold, (cold,)), start=COLD_START)
+        return replace(self.solution(cold, (*tried, cold)), start=COLD_START)
 
     def _warm_start(self, previous: Solution, x0: np.ndarray):
         """x0 with the blocks shared with ``previous``'s NLP taken from its optimum, and its multipliers."""
@@ -438,8 +451,8 @@ class DesignProblem:
         return xw, lam_x, lam_g
 
     def _cold_solver(self):
-        if self._cold is None:
-            self._cold = self.solver_with(f"design_{self.path.name}_cold", **self.cold_options)
+        if self._cold is None:  # its own complete options (solver_with would keep the warm ones)
+            self._cold = cached_nlpsol(f"design_{self.path.name}_cold", self.oracle, self.cold_options)[0]
         return self._cold
 
     def layout(self) -> dict:

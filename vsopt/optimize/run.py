@@ -16,6 +16,7 @@ from ..analysis.sieve import surface_points
 from ..analysis.transient import run_transient
 from ..config.loader import LoadedConfig
 from ..config.schema import TransientSettings
+from ..config.units import WRITTEN_DIGITS
 from ..errors import OptimizationError
 from ..model.separator import SeparatorModel
 from ..workspace import Workspace, structure_key
@@ -33,7 +34,7 @@ Progress = Callable[[str], None]
 
 #: An eigen-analysis of the optimum may put a frequency this far (relative) inside the band: IPOPT holds a
 #: mode's bound to its tolerance on the scaled eigenvalue (1e-8), far below this. The written design
-#: (optimized.yaml, 6 significant digits) may move a frequency further: that shift is added (verify).
+#: (optimized.yaml, 6 significant digits) may move a frequency further: its bound is added (written_margin_check).
 MARGIN_RTOL = 1e-6
 #: The analysis' stress may exceed a spring limit by this (relative): an active inequality is met to IPOPT's
 #: complementarity (tol 1e-8 on the scaled constraint, ~1e-6 relative; NOTES-optim); after a periodic
@@ -131,16 +132,30 @@ def margin_check(modal, omega: float, margin: float | None, rtol: float = MARGIN
 
 def written_margin_check(final: Solution, optimized: AnalysisResult, margin: float | None, model) -> dict:
     """The margin of the written design (``optimized``, the exported figures) by eigen-analysis, allowed
-    MARGIN_RTOL plus the largest shift of a mode's relative distance that writing the figures to 6
-    significant digits caused, measured against the eigen-analysis of the optimum's own values: a mode the
-    NLP put on the band edge lands on either side of it, by the rounding (1.4e-6 measured, problem 13 of
-    benchmarks/bench_robustness.py)."""
+    MARGIN_RTOL plus what writing the design to WRITTEN_DIGITS significant digits can move a mode's relative
+    distance, bounded independently of the figures written: sum over the design variables of the move that
+    the largest rounding error of WRITTEN_DIGITS significant digits causes (half a unit in the last digit, at
+    most 0.5 10^(1 - WRITTEN_DIGITS) |v|, whatever the written unit), by an eigen-analysis per variable (first
+    order). A mode the NLP put on the band edge lands
+    on either side of it by the rounding (problem 13 of benchmarks/bench_robustness.py: 1.4e-6 inside, the
+    measured shift 1.6e-6); an export that moved the design further than its digits can (a wrong unit) fails.
+    """
     omega = optimized.params.omega
     exact = margin_check(modal_analysis(model, final.parameters()), omega, margin)
-    written = margin_check(optimized.modal, omega, margin)
-    shift = float(np.max(np.abs(np.subtract(written["relative_distance"], exact["relative_distance"]))))
-    out = margin_check(optimized.modal, omega, margin, MARGIN_RTOL + shift)
-    out["rounding_shift"] = shift
+    base = np.asarray(exact["relative_distance"])
+    bound = np.zeros_like(base)
+    for j, value in enumerate(final.values):
+        step = 0.5 * 10.0 ** (1 - WRITTEN_DIGITS) * abs(value)
+        if step == 0.0:
+            continue
+        moved = np.array(final.values, dtype=float)
+        moved[j] += step
+        rel = margin_check(modal_analysis(model, final.design.parameters(moved)), omega, margin)["relative_distance"]
+        bound += np.abs(np.asarray(rel) - base)
+    written = np.asarray(margin_check(optimized.modal, omega, margin)["relative_distance"])
+    out = margin_check(optimized.modal, omega, margin, MARGIN_RTOL + float(bound.max()))
+    out["rounding_bound"] = float(bound.max())
+    out["rounding_shift"] = float(np.max(np.abs(written - base)))  # what the rounding did: at most the bound
     return out
 
 

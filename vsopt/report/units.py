@@ -121,6 +121,7 @@ NAMED_UNITS = {
     "margin": "1",
     "margin_tolerance": "1",  # how far inside the band the eigen-analysis may put a mode (relative to the drive)
     "rounding_shift": "1",  # how far writing the design to 6 digits moved a mode (relative to the drive)
+    "rounding_bound": "1",  # how far it can move one, at most (first order)
     "design_scaled_max": "1",
     "time_s_all_starts": "s",
     "cases_per_s": "1/s",
