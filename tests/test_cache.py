@@ -182,6 +182,9 @@ def test_generated_c_too_large_is_not_compiled_and_not_retried(tmp_path, monkeyp
     assert cache.failed(lookup.key) is None
     raised = cached_nlpsol("s", parametric_nlp(), QUIET, cache)[1]
     assert raised.state == "compiled" and raised.key == lookup.key
+    # a failure recorded without its settings (a cache from before they were kept) is tried again too
+    (tmp_path / f"{lookup.key}.failed").write_text(json.dumps({"error": "RuntimeError: too large"}))
+    assert cache.failed(lookup.key) is None
 
 
 def small_problem(limits):

@@ -242,7 +242,7 @@ class CompiledCache:
         """Why compiling this entry failed before under the same settings (then it is not tried again), or None."""
         try:
             record = json.loads((self.folder / f"{key}.failed").read_text())
-            if record.get("conditions", self.conditions()) != self.conditions():
+            if record.get("conditions") != self.conditions():  # other settings, or a record from before they were kept
                 return None
             return record.get("error", "unknown error")
         except (OSError, ValueError, AttributeError):
