@@ -102,47 +102,9 @@ class _Loader(*_PARSER, yaml.composer.Composer, yaml.constructor.SafeConstructor
         return yaml.composer.Composer.get_single_node(self)
 
 
-class _Dumper(yaml.emitter.Emitter, yaml.serializer.Serializer, yaml.representer.SafeRepresenter, _Resolver12):
-    """Safe dumping with the loader's resolver, so a string such as '1e6' is quoted and reads back a string."""
-
-    def __init__(
-        self,
-        stream,
-        default_style=None,
-        default_flow_style=False,
-        canonical=None,
-        indent=None,
-        width=None,
-        allow_unicode=None,
-        line_break=None,
-        encoding=None,
-        explicit_start=None,
-        explicit_end=None,
-        version=None,
-        tags=None,
-        sort_keys=True,
-    ):
-        yaml.emitter.Emitter.__init__(
-            self,
-            stream,
-            canonical=canonical,
-            indent=indent,
-            width=width,
-            allow_unicode=allow_unicode,
-            line_break=line_break,
-        )
-        yaml.serializer.Serializer.__init__(
-            self,
-            encoding=encoding,
-            explicit_start=explicit_start,
-            explicit_end=explicit_end,
-            version=version,
-            tags=tags,
-        )
-        yaml.representer.SafeRepresenter.__init__(
-            self, default_style=default_style, default_flow_style=default_flow_style, sort_keys=sort_keys
-        )
-        _Resolver12.__init__(self)
+class _Dumper(_Resolver12, yaml.SafeDumper):
+    """Safe dumping with the loader's resolver, so a string such as '1e6' is quoted and reads back a string
+    (the resolver first in the MRO: its implicit resolvers replace SafeDumper's YAML 1.1 ones)."""
 
 
 def _construct_mapping(loader, node, deep=False):

@@ -210,24 +210,12 @@ def tables(r: SensitivityResult, folder: Path) -> list[str]:
             for n, (lo, hi) in zip(r.ranges.names, r.ranges.bounds)
         ],
     )
-    write_csv(
-        folder / "sobol.csv",
-        ["output", "parameter", "S1", "S1_conf", "ST", "ST_conf"],
-        [
-            [o, n, s["S1"][n], s["S1_conf"][n], s["ST"][n], s["ST_conf"][n]]
-            for o, s in r.sobol["indices"].items()
-            for n in r.ranges.names
-        ],
-    )
-    write_csv(
-        folder / "morris.csv",
-        ["output", "parameter", "mu", "mu_star", "mu_star_conf", "sigma"],
-        [
-            [o, n, s["mu"][n], s["mu_star"][n], s["mu_star_conf"][n], s["sigma"][n]]
-            for o, s in r.morris["indices"].items()
-            for n in r.ranges.names
-        ],
-    )
+    for name, block, keys in (
+        ("sobol.csv", r.sobol, ("S1", "S1_conf", "ST", "ST_conf")),
+        ("morris.csv", r.morris, ("mu", "mu_star", "mu_star_conf", "sigma")),
+    ):  # a row per (output, parameter): that parameter's indices of the output
+        rows = [[o, n, *(s[k][n] for k in keys)] for o, s in block["indices"].items() for n in r.ranges.names]
+        write_csv(folder / name, ["output", "parameter", *keys], rows)
     names = ["elasticities.csv", "tornado.csv", "sobol.csv", "morris.csv"]
     if r.optimum is not None:
         e = r.optimum.elasticities()

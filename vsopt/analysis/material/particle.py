@@ -51,6 +51,11 @@ MAX_SEGMENTS = 200000
 _GL = np.polynomial.legendre.leggauss(8)
 
 
+def _time_in(segments, kind: str, ta: float, tb: float) -> float:
+    """The time within [ta, tb] the segments of ``kind`` ("flight", "slide", "stick") take."""
+    return sum(max(0.0, min(sg.t1, tb) - max(sg.t0, ta)) for sg in segments if sg.kind == kind)
+
+
 def _p(th):
     th = np.asarray(th, dtype=float)
     t2 = th * th
@@ -444,7 +449,7 @@ class ParticleSimulation:
         lift_phase = float(np.mod(self.tau(last_lo[0]), 2 * np.pi)) if last_lo else None
         W = _first_harmonic(segments, ta, tb, self.w)
         pt, pp, pd = self._path(segments, bounds[k1 - 1], bounds[k1])
-        slide = sum(max(0.0, min(sg.t1, tb) - max(sg.t0, ta)) for sg in segments if sg.kind == "slide") / (tb - ta)
+        slide = _time_in(segments, "slide", ta, tb) / (tb - ta)
         return ParticleResult(
             transport=transport,
             flight_fraction=flight,
@@ -461,7 +466,7 @@ class ParticleSimulation:
     def _period_stats(self, segments, ta, tb):
         s_a, w_a = _rel_at(segments, ta)
         s_b, w_b = _rel_at(segments, tb)
-        flight = sum(max(0.0, min(sg.t1, tb) - max(sg.t0, ta)) for sg in segments if sg.kind == "flight") / self.T
+        flight = _time_in(segments, "flight", ta, tb) / self.T
         return (s_b - s_a, flight, w_b)
 
     def _periodic_window(self, per_period):
