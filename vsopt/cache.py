@@ -38,6 +38,7 @@ saying so. This module imports CasADi only inside the functions that need it.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import os
@@ -547,15 +548,24 @@ def compiled_batch(lookup: Lookup, mapped) -> CompiledBatch | None:
     )
 
 
-def batch_evaluator(function, chunk: int = BATCH):
+@functools.lru_cache(maxsize=32)
+def _batch_library(function, cache: CompiledCache | None):
+    """(Function, Lookup, mapped copy) of ``function`` from ``cache``, looked up once per process and cache
+    settings (serializing, hashing and loading the library cost 17-50 ms a call; the evaluation less)."""
+    mapped = batched(function)
+    compiled, lookup = cached_function(function, cache, environment=False, extra=(mapped,))
+    return compiled, lookup, mapped
+
+
+def batch_evaluator(function):
     """Rows to rows for a Function of one column input and one column output: ``evaluate(P)`` maps (n, n_in) to
     (n, n_out) through one compiled C loop per chunk where ``function`` is compiled and cached
-    (:func:`cached_function`), else through CasADi's map of the interpreted Function. Returns (evaluate,
+    (:func:`cached_function`, the cache from the environment), else through CasADi's map of the interpreted
+    Function. Each call gets a work area of its own (callers never share one). Returns (evaluate,
     :class:`Lookup`)."""
     import numpy as np
 
-    mapped = batched(function, chunk)
-    compiled, lookup = cached_function(function, extra=(mapped,))
+    compiled, lookup, mapped = _batch_library(function, CompiledCache.from_environment())
     loop = compiled_batch(lookup, mapped)
     if loop is not None:
         return loop, lookup
