@@ -32,7 +32,7 @@ def harmonic_expressions(model: SeparatorModel, p):
     return X[:NQ], X[NQ:]
 
 
-def harmonic_residual(model: SeparatorModel, p, Xr, Xi, speed=None):
+def harmonic_residual(model: SeparatorModel, p, Xr, Xi, speed=None, linear=None):
     """The 12 real equations (K - W^2 M + i W C) X + i f (W / omega)^2 = 0 of the steady response at the
     speed ``W`` (default the drive omega, where the force is f), for given amplitudes (Xr, Xi), divided
     by the exciting force m_d e omega^2 (order one for amplitudes of order m_d e / M).
@@ -42,7 +42,7 @@ def harmonic_residual(model: SeparatorModel, p, Xr, Xi, speed=None):
     iterate made it dense (configs/optimize.yaml's harmonic NLP: 18.7 MB of generated C, beyond what the cache
     compiles, against 9.2 MB with the unknowns, compiled in the background in about two minutes: issue 15).
     """
-    M, C, K, f = model.linear(p)
+    M, C, K, f = model.linear(p) if linear is None else linear  # ``linear``: (M, C, K, f) already built from p
     w = p[PARAMETER_INDEX["omega"]]
     W = w if speed is None else speed
     A, B = K - W**2 * M, W * C

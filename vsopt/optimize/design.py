@@ -55,11 +55,6 @@ class DesignSpace:
         return cls(names, lo, hi, np.clip(start, lo, hi), params, gravity)
 
     @property
-    def model_names(self) -> tuple[str, ...]:
-        """The design variables that are model parameters."""
-        return tuple(n for n in self.names if n in PARAMETER_INDEX)
-
-    @property
     def size(self) -> int:
         return len(self.names)
 

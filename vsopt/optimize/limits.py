@@ -77,8 +77,16 @@ def limit_misses(
         out["along_min"] = _entry(float(np.min(sieve.along)), limits.along_min, False, "m")
     if limits.along_mean is not None:
         out["along_mean"] = _entry(agg["along_mean"], limits.along_mean, False, "m")
+    natural = None  # the eigen-analysis, run once for whichever limits need it
+
+    def natural_hz():
+        nonlocal natural
+        if natural is None:
+            natural = np.asarray(modal_analysis(model, params).natural_frequencies_hz)
+        return natural
+
     if limits.frequency_margin is not None:
-        f = np.asarray(modal_analysis(model, params).natural_frequencies_hz)
+        f = natural_hz()
         fe = params.omega / (2 * np.pi)
         rel = np.abs(f - fe) / fe
         k = int(np.argmin(rel))
@@ -107,7 +115,7 @@ def limit_misses(
         if limits.goodman_safety is not None:
             out["goodman_safety"] = _entry(rep.goodman_safety, limits.goodman_safety, False, "1")
     if limits.isolation_ratio is not None or any(getattr(limits, q) is not None for q in QUANTITIES):
-        f = np.asarray(modal_analysis(model, params).natural_frequencies_hz)
+        f = natural_hz()
         if limits.isolation_ratio is not None:
             iso = isolation_ratios(f, params.omega / (2 * np.pi))
             # no mode below the drive: nothing to isolate, the ratio is met (reported as infinite)

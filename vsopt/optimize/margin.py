@@ -76,15 +76,15 @@ def _scaling(M):
     return ca.diag(1 / ca.sqrt(ca.diag(M)))
 
 
-def modal_damping_ratios(nlp: NLPBuilder, model: SeparatorModel, p, mu, c):
+def modal_damping_ratios(nlp: NLPBuilder, M, C, mu, c):
     """zeta_i = (Phi^T C Phi)_ii / (2 omega_i) on the mode unknowns of :func:`add_frequency_margin` (symbolic).
 
+    M and C are the linearization's matrices (symbolic in the NLP's parameters).
     Phi = D W are the mass-normalized mode shapes (Phi^T M Phi = W^T M~ W = I) and omega_i = sqrt(mu_i c);
     the modal damping ratio, exact for a single mode or proportional damping and the off-diagonal
     modal damping neglected otherwise (what it is used for says how much that costs: passage.py).
     """
     W = ca.reshape(next(b.sym for b in nlp.variables if b.name == "mode_shapes"), NQ, NQ)
-    M, C, _K, _f = model.linear(p)
     D = _scaling(M)
     Ct = W.T @ (D @ C @ D) @ W
     return ca.vertcat(*[Ct[i, i] for i in range(NQ)]) / (2 * ca.sqrt(ca.fmax(mu, 0.0) * c + 1e-12))

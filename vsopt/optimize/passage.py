@@ -120,14 +120,15 @@ def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict, 
     """
     if method not in METHOD_NLP:
         raise ValueError(f"passage method {method!r}: expected one of {', '.join(METHOD_NLP)}")
-    M, _C, _K, f = model.linear(p)
+    linear = model.linear(p)  # once: each call on the symbols copies the whole linearization into the graph
+    M, C, _K, f = linear
     w = p[PARAMETER_INDEX["omega"]]
     ref = amplitude_reference(p)
     if method == "grid":
         W = grid_speeds(mu, c, w)
         g = gate(W, w)
     else:  # the drive's own point is below it by definition: not gated
-        res = resonance_speeds(mu, c, modal_damping_ratios(nlp, model, p, mu, c))
+        res = resonance_speeds(mu, c, modal_damping_ratios(nlp, M, C, mu, c))
         W, g = ca.vertcat(res, w), ca.vertcat(gate(res, w), 1.0)
     n = W.shape[0]
     Y = type(p).sym("passage_response", 2 * NQ, n)
@@ -145,7 +146,7 @@ def add_passage(nlp: NLPBuilder, model: SeparatorModel, p, mu, c, limits: dict, 
     eqs, gr, gi = [], [], []
     for k in range(n):
         Xr, Xi = Y[:NQ, k] * ref, Y[NQ:, k] * ref
-        eqs.append(harmonic_residual(model, p, Xr, Xi, W[k]))
+        eqs.append(harmonic_residual(model, p, Xr, Xi, W[k], linear))
         gr.append(Xr)
         gi.append(Xi)
     nlp.add_constraints("passage_response", ca.vertcat(*eqs), 0.0, 0.0)

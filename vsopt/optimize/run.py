@@ -152,8 +152,8 @@ def written_margin_check(final: Solution, optimized: AnalysisResult, margin: flo
         moved[j] += step
         rel = margin_check(modal_analysis(model, final.design.parameters(moved)), omega, margin)["relative_distance"]
         bound += np.abs(np.asarray(rel) - base)
-    written = np.asarray(margin_check(optimized.modal, omega, margin)["relative_distance"])
     out = margin_check(optimized.modal, omega, margin, MARGIN_RTOL + float(bound.max()))
+    written = np.asarray(out["relative_distance"])
     out["rounding_bound"] = float(bound.max())
     out["rounding_shift"] = float(np.max(np.abs(written - base)))  # what the rounding did: at most the bound
     return out

@@ -472,14 +472,6 @@ FIGURE_ORDER = (
 )
 
 
-def analysis_figures(r: AnalysisResult, folder: Path, model=None) -> dict[str, str]:
-    """Draw the figures of an analysis run into ``folder`` (in parallel where it can: :mod:`.parallel`)."""
-    from .parallel import render
-
-    drawn = render(analysis_figure_jobs(r, folder, model))
-    return {k: drawn[k] for k in FIGURE_ORDER if k in drawn}
-
-
 def transient_history(r: AnalysisResult, path: Path) -> str:
     return save_figure(transient_figure(r), path)
 

@@ -126,9 +126,3 @@ def process_figure_jobs(r: AnalysisResult, folder: Path) -> dict:
         "transport_surface": lambda: transport_surface(r, folder / "transport_surface.png"),
         "regime_map": lambda: regime_map_figure(r, folder / "regime_map.png"),
     }
-
-
-def process_figures(r: AnalysisResult, folder: Path) -> dict[str, str]:
-    from .parallel import render
-
-    return render(process_figure_jobs(r, folder))

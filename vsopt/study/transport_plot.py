@@ -11,12 +11,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
+from ..report.backend import plt  # the one place vsopt chooses matplotlib's backend
 from ..report.figures import save_figure
 
 
