@@ -40,7 +40,7 @@ def harmonic_residual(model: SeparatorModel, p, Xr, Xi, speed=None, linear=None)
     Bilinear in the parameters' matrices and X: an NLP that carries X as unknowns with these equations
     has a sparse, cheap exact Hessian, where the closed-form solve (:func:`harmonic_expressions`) at every
     iterate made it dense (configs/optimize.yaml's harmonic NLP: 18.7 MB of generated C, beyond what the cache
-    compiles, against 9.2 MB with the unknowns, compiled in the background in about two minutes: issue 15).
+    compiles, against 7.1 MB with the unknowns, compiled in the background in about two minutes: issue 15).
     """
     M, C, K, f = model.linear(p) if linear is None else linear  # ``linear``: (M, C, K, f) already built from p
     w = p[PARAMETER_INDEX["omega"]]

@@ -48,7 +48,7 @@ class HarmonicPath:
 
     The closed-form solve of the 12 x 12 system as an expression of the design made every derivative of
     the NLP pass through it: its generated C was 18.7 MB, too large to compile, so IPOPT ran interpreted
-    (issue 15). With the unknowns the equations are sparse (9.2 MB of C, compiled and cached) and the
+    (issue 15). With the unknowns the equations are sparse (7.1 MB of C, compiled and cached) and the
     optimum is the same: the unknowns' equations hold at every solution, so the KKT points are the same.
     """
 
