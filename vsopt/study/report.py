@@ -108,14 +108,15 @@ def csv_header(header: list[str]) -> list[str]:
     return [k if column_unit(k) is None else column(k, column_unit(k)) for k in header]
 
 
-def study_summary(run: StudyRun) -> dict:
-    """The study's summary.json: counts, timing, statistics and every case, with a ``units`` block."""
-    out = _study_summary(run)
+def study_summary(run: StudyRun, rows: list[dict]) -> dict:
+    """The study's summary.json: counts, timing, statistics and every case, with a ``units`` block (``rows``:
+    :func:`case_table`'s, built once per write: its Pareto marking compares every pair of cases)."""
+    out = _study_summary(run, rows)
     out["units"] = units_block(out)
     return out
 
 
-def _study_summary(run: StudyRun) -> dict:
+def _study_summary(run: StudyRun, table_rows: list[dict]) -> dict:
     rows = run.rows
     worker_s = sum(r["seconds"] or 0 for r in rows if r["session"] == run.session)
     build_s = sum(r["build_seconds"] or 0 for r in rows if r["session"] == run.session)
@@ -144,7 +145,7 @@ def _study_summary(run: StudyRun) -> dict:
             "cases_per_s": run.ran / run.seconds if run.seconds > 0 and run.ran else None,
         },
         "statistics": metric_statistics(run),
-        **({"pareto": pareto_summary(run)} if run.study.study.pareto else {}),
+        **({"pareto": pareto_summary(run, table_rows)} if run.study.study.pareto else {}),
         "cases": [
             {
                 "id": r["id"],
@@ -266,9 +267,8 @@ def plot_sweep(run: StudyRun, key: str, folder: Path) -> list[str]:
     return names
 
 
-def pareto_summary(run: StudyRun) -> dict:
-    """The criteria and the ids of the non-dominated cases."""
-    _, rows = case_table(run)
+def pareto_summary(run: StudyRun, rows: list[dict]) -> dict:
+    """The criteria and the ids of the non-dominated cases (``rows``: :func:`case_table`'s)."""
     return {
         "criteria": dict(run.study.study.pareto),
         "front": [r["id"] for r in rows if r.get("pareto")],
@@ -277,10 +277,9 @@ def pareto_summary(run: StudyRun) -> dict:
     }
 
 
-def plot_pareto(run: StudyRun, folder: Path) -> list[str]:
+def plot_pareto(run: StudyRun, rows: list[dict], folder: Path) -> list[str]:
     """Every pair of the ``pareto:`` criteria, the non-dominated cases (over all criteria) filled."""
     crit = run.study.study.pareto
-    _, rows = case_table(run)
     part = [r for r in rows if r.get("pareto") is not None]
     if not part:
         return []
@@ -340,7 +339,7 @@ def plot_histograms(run: StudyRun, folder: Path) -> list[str]:
     return [save_figure(fig, folder / "histograms.png")]
 
 
-def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
+def study_report(run: StudyRun, summary: dict, figures: list[str], table: tuple[list[str], list[dict]]) -> str:
     c = summary["counts"]
     t = summary["timing"]
     lines = [
@@ -373,7 +372,7 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
             cells = (f"{METRICS[k].display(v[q]):.5g}" for q in ("mean", "std", "min", "p05", "p95", "max"))
             lines.append(f"| {METRICS[k].heading} | " + " | ".join(cells) + " |")
         lines.append("")
-    header, rows = case_table(run)
+    header, rows = table
     keys = [k for k in header if k.startswith(("parameters.", "drive.", "optimize."))]
     cols = [
         "id",
@@ -438,8 +437,8 @@ def study_report(run: StudyRun, summary: dict, figures: list[str]) -> str:
 def write_study(run: StudyRun) -> None:
     folder = run.out_dir
     folder.mkdir(parents=True, exist_ok=True)
-    summary = study_summary(run)
-    header, rows = case_table(run)
+    header, rows = case_table(run)  # once: the summary, cases.csv, the figures and both reports read it
+    summary = study_summary(run, rows)
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=header, extrasaction="ignore")
     w.writerow(dict(zip(header, csv_header(header))))
@@ -449,8 +448,8 @@ def write_study(run: StudyRun) -> None:
     key = _swept_key(run)
     figures = plot_sweep(run, key, folder) if key else plot_histograms(run, folder) if run.study.study.samples else []
     if run.study.study.pareto:
-        figures += plot_pareto(run, folder)
-    text = study_report(run, summary, figures)
+        figures += plot_pareto(run, rows, folder)
+    text = study_report(run, summary, figures, (header, rows))
     if has_transport(run):  # the material's transport (issue 13): against the two swept keys
         transport_figures = plot_transport(run, folder, _display)
         figures += transport_figures
